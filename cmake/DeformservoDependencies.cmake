@@ -1,0 +1,47 @@
+# Finds every third-party package deformservo builds against (all from Debian's packages,
+# installed by tools/install-deps.sh). Each layer links only what ARCHITECTURE.md allows.
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# ViSP's config resets CMAKE_CXX_STANDARD and appends -fopenmp to the global flags; keep our
+# own settings and let only targets that link ViSP pick up OpenMP.
+set(_deformservo_saved_cxx_flags "${CMAKE_CXX_FLAGS}")
+find_package(VISP REQUIRED COMPONENTS visp_core visp_vs visp_visual_features visp_robot)
+set(CMAKE_CXX_FLAGS "${_deformservo_saved_cxx_flags}")
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc video)
+
+# Bullet's Debian config gives include and library dirs relative to BULLET_ROOT_DIR.
+find_package(Bullet REQUIRED CONFIG)
+if(NOT TARGET deformservo_bullet_deps)
+  add_library(deformservo_bullet_deps INTERFACE)
+  set(_bullet_incs "")
+  foreach(_d IN LISTS BULLET_INCLUDE_DIRS)
+    if(IS_ABSOLUTE "${_d}")
+      list(APPEND _bullet_incs "${_d}")
+    else()
+      list(APPEND _bullet_incs "${BULLET_ROOT_DIR}/${_d}")
+    endif()
+  endforeach()
+  target_include_directories(deformservo_bullet_deps SYSTEM INTERFACE ${_bullet_incs})
+  target_link_libraries(deformservo_bullet_deps INTERFACE ${BULLET_LIBRARIES})
+  add_library(Deformservo::BulletDeps ALIAS deformservo_bullet_deps)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
+
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+
+if(DEFORMSERVO_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(DEFORMSERVO_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

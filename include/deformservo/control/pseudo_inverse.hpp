@@ -1,0 +1,38 @@
+#pragma once
+// Moore-Penrose pseudo-inverse of the h x 3 deformation Jacobian (eq 35), damped near rank loss.
+
+#include <deformservo/core/types.hpp>
+
+namespace deformservo {
+
+struct PseudoInverseConfig {
+  /// Below this smallest relevant singular value (units of J) damping starts (Nakamura's
+  /// damped least squares: lambda^2 = (1 - (sigma/eps)^2) lambda_max^2).
+  double singular_threshold = 1e-3;
+  /// lambda_max (units of J): the damping reached at exact rank loss.
+  double max_damping = 1e-2;
+  void validate() const;
+};
+
+struct PseudoInverseReport {
+  int rank_expected = 0;        ///< min(h, 3)
+  double sigma_min = 0.0;       ///< the min(h,3)-th singular value of J
+  double damping = 0.0;         ///< lambda applied (0 when well conditioned)
+  bool rank_deficient = false;  ///< sigma_min < singular_threshold
+};
+
+/// J^+ = J^T (J J^T)^-1 for full row rank (eq 35), in general V diag(1/sigma^2) V^T J^T with
+/// the eigen-decomposition J^T J = V diag(sigma^2) V^T (3x3): no allocation, any h.
+class DampedPseudoInverse {
+ public:
+  explicit DampedPseudoInverse(PseudoInverseConfig config = {});
+  /// J: h x 3; Jplus receives 3 x h (resized by the caller beforehand to avoid allocation).
+  PseudoInverseReport compute(const Eigen::Ref<const DeformationJacobian>& J,
+                              Eigen::Ref<Eigen::Matrix<double, kDof, Eigen::Dynamic>> Jplus) const;
+  const PseudoInverseConfig& config() const { return config_; }
+
+ private:
+  PseudoInverseConfig config_;
+};
+
+}  // namespace deformservo

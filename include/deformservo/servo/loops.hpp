@@ -1,0 +1,133 @@
+#pragma once
+// Algorithm 1 (flow-based controller) and Algorithm 2 (adaptive controller) as reusable drivers
+// over any plant that reports x and s and takes a velocity v.
+
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include <deformservo/control/adaptive.hpp>
+#include <deformservo/control/controllers.hpp>
+#include <deformservo/estimation/estimator.hpp>
+#include <deformservo/estimation/filter.hpp>
+#include <deformservo/features/feature.hpp>
+
+namespace deformservo {
+
+/// What the drivers need of a plant: measurements and a velocity input. Implementations: the
+/// analytic plant below, the Bullet simulation, a real robot.
+class ServoPlant {
+ public:
+  virtual ~ServoPlant() = default;
+  virtual int markerCount() const = 0;
+  /// Measures x (m, robot base frame) and s (2k px); valid[i] = 0 for markers not seen.
+  virtual void measure(Vec3& x, VecX& s, MarkerMask& valid) = 0;
+  /// Applies the end-effector velocity v (m/s) for dt seconds.
+  virtual void command(const Vec3& v, double dt) = 0;
+};
+
+/// Phase of a tick: Algorithm 1 step 1 / Algorithm 2 step 1, or the servo loop.
+enum class ServoPhase { kInitialisation, kServo };
+
+/// Everything known at the end of one tick, for logs, plots and tests (valid during the call).
+struct TickRecord {
+  double t;  ///< s since the start of the phase
+  ServoPhase phase;
+  const Vec3& x;                 ///< m
+  const Vec3& v;                 ///< command after saturation, m/s
+  const VecX& s;                 ///< 2k px
+  const VecX& y;                 ///< h
+  const VecX& dy;                ///< h, wrapped
+  const VecX& ydot;              ///< measured deformation flow (filtered), h per s
+  const VecX& m;                 ///< J-hat xdot (eq 71), h per s
+  const DeformationJacobian& J;  ///< h x 3 estimate in use
+  bool saturated;                ///< eq 2 was active
+  bool rank_deficient;           ///< the pseudo-inverse was damped
+};
+using TickObserver = std::function<void(const TickRecord&)>;
+
+struct ServoResult {
+  bool converged = false;    ///< ||dy|| < small_val reached
+  double settle_time = 0.0;  ///< s of servo phase until convergence (or duration)
+  long ticks = 0;            ///< servo ticks
+  long init_ticks = 0;       ///< initialisation ticks
+  VecX initial_error, final_error;
+  double final_error_norm = 0.0;
+  double max_speed = 0.0;           ///< max ||v|| (m/s) in the servo phase
+  bool non_finite_command = false;  ///< a NaN/inf command was replaced by zero
+};
+
+/// The deformation control law of Algorithm 1.
+enum class FlowLaw {
+  kDynamic,  ///< eqs 34-36
+  kStatic,   ///< eq 73
+};
+
+struct FlowServoConfig {
+  double dt = 0.004;        ///< s, servo period (section 6.1)
+  double duration = 60.0;   ///< s, longest servo phase
+  double small_val = 1e-3;  ///< stop threshold on ||dy|| (Algorithm 1 step 10)
+  /// Algorithm 1 step 1: one sinusoidal period of amplitude v_slow(j) (m/s) along each axis j,
+  /// init_period s each, so x returns to x(0). init_period = 0 skips the initialisation.
+  Vec3 v_slow = Vec3::Constant(0.01);
+  double init_period = 1.0;
+  double flow_gamma = 30.0;                     ///< eq 70 smoothing of s-dot and y-dot (1/s)
+  Vec3 velocity_limits = Vec3::Constant(0.05);  ///< c_i of eq 2 (m/s)
+  SaturationMode saturation = SaturationMode::kScale;
+  FlowLaw law = FlowLaw::kDynamic;
+  DynamicControllerConfig dynamic;  ///< used for kDynamic (D sized h x h)
+  StaticControllerConfig stat;      ///< used for kStatic
+  void validate(int h) const;
+};
+
+/// Algorithm 1 over any point-Jacobian estimator (the estimator is updated every tick, in the
+/// initialisation and in the servo loop; xdot is the previous command, section 4.4).
+class FlowServoLoop {
+ public:
+  /// y_star: h targets. Throws std::invalid_argument on size mismatches or invalid config.
+  FlowServoLoop(FeatureStack features, VecX y_star, PointJacobianEstimator& estimator,
+                FlowServoConfig config);
+  ServoResult run(ServoPlant& plant, const TickObserver& observer = {});
+
+ private:
+  FeatureStack features_;
+  VecX y_star_;
+  PointJacobianEstimator& estimator_;
+  FlowServoConfig config_;
+};
+
+struct AdaptiveServoConfig {
+  double dt = 0.004;
+  double duration = 60.0;
+  double small_val = 1.0;  ///< px
+  /// Offline sample positions relative to x(0) (m), P >= 6 non-collinear (Assumption 5.1).
+  std::vector<Vec3> sample_offsets;
+  double approach_gain = 2.0;        ///< 1/s, P-control used to visit the samples
+  double approach_tolerance = 1e-4;  ///< m
+  double approach_timeout = 20.0;    ///< s per sample
+  Vec3 velocity_limits = Vec3::Constant(0.05);
+  SaturationMode saturation = SaturationMode::kScale;
+  AdaptiveControllerConfig controller;
+  void validate() const;
+};
+
+/// Algorithm 2 for a point feature y = s_marker (eq 42): visits the P sample positions,
+/// records (x, s), returns to x(0), then runs eqs 53 and 58 until ||ds|| < small_val.
+class AdaptiveServoLoop {
+ public:
+  AdaptiveServoLoop(int marker, Vec2 s_star, AdaptiveServoConfig config);
+  ServoResult run(ServoPlant& plant, const TickObserver& observer = {});
+  /// The samples collected by the last run.
+  const std::vector<AdaptiveSample>& samples() const { return samples_; }
+  /// The controller of the last run (after run()).
+  const std::optional<AdaptiveController>& controller() const { return controller_; }
+
+ private:
+  int marker_;
+  Vec2 s_star_;
+  AdaptiveServoConfig config_;
+  std::vector<AdaptiveSample> samples_;
+  std::optional<AdaptiveController> controller_;
+};
+
+}  // namespace deformservo

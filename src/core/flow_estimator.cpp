@@ -1,0 +1,113 @@
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/model/parameters.hpp>
+
+namespace deformservo {
+
+namespace {
+bool positiveDefinite(const Mat2& K) {
+  return K.allFinite() && (K - K.transpose()).norm() <= 1e-12 * K.norm() && K(0, 0) > 0 &&
+         K.determinant() > 0;
+}
+}  // namespace
+
+void FlowEstimatorConfig::validate(int k) const {
+  require((gamma.array() > 0).all() && gamma.allFinite(), "FlowEstimatorConfig.gamma",
+          "every entry of Gamma_1's block (eq 68) must be positive and finite");
+  require(K1.empty() || static_cast<int>(K1.size()) == k, "FlowEstimatorConfig.K1",
+          describe("needs 0 or k = ", k, " blocks, got ", K1.size()));
+  for (std::size_t i = 0; i < K1.size(); ++i) {
+    require(positiveDefinite(K1[i]), "FlowEstimatorConfig.K1",
+            describe("block ", i, " must be symmetric positive definite"));
+  }
+  require(std::isfinite(a_fixed) && a_fixed != 0.0, "FlowEstimatorConfig.a_fixed",
+          describe("must be finite and non-zero, got ", a_fixed));
+  require(min_depth > 0 && std::isfinite(min_depth), "FlowEstimatorConfig.min_depth",
+          describe("must be positive, got ", min_depth));
+}
+
+FlowEstimator::FlowEstimator(int k, FlowEstimatorConfig config)
+    : PointJacobianEstimator(k), config_(std::move(config)) {
+  config_.validate(k);
+  if (config_.K1.empty()) config_.K1.assign(static_cast<std::size_t>(k), Mat2::Identity());
+  theta_ = VecX::Ones(kParamsPerPoint * k);  // section 6.3: theta-hat(0) = 1
+  e_ = VecX::Zero(2 * k);
+  z_ = VecX::Zero(k);
+}
+
+Mat2x11 FlowEstimator::regressionBlock(const Vec3& x, const Vec3& xdot, const Vec2& s,
+                                       const Vec2& sdot) {
+  Mat2x11 F = Mat2x11::Zero();
+  F.block<1, 3>(0, 0) = xdot.transpose();
+  F.block<1, 3>(1, 3) = xdot.transpose();
+  F.block<1, 3>(0, 6) = -(sdot.x() * x + s.x() * xdot).transpose();  // -d/dt(mu x^T)
+  F.block<1, 3>(1, 6) = -(sdot.y() * x + s.y() * xdot).transpose();  // -d/dt(nu x^T)
+  return F;
+}
+
+void FlowEstimator::refreshJacobian(int i, const Vec2& s, const Vec3& x) {
+  const Vec11 th = theta_.segment<kParamsPerPoint>(kParamsPerPoint * i);
+  double z = params::depth(th, x, config_.a_fixed);
+  z_(i) = z;
+  if (!(std::abs(z) >= config_.min_depth)) {  // eq 32 needs z-hat != 0
+    z = std::copysign(config_.min_depth, z);
+    ++guarded_;
+  }
+  Js_.block<2, kDof>(2 * i, 0) = params::depthIndependentJacobian(th, s) / z;
+}
+
+void FlowEstimator::update(const EstimatorInput& in) {
+  checkInput(in, "FlowEstimator::update");
+  guarded_ = 0;
+  const double a = config_.a_fixed;
+  for (int i = 0; i < k_; ++i) {
+    const Vec2 s = in.s.segment<2>(2 * i);
+    const Vec2 sdot = in.sdot.segment<2>(2 * i);
+    if (!markerValid(in.valid, i) || !s.allFinite() || !sdot.allFinite() || !in.x.allFinite() ||
+        !in.xdot.allFinite()) {
+      continue;  // no measurement: hold theta_i and the last J-hat block
+    }
+    auto th = theta_.segment<kParamsPerPoint>(kParamsPerPoint * i);
+    const Mat2x11 F = regressionBlock(in.x, in.xdot, s, sdot);
+    const Vec2 e = F * th - a * sdot;  // eq 23 = F_i theta_i - a_i sdot_i exactly
+    e_.segment<2>(2 * i) = e;
+    const Mat2& K = config_.K1[static_cast<std::size_t>(i)];
+    if (config_.integration == Integration::kExplicit) {
+      th -= in.dt * config_.gamma.cwiseProduct(F.transpose() * (K * e));  // eq 27
+    } else {
+      // Backward Euler of eq 27: theta+ = theta - Gamma F^T ((dt K)^-1 + F Gamma F^T)^-1 e.
+      const Eigen::Matrix<double, kParamsPerPoint, 2> GFt =
+          config_.gamma.asDiagonal() * F.transpose();
+      const Mat2 S = K.inverse() / in.dt + F * GFt;
+      th -= GFt * S.inverse() * e;
+    }
+    refreshJacobian(i, s, in.x);
+  }
+}
+
+void FlowEstimator::setTheta(const Eigen::Ref<const VecX>& theta, const Vec3& x,
+                             const Eigen::Ref<const VecX>& s) {
+  require(theta.size() == theta_.size(), "FlowEstimator::setTheta",
+          describe("theta must have 11k = ", theta_.size(), " entries, got ", theta.size()));
+  require(s.size() == 2 * k_, "FlowEstimator::setTheta", "s must have 2k entries");
+  theta_ = theta;
+  guarded_ = 0;
+  for (int i = 0; i < k_; ++i) refreshJacobian(i, s.segment<2>(2 * i), x);
+}
+
+double FlowEstimator::lyapunov(const Eigen::Ref<const VecX>& theta_true) const {
+  require(theta_true.size() == theta_.size(), "FlowEstimator::lyapunov", "theta size mismatch");
+  double L = 0.0;
+  for (int i = 0; i < k_; ++i) {
+    const Vec11 d = theta_.segment<kParamsPerPoint>(kParamsPerPoint * i) -
+                    theta_true.segment<kParamsPerPoint>(kParamsPerPoint * i);
+    L += 0.5 * d.cwiseAbs2().cwiseQuotient(config_.gamma).sum();  // eq 29
+  }
+  return L;
+}
+
+}  // namespace deformservo

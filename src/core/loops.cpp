@@ -1,0 +1,239 @@
+#include <cmath>
+#include <stdexcept>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/model/parameters.hpp>
+#include <deformservo/servo/loops.hpp>
+
+namespace deformservo {
+
+namespace {
+constexpr double kTwoPi = 6.28318530717958647692;
+
+long tickCount(double duration, double dt) {
+  return static_cast<long>(std::llround(duration / dt));
+}
+}  // namespace
+
+void FlowServoConfig::validate(int h) const {
+  require(dt > 0 && std::isfinite(dt), "FlowServoConfig.dt",
+          describe("must be positive, got ", dt));
+  require(duration > 0, "FlowServoConfig.duration", describe("must be positive, got ", duration));
+  require(small_val > 0, "FlowServoConfig.small_val",
+          describe("must be positive, got ", small_val));
+  require(init_period >= 0, "FlowServoConfig.init_period", "must be >= 0");
+  require(v_slow.allFinite() && (v_slow.array() >= 0).all(), "FlowServoConfig.v_slow",
+          "must be finite and non-negative");
+  require(flow_gamma > 0, "FlowServoConfig.flow_gamma", "must be positive");
+  if (law == FlowLaw::kDynamic) {
+    dynamic.validate(h);
+  } else {
+    stat.validate();
+  }
+  VelocityLimiter check(velocity_limits, saturation);
+  (void)check;
+}
+
+FlowServoLoop::FlowServoLoop(FeatureStack features, VecX y_star, PointJacobianEstimator& estimator,
+                             FlowServoConfig config)
+    : features_(std::move(features)),
+      y_star_(std::move(y_star)),
+      estimator_(estimator),
+      config_(std::move(config)) {
+  require(y_star_.size() == features_.dimension(), "FlowServoLoop",
+          describe("y* has ", y_star_.size(),
+                   " entries, the features have h = ", features_.dimension()));
+  require(estimator_.markerCount() == features_.markerCount(), "FlowServoLoop",
+          describe("estimator has ", estimator_.markerCount(), " markers, features ",
+                   features_.markerCount()));
+  config_.validate(features_.dimension());
+}
+
+ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) {
+  const int k = features_.markerCount();
+  const int h = features_.dimension();
+  require(plant.markerCount() == k, "FlowServoLoop::run",
+          describe("plant has ", plant.markerCount(), " markers, features expect ", k));
+  const double dt = config_.dt;
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero(), xdot = Vec3::Zero();
+  VecX s = VecX::Zero(2 * k), y = VecX::Zero(h), dy = VecX::Zero(h), ydot = VecX::Zero(h),
+       m = VecX::Zero(h);
+  MarkerMask valid(static_cast<std::size_t>(k), 1);
+  DeformationJacobian J = DeformationJacobian::Zero(h, kDof);
+  FilteredDifferentiator sdiff(2 * k, config_.flow_gamma);
+  LowPassFilter xdot_filter(kDof, config_.flow_gamma);  // same lag as s-dot (Algorithm 1 step 5)
+  VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
+  std::optional<DynamicStateController> dynamic;
+  std::optional<StaticStateController> stat;
+  if (config_.law == FlowLaw::kDynamic) {
+    dynamic.emplace(h, config_.dynamic);
+  } else {
+    stat.emplace(h, config_.stat);
+  }
+  ServoResult result;
+
+  // Measure, filter, estimate, evaluate: Algorithm 1 steps 4-6 and the features.
+  auto sense = [&]() {
+    plant.measure(x, s, valid);
+    const VecX& sdot = sdiff.update(s, dt);
+    xdot = xdot_filter.update(v_prev, dt);
+    estimator_.update({dt, x, xdot, s, sdot, &valid});
+    features_.evaluate(s, estimator_.pointJacobian(), y, J);
+    features_.error(y, y_star_, dy);
+    features_.flow(s, sdot, ydot);
+    m.noalias() = J.lazyProduct(xdot);  // eq 71
+  };
+  auto act = [&](ServoPhase phase, double t, bool rank_deficient) {
+    const auto lim = limiter.apply(v);
+    if (lim.non_finite) result.non_finite_command = true;
+    plant.command(v, dt);
+    v_prev = v;
+    if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, rank_deficient});
+  };
+
+  // Step 1: slow exploratory motion, one sine period per axis, returning to x(0).
+  if (config_.init_period > 0) {
+    const long n = std::max(1L, tickCount(config_.init_period, dt));
+    for (int axis = 0; axis < kDof; ++axis) {
+      for (long i = 0; i < n; ++i) {
+        sense();
+        v.setZero();
+        v(axis) = config_.v_slow(axis) *
+                  std::sin(kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
+        act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false);
+        ++result.init_ticks;
+      }
+    }
+  }
+
+  // Steps 2-10.
+  const long max_ticks = tickCount(config_.duration, dt);
+  for (long i = 0; i <= max_ticks; ++i) {
+    sense();
+    const double t = static_cast<double>(i) * dt;
+    if (i == 0) result.initial_error = dy;
+    const double err = dy.norm();
+    result.final_error = dy;
+    result.final_error_norm = err;
+    result.settle_time = t;
+    if (err < config_.small_val) {
+      result.converged = true;
+      break;
+    }
+    if (i == max_ticks) break;
+    const ControlOutput out = dynamic ? dynamic->step(dy, J, dt) : stat->step(dy, J);
+    v = out.v;
+    act(ServoPhase::kServo, t, out.pinv.rank_deficient);
+    result.max_speed = std::max(result.max_speed, v.norm());
+    ++result.ticks;
+  }
+  return result;
+}
+
+void AdaptiveServoConfig::validate() const {
+  require(dt > 0 && std::isfinite(dt), "AdaptiveServoConfig.dt",
+          describe("must be positive, got ", dt));
+  require(duration > 0, "AdaptiveServoConfig.duration", "must be positive");
+  require(small_val > 0, "AdaptiveServoConfig.small_val", "must be positive");
+  require(sample_offsets.size() >= 6, "AdaptiveServoConfig.sample_offsets",
+          describe("needs P >= 6 offline samples (Assumption 5.1), got ", sample_offsets.size()));
+  require(approach_gain > 0 && approach_tolerance > 0 && approach_timeout > 0,
+          "AdaptiveServoConfig.approach", "gain, tolerance and timeout must be positive");
+  controller.validate();
+  VelocityLimiter check(velocity_limits, saturation);
+  (void)check;
+}
+
+AdaptiveServoLoop::AdaptiveServoLoop(int marker, Vec2 s_star, AdaptiveServoConfig config)
+    : marker_(marker), s_star_(std::move(s_star)), config_(std::move(config)) {
+  require(marker >= 0, "AdaptiveServoLoop", describe("marker id must be >= 0, got ", marker));
+  require(s_star_.allFinite(), "AdaptiveServoLoop", "target s* must be finite");
+  config_.validate();
+}
+
+ServoResult AdaptiveServoLoop::run(ServoPlant& plant, const TickObserver& observer) {
+  const int k = plant.markerCount();
+  require(marker_ < k, "AdaptiveServoLoop::run",
+          describe("marker ", marker_, " but the plant has ", k, " markers"));
+  const double dt = config_.dt;
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero();
+  VecX s = VecX::Zero(2 * k), y = VecX::Zero(2), dy = VecX::Zero(2), m = VecX::Zero(2);
+  MarkerMask valid(static_cast<std::size_t>(k), 1);
+  DeformationJacobian J = DeformationJacobian::Zero(2, kDof);
+  FilteredDifferentiator ydiff(2, 30.0);
+  VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
+  ServoResult result;
+
+  auto sense = [&]() {
+    plant.measure(x, s, valid);
+    y = s.segment<2>(2 * marker_);
+    dy = y - s_star_;
+    ydiff.update(y, dt);
+  };
+  auto act = [&](ServoPhase phase, double t) {
+    const auto lim = limiter.apply(v);
+    if (lim.non_finite) result.non_finite_command = true;
+    plant.command(v, dt);
+    v_prev = v;
+    m.noalias() = J.lazyProduct(v);
+    if (observer) observer({t, phase, x, v, s, y, dy, ydiff.rate(), m, J, lim.saturated, false});
+  };
+  auto moveTo = [&](const Vec3& target, const char* what, std::size_t j) {
+    const long max_ticks = tickCount(config_.approach_timeout, dt);
+    for (long i = 0; i < max_ticks; ++i) {
+      sense();
+      if ((target - x).norm() < config_.approach_tolerance) return;
+      v = config_.approach_gain * (target - x);
+      act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt);
+      ++result.init_ticks;
+    }
+    throw std::runtime_error(describe("AdaptiveServoLoop: could not reach ", what, " ", j,
+                                      " within ", config_.approach_timeout, " s"));
+  };
+
+  // Algorithm 2 step 1: collect the P offline samples around x(0), then return to x(0).
+  sense();
+  const Vec3 x0 = x;
+  samples_.clear();
+  for (std::size_t j = 0; j < config_.sample_offsets.size(); ++j) {
+    moveTo(x0 + config_.sample_offsets[j], "offline sample", j);
+    if (!markerValid(&valid, marker_)) {
+      throw std::runtime_error(
+          describe("AdaptiveServoLoop: marker ", marker_, " not visible at offline sample ", j));
+    }
+    samples_.push_back({x, y});
+  }
+  moveTo(x0, "start position", 0);
+  controller_.emplace(samples_, config_.controller);  // step 2: theta-hat(0) = i
+
+  const long max_ticks = tickCount(config_.duration, dt);
+  for (long i = 0; i <= max_ticks; ++i) {
+    sense();
+    const double t = static_cast<double>(i) * dt;
+    // The adaptive model's point Jacobian (T-hat / z-hat), for m = J-hat xdot and evaluation.
+    const Vec11& th = controller_->theta();
+    const double z = params::depth(th, x, config_.controller.a_fixed);
+    J = params::depthIndependentJacobian(th, y) / (std::abs(z) > 1e-9 ? z : 1e-9);
+    if (i == 0) result.initial_error = dy;
+    const double err = dy.norm();
+    result.final_error = dy;
+    result.final_error_norm = err;
+    result.settle_time = t;
+    if (err < config_.small_val) {
+      result.converged = true;
+      break;
+    }
+    if (i == max_ticks) break;
+    if (!markerValid(&valid, marker_)) {
+      v.setZero();  // marker not seen: hold still rather than act on a stale pixel
+    } else {
+      v = controller_->step(x, y, s_star_, dt);
+    }
+    act(ServoPhase::kServo, t);
+    result.max_speed = std::max(result.max_speed, v.norm());
+    ++result.ticks;
+  }
+  return result;
+}
+
+}  // namespace deformservo

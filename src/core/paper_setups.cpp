@@ -1,0 +1,54 @@
+#include <deformservo/core/check.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+
+namespace deformservo {
+
+VecX paperSaturationBounds(const FeatureStack& features) {
+  VecX alpha(features.dimension());
+  for (int j = 0; j < features.featureCount(); ++j) {
+    const Feature& f = features.feature(j);
+    const bool point = dynamic_cast<const PointFeature*>(&f) != nullptr;
+    for (int r = 0; r < f.dimension(); ++r) {
+      alpha(features.row(j) + r) = f.isAngle(r) ? 0.15 : (point ? 20.0 : 0.25);
+    }
+  }
+  return alpha;
+}
+
+FlowServoConfig paperFlowConfig(const FeatureStack& features, FlowLaw law) {
+  const int h = features.dimension();
+  const bool point_task =
+      features.featureCount() == 1 && dynamic_cast<const PointFeature*>(&features.feature(0));
+  FlowServoConfig c;
+  c.law = law;
+  c.dynamic.potential.Ky = 3.0;
+  c.dynamic.potential.alpha = paperSaturationBounds(features);
+  c.dynamic.D = (point_task ? 5.0 : 10.0) * MatX::Identity(h, h);
+  c.stat.lambda = 0.4;
+  c.small_val = point_task ? 1.0 : 5e-3;
+  c.duration = 60.0;
+  return c;
+}
+
+AdaptiveServoConfig paperAdaptiveConfig() {
+  AdaptiveServoConfig c;
+  // Fig 16's six x(t_j) relative to their mean: a few centimetres in every direction.
+  const Vec3 mean(0.4897, 0.1552, -0.1445);
+  for (const Vec3& xj :
+       {Vec3(0.562, 0.187, -0.191), Vec3(0.504, 0.073, -0.157), Vec3(0.438, 0.087, -0.103),
+        Vec3(0.463, 0.166, -0.147), Vec3(0.513, 0.238, -0.135), Vec3(0.458, 0.180, -0.134)}) {
+    c.sample_offsets.push_back(0.5 * (xj - mean));
+  }
+  c.small_val = 1.0;
+  return c;
+}
+
+std::unique_ptr<PointJacobianEstimator> makePaperEstimator(const std::string& name, int k) {
+  if (name == "perspective") return std::make_unique<FlowEstimator>(k);
+  if (name == "broyden") return std::make_unique<BroydenEstimator>(k);
+  if (name == "affine") return std::make_unique<AffineEstimator>(k);
+  throw std::invalid_argument(
+      describe("unknown estimator '", name, "' (expected perspective, broyden or affine)"));
+}
+
+}  // namespace deformservo
