@@ -83,8 +83,8 @@ int run(const Options& o) {
   };
   ServoResult res;
   if (o.law == "adaptive") {
-    require(scene.features.dimension() == 2 && o.scene == "point", "--law adaptive",
-            "the adaptive controller of section 5 is a point task: use --scene point");
+    DS_REQUIRE(scene.features.dimension() == 2 && o.scene == "point", "--law adaptive",
+               "the adaptive controller of section 5 is a point task: use --scene point");
     AdaptiveServoLoop loop(0, scene.y_star.head<2>(), paperAdaptiveConfig());
     res = loop.run(plant, observer);
   } else {

@@ -10,19 +10,20 @@
 namespace deformservo {
 
 void AdaptiveControllerConfig::validate() const {
-  require(ks > 0 && std::isfinite(ks), "AdaptiveControllerConfig.ks",
-          describe("k_s (eq 53) must be positive, got ", ks));
-  require(K2.size() > 0 && (K2.array() > 0).all() && K2.allFinite(), "AdaptiveControllerConfig.K2",
-          "every entry of K_2 (eq 58) must be positive and finite");
-  require((Gamma2.array() > 0).all() && Gamma2.allFinite(), "AdaptiveControllerConfig.Gamma2",
-          "every entry of Gamma_2 (eq 72) must be positive and finite");
-  require(std::isfinite(a_fixed) && a_fixed != 0.0, "AdaptiveControllerConfig.a_fixed",
-          "must be finite and non-zero");
-  require(theta0.size() == 0 || (theta0.size() == kParamsPerPoint && theta0.allFinite()),
-          "AdaptiveControllerConfig.theta0",
-          describe("must be empty or have 11 finite entries, got ", theta0.size()));
-  require(min_relative_sigma > 0, "AdaptiveControllerConfig.min_relative_sigma",
-          "must be positive");
+  DS_REQUIRE(ks > 0 && std::isfinite(ks), "AdaptiveControllerConfig.ks",
+             describe("k_s (eq 53) must be positive, got ", ks));
+  DS_REQUIRE(K2.size() > 0 && (K2.array() > 0).all() && K2.allFinite(),
+             "AdaptiveControllerConfig.K2",
+             "every entry of K_2 (eq 58) must be positive and finite");
+  DS_REQUIRE((Gamma2.array() > 0).all() && Gamma2.allFinite(), "AdaptiveControllerConfig.Gamma2",
+             "every entry of Gamma_2 (eq 72) must be positive and finite");
+  DS_REQUIRE(std::isfinite(a_fixed) && a_fixed != 0.0, "AdaptiveControllerConfig.a_fixed",
+             "must be finite and non-zero");
+  DS_REQUIRE(theta0.size() == 0 || (theta0.size() == kParamsPerPoint && theta0.allFinite()),
+             "AdaptiveControllerConfig.theta0",
+             describe("must be empty or have 11 finite entries, got ", theta0.size()));
+  DS_REQUIRE(min_relative_sigma > 0, "AdaptiveControllerConfig.min_relative_sigma",
+             "must be positive");
 }
 
 Mat2x11 AdaptiveController::regressionW(const Vec3& x, const Vec2& s) {
@@ -50,15 +51,15 @@ AdaptiveController::AdaptiveController(std::vector<AdaptiveSample> samples,
     : samples_(std::move(samples)), config_(std::move(config)) {
   config_.validate();
   const int P = static_cast<int>(samples_.size());
-  require(P >= 6, "AdaptiveController",
-          describe("needs P >= 6 offline samples (Assumption 5.1), got ", P));
+  DS_REQUIRE(P >= 6, "AdaptiveController",
+             describe("needs P >= 6 offline samples (Assumption 5.1), got ", P));
   for (int j = 0; j < P; ++j) {
-    require(samples_[j].x.allFinite() && samples_[j].s.allFinite(), "AdaptiveController",
-            describe("sample ", j, " is not finite"));
+    DS_REQUIRE(samples_[j].x.allFinite() && samples_[j].s.allFinite(), "AdaptiveController",
+               describe("sample ", j, " is not finite"));
   }
   const int rows = 2 + 2 * P;
-  require(config_.K2.size() == 1 || config_.K2.size() == rows, "AdaptiveControllerConfig.K2",
-          describe("needs 1 or 2 + 2P = ", rows, " entries, got ", config_.K2.size()));
+  DS_REQUIRE(config_.K2.size() == 1 || config_.K2.size() == rows, "AdaptiveControllerConfig.K2",
+             describe("needs 1 or 2 + 2P = ", rows, " entries, got ", config_.K2.size()));
   K2_ = config_.K2.size() == 1 ? VecX::Constant(rows, config_.K2(0)) : config_.K2;
 
   // Remark 6: W-bar must have rank 11. Test the sample rows with columns scaled to unit norm,
@@ -78,10 +79,11 @@ AdaptiveController::AdaptiveController(std::vector<AdaptiveSample> samples,
   Eigen::SelfAdjointEigenSolver<Mat11> es(normalised);
   const double lo = std::max(es.eigenvalues()(0), 0.0);
   const double hi = es.eigenvalues()(kParamsPerPoint - 1);
-  require(hi > 0 && std::sqrt(lo / hi) > config_.min_relative_sigma, "AdaptiveController",
-          describe("the offline samples are collinear or degenerate: W-bar (eq 49) has rank < 11 "
-                   "(relative singular value ",
-                   hi > 0 ? std::sqrt(lo / hi) : 0.0, "); choose P >= 6 non-collinear x(t_j)"));
+  DS_REQUIRE(
+      hi > 0 && std::sqrt(lo / hi) > config_.min_relative_sigma, "AdaptiveController",
+      describe("the offline samples are collinear or degenerate: W-bar (eq 49) has rank < 11 "
+               "(relative singular value ",
+               hi > 0 ? std::sqrt(lo / hi) : 0.0, "); choose P >= 6 non-collinear x(t_j)"));
   reset();
 }
 
@@ -104,8 +106,8 @@ double AdaptiveController::lyapunov(double z1, const Vec2& ds, const Vec11& thet
 }
 
 Vec3 AdaptiveController::step(const Vec3& x, const Vec2& s, const Vec2& s_star, double dt) {
-  require(dt > 0 && std::isfinite(dt), "AdaptiveController::step",
-          describe("dt must be positive, got ", dt));
+  DS_REQUIRE(dt > 0 && std::isfinite(dt), "AdaptiveController::step",
+             describe("dt must be positive, got ", dt));
   if (!x.allFinite() || !s.allFinite()) return Vec3::Zero();
   const Vec2 ds = s - s_star;
   const Vec3 v = -inputMatrix(s, s_star).transpose() * (config_.ks * ds);  // eq 53

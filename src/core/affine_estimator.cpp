@@ -8,15 +8,15 @@
 namespace deformservo {
 
 void AffineEstimatorConfig::validate(int k) const {
-  require(gamma > 0 && std::isfinite(gamma), "AffineEstimatorConfig.gamma",
-          describe("Gamma_A must be positive, got ", gamma));
-  require(K.empty() || static_cast<int>(K.size()) == k, "AffineEstimatorConfig.K",
-          describe("needs 0 or k = ", k, " blocks, got ", K.size()));
+  DS_REQUIRE(gamma > 0 && std::isfinite(gamma), "AffineEstimatorConfig.gamma",
+             describe("Gamma_A must be positive, got ", gamma));
+  DS_REQUIRE(K.empty() || static_cast<int>(K.size()) == k, "AffineEstimatorConfig.K",
+             describe("needs 0 or k = ", k, " blocks, got ", K.size()));
   for (std::size_t i = 0; i < K.size(); ++i) {
-    require(K[i].allFinite() && K[i](0, 0) > 0 && K[i].determinant() > 0 &&
-                (K[i] - K[i].transpose()).norm() <= 1e-12 * K[i].norm(),
-            "AffineEstimatorConfig.K",
-            describe("block ", i, " must be symmetric positive definite"));
+    DS_REQUIRE(K[i].allFinite() && K[i](0, 0) > 0 && K[i].determinant() > 0 &&
+                   (K[i] - K[i].transpose()).norm() <= 1e-12 * K[i].norm(),
+               "AffineEstimatorConfig.K",
+               describe("block ", i, " must be symmetric positive definite"));
   }
 }
 
@@ -27,7 +27,7 @@ AffineEstimator::AffineEstimator(int k, AffineEstimatorConfig config)
 }
 
 void AffineEstimator::setJacobian(const Eigen::Ref<const PointJacobian>& Js) {
-  require(Js.rows() == 2 * k_, "AffineEstimator::setJacobian", "Js must be 2k x 3");
+  DS_REQUIRE(Js.rows() == 2 * k_, "AffineEstimator::setJacobian", "Js must be 2k x 3");
   Js_ = Js;
 }
 

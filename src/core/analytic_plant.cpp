@@ -6,12 +6,12 @@
 namespace deformservo {
 
 void AffineDeformation::validate() const {
-  require(!C.empty(), "AffineDeformation", "needs at least one marker");
-  require(C.size() == o.size(), "AffineDeformation",
-          describe("C has ", C.size(), " matrices but o has ", o.size(), " vectors"));
+  DS_REQUIRE(!C.empty(), "AffineDeformation", "needs at least one marker");
+  DS_REQUIRE(C.size() == o.size(), "AffineDeformation",
+             describe("C has ", C.size(), " matrices but o has ", o.size(), " vectors"));
   for (std::size_t i = 0; i < C.size(); ++i) {
-    require(C[i].allFinite() && o[i].allFinite(), "AffineDeformation",
-            describe("marker ", i, " has non-finite parameters"));
+    DS_REQUIRE(C[i].allFinite() && o[i].allFinite(), "AffineDeformation",
+               describe("marker ", i, " has non-finite parameters"));
   }
 }
 
@@ -29,7 +29,7 @@ VecX AnalyticPlant::pixels(const Vec3& x) const {
 }
 
 void AnalyticPlant::pixels(const Vec3& x, Eigen::Ref<VecX> s) const {
-  require(s.size() == 2 * markerCount(), "AnalyticPlant::pixels", "s must have 2k entries");
+  DS_REQUIRE(s.size() == 2 * markerCount(), "AnalyticPlant::pixels", "s must have 2k entries");
   for (int i = 0; i < markerCount(); ++i) s.segment<2>(2 * i) = camera_.project(point(i, x));
 }
 
@@ -58,8 +58,8 @@ PointJacobian AnalyticPlant::pointJacobian(const Vec3& x) const {
 }
 
 Mat34 AnalyticPlant::deformationProjection(int i) const {
-  require(i >= 0 && i < markerCount(), "AnalyticPlant::deformationProjection",
-          describe("marker ", i, " out of range [0, ", markerCount(), ")"));
+  DS_REQUIRE(i >= 0 && i < markerCount(), "AnalyticPlant::deformationProjection",
+             describe("marker ", i, " out of range [0, ", markerCount(), ")"));
   const Mat34& M = camera_.M();
   Mat34 L;
   L.block<3, 3>(0, 0) = M.block<3, 3>(0, 0) * model_.C[i];  // [G C_i; g3^T C_i]
@@ -69,8 +69,8 @@ Mat34 AnalyticPlant::deformationProjection(int i) const {
 
 double AnalyticPlant::thetaScale(int i, double a_fixed) const {
   const double a = deformationProjection(i)(2, 3);
-  require(std::abs(a) > 1e-12, "AnalyticPlant::thetaScale",
-          describe("marker ", i, " has a_i = 0: theta cannot be normalised"));
+  DS_REQUIRE(std::abs(a) > 1e-12, "AnalyticPlant::thetaScale",
+             describe("marker ", i, " has a_i = 0: theta cannot be normalised"));
   return a_fixed / a;
 }
 

@@ -71,10 +71,14 @@ AnalyticScene makeBeamScene() {
   // is next to the gripper and follows it: the curvature through them measures the bending.
   const Vec3 x0 = kCentre + Vec3(0, 0, -0.08);
   const std::vector<Vec3> rest = {kCentre + Vec3(0, 0, 0.06), kCentre, kCentre + Vec3(0, 0, -0.06)};
+  // Pushing towards the camera (world x) bows the middle marker sideways: that mostly changes
+  // the curvature; sideways motion (world y) swings marker 2: that mostly changes the angle.
   const std::vector<Mat3> C = {
       0.03 * Mat3::Identity() + coupling(0.004, 0.0, -0.003, 0.002, 0.0, 0.001),
-      0.12 * Mat3::Identity() + coupling(0.02, -0.01, 0.015, 0.03, -0.02, 0.01),
-      0.9 * Mat3::Identity() + coupling(0.05, 0.02, -0.04, 0.06, 0.03, -0.05)};
+      Vec3(0.1, 0.15, 0.1).asDiagonal().toDenseMatrix() +
+          coupling(0.02, -0.01, 0.45, 0.03, -0.02, 0.01),
+      Vec3(0.8, 0.9, 0.85).asDiagonal().toDenseMatrix() +
+          coupling(0.05, 0.02, -0.04, 0.06, 0.03, -0.05)};
   AnalyticPlant plant(makeModel(C, rest, x0), paperCamera());
   FeatureStack f(3);
   f.emplace<CurvatureFeature>(0, 1, 2, CurvatureSign::kSigned);
@@ -88,16 +92,22 @@ AnalyticScene makeFoamScene() {
   // motion, which is what makes the three angles independently controllable.
   const Vec3 x0 = kCentre + Vec3(0, 0, -0.12);
   const std::vector<Vec3> rest = {
-      kCentre + Vec3(0, -0.08, 0.10),  kCentre + Vec3(0, -0.08, 0.02),   // left vertical line
-      kCentre + Vec3(0, 0.08, 0.10),   kCentre + Vec3(0, 0.08, 0.02),    // right vertical line
-      kCentre + Vec3(0, -0.06, -0.06), kCentre + Vec3(0, 0.06, -0.06)};  // horizontal line
+      kCentre + Vec3(0, -0.07, 0.10),  kCentre + Vec3(0, -0.07, 0.05),   // left vertical line
+      kCentre + Vec3(0, 0.07, 0.10),   kCentre + Vec3(0, 0.07, 0.05),    // right vertical line
+      kCentre + Vec3(0, -0.04, -0.05), kCentre + Vec3(0, 0.04, -0.05)};  // horizontal line
+  // Each line answers mostly to one axis: sideways motion (world y) swings the left line, depth
+  // motion (world x) twists the right line, vertical motion (world z) tilts the lower line
+  // because its two ends are held differently.
+  auto diag = [](double a, double b, double c) {
+    return Vec3(a, b, c).asDiagonal().toDenseMatrix();
+  };
   const std::vector<Mat3> C = {
-      0.10 * Mat3::Identity() + coupling(0.02, 0.01, -0.1, 0.02, 0.01, 0.0),
-      0.45 * Mat3::Identity() + coupling(0.05, -0.02, -0.6, 0.05, 0.03, -0.02),
-      0.10 * Mat3::Identity() + coupling(-0.02, 0.01, 0.1, -0.02, 0.0, 0.01),
-      0.45 * Mat3::Identity() + coupling(-0.05, 0.02, 0.6, -0.05, -0.03, 0.02),
-      0.75 * Mat3::Identity() + coupling(0.03, 0.05, 0.1, 0.3, -0.04, 0.02),
-      0.75 * Mat3::Identity() + coupling(-0.03, -0.05, -0.1, -0.3, 0.04, -0.02)};
+      diag(0.05, 0.05, 0.05) + coupling(0.01, 0.01, -0.02, 0.01, 0.01, 0.0),
+      diag(0.50, 0.80, 0.45) + coupling(0.05, -0.02, 0.05, 0.05, 0.03, -0.02),
+      diag(0.05, 0.05, 0.05) + coupling(-0.01, 0.01, 0.02, -0.01, 0.0, 0.01),
+      diag(0.50, 0.10, 0.45) + coupling(-0.05, 0.02, 0.80, -0.05, -0.03, 0.02),
+      diag(0.70, 0.30, 0.95) + coupling(0.03, 0.05, 0.05, 0.05, -0.04, 0.02),
+      diag(0.70, 0.30, 0.20) + coupling(-0.03, -0.05, -0.05, -0.05, 0.04, -0.02)};
   AnalyticPlant plant(makeModel(C, rest, x0), paperCamera());
   FeatureStack f(6);
   f.emplace<LineAngleFeature>(0, 1, AngleReference::kVertical);
@@ -107,12 +117,15 @@ AnalyticScene makeFoamScene() {
 }
 
 AnalyticScene makePointScene() {
-  // One marker on the beam of Fig 15, near the gripper; Fig 16's x(t_j) are around this x0.
+  // One marker on the beam of Fig 15, near the gripper, seen from 0.5 m; Fig 16's x(t_j) are
+  // around this x0.
   const Vec3 x0(0.50, 0.15, -0.15);
-  const std::vector<Vec3> rest = {x0 + Vec3(0, 0.0, 0.05)};
-  const std::vector<Mat3> C = {0.6 * Mat3::Identity() +
+  const std::vector<Vec3> rest = {x0 + Vec3(0, 0.0, 0.03)};
+  const std::vector<Mat3> C = {Vec3(0.8, 0.85, 0.75).asDiagonal().toDenseMatrix() +
                                coupling(0.05, -0.03, 0.04, 0.02, -0.05, 0.03)};
-  AnalyticPlant plant(makeModel(C, rest, x0), paperCamera());
+  const PerspectiveCamera camera = PerspectiveCamera::lookAt(
+      600.0, 600.0, 320.0, 240.0, x0 + Vec3(0.45, -0.15, 0.15), x0, Vec3(0.05, 0.0, 1.0));
+  AnalyticPlant plant(makeModel(C, rest, x0), camera);
   FeatureStack f(1);
   f.emplace<PointFeature>(0);
   // About 100 px of image motion (section 6.4's task), reachable by construction.
@@ -128,7 +141,7 @@ AnalyticScene makeAnalyticScene(const std::string& name) {
 }
 
 AnalyticPlant makeSheetPlant(int k) {
-  require(k > 0, "makeSheetPlant", describe("k must be positive, got ", k));
+  DS_REQUIRE(k > 0, "makeSheetPlant", describe("k must be positive, got ", k));
   const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(k))));
   std::vector<Mat3> C;
   std::vector<Vec3> rest;

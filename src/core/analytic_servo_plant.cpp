@@ -8,9 +8,9 @@ namespace deformservo {
 AnalyticServoPlant::AnalyticServoPlant(AnalyticPlant plant, Vec3 x0, double pixel_noise,
                                        std::uint64_t seed)
     : plant_(std::move(plant)), x_(std::move(x0)), noise_(pixel_noise), rng_(seed) {
-  require(x_.allFinite(), "AnalyticServoPlant", "x0 must be finite");
-  require(pixel_noise >= 0 && std::isfinite(pixel_noise), "AnalyticServoPlant",
-          describe("pixel noise must be >= 0, got ", pixel_noise));
+  DS_REQUIRE(x_.allFinite(), "AnalyticServoPlant", "x0 must be finite");
+  DS_REQUIRE(pixel_noise >= 0 && std::isfinite(pixel_noise), "AnalyticServoPlant",
+             describe("pixel noise must be >= 0, got ", pixel_noise));
 }
 
 void AnalyticServoPlant::measure(Vec3& x, VecX& s, MarkerMask& valid) {

@@ -6,10 +6,10 @@
 namespace deformservo {
 
 void BroydenConfig::validate() const {
-  require(gain > 0 && gain < 2, "BroydenConfig.gain",
-          describe("Gamma_B must be in (0, 2) for a contracting secant step, got ", gain));
-  require(min_step > 0 && std::isfinite(min_step), "BroydenConfig.min_step",
-          describe("must be positive, got ", min_step));
+  DS_REQUIRE(gain > 0 && gain < 2, "BroydenConfig.gain",
+             describe("Gamma_B must be in (0, 2) for a contracting secant step, got ", gain));
+  DS_REQUIRE(min_step > 0 && std::isfinite(min_step), "BroydenConfig.min_step",
+             describe("must be positive, got ", min_step));
 }
 
 BroydenEstimator::BroydenEstimator(int k, BroydenConfig config)
@@ -18,7 +18,7 @@ BroydenEstimator::BroydenEstimator(int k, BroydenConfig config)
 }
 
 void BroydenEstimator::setJacobian(const Eigen::Ref<const PointJacobian>& Js) {
-  require(Js.rows() == 2 * k_, "BroydenEstimator::setJacobian", "Js must be 2k x 3");
+  DS_REQUIRE(Js.rows() == 2 * k_, "BroydenEstimator::setJacobian", "Js must be 2k x 3");
   Js_ = Js;
 }
 

@@ -6,15 +6,15 @@
 namespace deformservo {
 
 PerspectiveCamera::PerspectiveCamera(const Mat34& M) : M_(M) {
-  require(M.allFinite(), "PerspectiveCamera", "M has non-finite entries");
+  DS_REQUIRE(M.allFinite(), "PerspectiveCamera", "M has non-finite entries");
   Eigen::FullPivLU<Mat34> lu(M);
-  require(lu.rank() == 3, "PerspectiveCamera", "M must have rank 3 (eq 8)");
+  DS_REQUIRE(lu.rank() == 3, "PerspectiveCamera", "M must have rank 3 (eq 8)");
 }
 
 PerspectiveCamera PerspectiveCamera::fromIntrinsics(double fx, double fy, double cx, double cy,
                                                     const Mat3& R_cw, const Vec3& t_cw) {
-  require(fx > 0 && fy > 0, "PerspectiveCamera::fromIntrinsics",
-          describe("focal lengths must be positive, got fx=", fx, " fy=", fy));
+  DS_REQUIRE(fx > 0 && fy > 0, "PerspectiveCamera::fromIntrinsics",
+             describe("focal lengths must be positive, got fx=", fx, " fy=", fy));
   Mat3 K;
   K << fx, 0, cx, 0, fy, cy, 0, 0, 1;
   Mat34 Rt;
@@ -26,7 +26,8 @@ PerspectiveCamera PerspectiveCamera::lookAt(double fx, double fy, double cx, dou
                                             const Vec3& eye, const Vec3& target, const Vec3& up) {
   const Vec3 zc = (target - eye).normalized();
   Vec3 xc = zc.cross(up);
-  require(xc.norm() > 1e-9, "PerspectiveCamera::lookAt", "up is parallel to the viewing direction");
+  DS_REQUIRE(xc.norm() > 1e-9, "PerspectiveCamera::lookAt",
+             "up is parallel to the viewing direction");
   xc.normalize();
   const Vec3 yc = zc.cross(xc);  // image v grows along -up
   Mat3 R_cw;

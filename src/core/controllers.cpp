@@ -8,12 +8,12 @@
 namespace deformservo {
 
 void SaturatedPotential::validate(int h) const {
-  require(Ky > 0 && std::isfinite(Ky), "SaturatedPotential.Ky",
-          describe("K_y (eq 69) must be positive, got ", Ky));
-  require(alpha.size() == h, "SaturatedPotential.alpha",
-          describe("needs h = ", h, " bounds, got ", alpha.size()));
-  require((alpha.array() > 0).all() && alpha.allFinite(), "SaturatedPotential.alpha",
-          "every bound alpha_i must be positive and finite");
+  DS_REQUIRE(Ky > 0 && std::isfinite(Ky), "SaturatedPotential.Ky",
+             describe("K_y (eq 69) must be positive, got ", Ky));
+  DS_REQUIRE(alpha.size() == h, "SaturatedPotential.alpha",
+             describe("needs h = ", h, " bounds, got ", alpha.size()));
+  DS_REQUIRE((alpha.array() > 0).all() && alpha.allFinite(), "SaturatedPotential.alpha",
+             "every bound alpha_i must be positive and finite");
 }
 
 double SaturatedPotential::value(const Eigen::Ref<const VecX>& dy) const {
@@ -31,18 +31,19 @@ void SaturatedPotential::gradient(const Eigen::Ref<const VecX>& dy, Eigen::Ref<V
 
 void DynamicControllerConfig::validate(int h) const {
   potential.validate(h);
-  require(D.rows() == h && D.cols() == h, "DynamicControllerConfig.D",
-          describe("must be h x h = ", h, " x ", h, ", got ", D.rows(), " x ", D.cols()));
-  require(D.allFinite() && (D - D.transpose()).norm() <= 1e-12 * D.norm(),
-          "DynamicControllerConfig.D", "must be symmetric");
+  DS_REQUIRE(D.rows() == h && D.cols() == h, "DynamicControllerConfig.D",
+             describe("must be h x h = ", h, " x ", h, ", got ", D.rows(), " x ", D.cols()));
+  DS_REQUIRE(D.allFinite() && (D - D.transpose()).norm() <= 1e-12 * D.norm(),
+             "DynamicControllerConfig.D", "must be symmetric");
   Eigen::LLT<MatX> llt(D);
-  require(llt.info() == Eigen::Success, "DynamicControllerConfig.D", "must be positive definite");
+  DS_REQUIRE(llt.info() == Eigen::Success, "DynamicControllerConfig.D",
+             "must be positive definite");
   pinv.validate();
 }
 
 DynamicStateController::DynamicStateController(int h, DynamicControllerConfig config)
     : h_(h), config_(std::move(config)), pinv_(config_.pinv) {
-  require(h > 0, "DynamicStateController", describe("h must be positive, got ", h));
+  DS_REQUIRE(h > 0, "DynamicStateController", describe("h must be positive, got ", h));
   config_.validate(h);
   p_ = VecX::Zero(h);
   grad_ = VecX::Zero(h);
@@ -60,11 +61,11 @@ double DynamicStateController::hamiltonian(const Eigen::Ref<const VecX>& dy) con
 ControlOutput DynamicStateController::step(const Eigen::Ref<const VecX>& dy,
                                            const Eigen::Ref<const DeformationJacobian>& J,
                                            double dt) {
-  require(dy.size() == h_ && J.rows() == h_, "DynamicStateController::step",
-          describe("dy must have h = ", h_, " entries and J h rows; got ", dy.size(), " and ",
-                   J.rows()));
-  require(dt > 0 && std::isfinite(dt), "DynamicStateController::step",
-          describe("dt must be positive, got ", dt));
+  DS_REQUIRE(dy.size() == h_ && J.rows() == h_, "DynamicStateController::step",
+             describe("dy must have h = ", h_, " entries and J h rows; got ", dy.size(), " and ",
+                      J.rows()));
+  DS_REQUIRE(dt > 0 && std::isfinite(dt), "DynamicStateController::step",
+             describe("dt must be positive, got ", dt));
   ControlOutput out;
   if (!dy.allFinite()) return out;  // hold p; zero command
   if (dt != ldlt_dt_) {             // (I + dt D), refactored only when the period changes
@@ -82,23 +83,23 @@ ControlOutput DynamicStateController::step(const Eigen::Ref<const VecX>& dy,
 }
 
 void StaticControllerConfig::validate() const {
-  require(lambda > 0 && std::isfinite(lambda), "StaticControllerConfig.lambda",
-          describe("lambda (eq 73) must be positive, got ", lambda));
+  DS_REQUIRE(lambda > 0 && std::isfinite(lambda), "StaticControllerConfig.lambda",
+             describe("lambda (eq 73) must be positive, got ", lambda));
   pinv.validate();
 }
 
 StaticStateController::StaticStateController(int h, StaticControllerConfig config)
     : h_(h), config_(config), pinv_(config.pinv) {
-  require(h > 0, "StaticStateController", describe("h must be positive, got ", h));
+  DS_REQUIRE(h > 0, "StaticStateController", describe("h must be positive, got ", h));
   config_.validate();
   Jplus_.setZero(kDof, h);
 }
 
 ControlOutput StaticStateController::step(const Eigen::Ref<const VecX>& dy,
                                           const Eigen::Ref<const DeformationJacobian>& J) {
-  require(dy.size() == h_ && J.rows() == h_, "StaticStateController::step",
-          describe("dy must have h = ", h_, " entries and J h rows; got ", dy.size(), " and ",
-                   J.rows()));
+  DS_REQUIRE(dy.size() == h_ && J.rows() == h_, "StaticStateController::step",
+             describe("dy must have h = ", h_, " entries and J h rows; got ", dy.size(), " and ",
+                      J.rows()));
   ControlOutput out;
   if (!dy.allFinite() || !J.allFinite()) return out;
   out.pinv = pinv_.compute(J, Jplus_);
@@ -108,13 +109,13 @@ ControlOutput StaticStateController::step(const Eigen::Ref<const VecX>& dy,
 
 VelocityLimiter::VelocityLimiter(const Eigen::Ref<const VecX>& limits, SaturationMode mode)
     : c_(limits), mode_(mode) {
-  require(c_.size() > 0 && (c_.array() > 0).all() && c_.allFinite(), "VelocityLimiter",
-          "every limit c_i (eq 2) must be positive and finite");
+  DS_REQUIRE(c_.size() > 0 && (c_.array() > 0).all() && c_.allFinite(), "VelocityLimiter",
+             "every limit c_i (eq 2) must be positive and finite");
 }
 
 VelocityLimiter::Result VelocityLimiter::apply(Eigen::Ref<VecX> v) const {
-  require(v.size() == c_.size(), "VelocityLimiter::apply",
-          describe("v has ", v.size(), " components, limits have ", c_.size()));
+  DS_REQUIRE(v.size() == c_.size(), "VelocityLimiter::apply",
+             describe("v has ", v.size(), " components, limits have ", c_.size()));
   Result r;
   if (!v.allFinite()) {
     v.setZero();

@@ -10,7 +10,7 @@ const char* referenceName(AngleReference ref) {
 }  // namespace
 
 PointFeature::PointFeature(int marker) : markers_{marker} {
-  require(marker >= 0, "PointFeature", describe("marker id must be >= 0, got ", marker));
+  DS_REQUIRE(marker >= 0, "PointFeature", describe("marker id must be >= 0, got ", marker));
 }
 
 std::string PointFeature::name() const { return describe("point(", markers_[0], ")"); }
@@ -22,8 +22,8 @@ void PointFeature::evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
 }
 
 LineAngleFeature::LineAngleFeature(int a, int b, AngleReference ref) : markers_{a, b}, ref_(ref) {
-  require(a >= 0 && b >= 0 && a != b, "LineAngleFeature",
-          describe("needs two distinct marker ids >= 0, got ", a, " and ", b));
+  DS_REQUIRE(a >= 0 && b >= 0 && a != b, "LineAngleFeature",
+             describe("needs two distinct marker ids >= 0, got ", a, " and ", b));
 }
 
 std::string LineAngleFeature::name() const {
@@ -41,8 +41,8 @@ void LineAngleFeature::evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
 
 CurvatureFeature::CurvatureFeature(int m1, int m2, int m3, CurvatureSign sign)
     : markers_{m1, m2, m3}, sign_(sign) {
-  require(m1 >= 0 && m2 >= 0 && m3 >= 0 && m1 != m2 && m2 != m3 && m1 != m3, "CurvatureFeature",
-          describe("needs three distinct marker ids >= 0, got ", m1, ", ", m2, ", ", m3));
+  DS_REQUIRE(m1 >= 0 && m2 >= 0 && m3 >= 0 && m1 != m2 && m2 != m3 && m1 != m3, "CurvatureFeature",
+             describe("needs three distinct marker ids >= 0, got ", m1, ", ", m2, ", ", m3));
 }
 
 std::string CurvatureFeature::name() const {
@@ -60,8 +60,8 @@ void CurvatureFeature::evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
 }
 
 FeatureStack::FeatureStack(int marker_count) : k_(marker_count) {
-  require(marker_count > 0, "FeatureStack",
-          describe("marker count must be positive, got ", marker_count));
+  DS_REQUIRE(marker_count > 0, "FeatureStack",
+             describe("marker count must be positive, got ", marker_count));
 }
 
 FeatureStack::FeatureStack(const FeatureStack& other)
@@ -79,10 +79,10 @@ FeatureStack& FeatureStack::operator=(const FeatureStack& other) {
 }
 
 FeatureStack& FeatureStack::add(std::unique_ptr<Feature> f) {
-  require(f != nullptr, "FeatureStack::add", "null feature");
+  DS_REQUIRE(f != nullptr, "FeatureStack::add", "null feature");
   for (int id : f->markers()) {
-    require(id >= 0 && id < k_, "FeatureStack::add",
-            describe(f->name(), " reads marker ", id, " but the stack has markers 0..", k_ - 1));
+    DS_REQUIRE(id >= 0 && id < k_, "FeatureStack::add",
+               describe(f->name(), " reads marker ", id, " but the stack has markers 0..", k_ - 1));
   }
   rows_.push_back(h_);
   for (int r = 0; r < f->dimension(); ++r) angle_.push_back(f->isAngle(r) ? 1 : 0);
@@ -92,12 +92,13 @@ FeatureStack& FeatureStack::add(std::unique_ptr<Feature> f) {
 }
 
 void FeatureStack::checkSize(Eigen::Index s_size, const char* where) const {
-  require(s_size == 2 * k_, where, describe("s has ", s_size, " entries, expected 2k = ", 2 * k_));
+  DS_REQUIRE(s_size == 2 * k_, where,
+             describe("s has ", s_size, " entries, expected 2k = ", 2 * k_));
 }
 
 void FeatureStack::value(const Eigen::Ref<const VecX>& s, Eigen::Ref<VecX> y) const {
   checkSize(s.size(), "FeatureStack::value");
-  require(y.size() == h_, "FeatureStack::value", describe("y must have h = ", h_, " entries"));
+  DS_REQUIRE(y.size() == h_, "FeatureStack::value", describe("y must have h = ", h_, " entries"));
   LocalValue v;
   for (std::size_t j = 0; j < features_.size(); ++j) {
     features_[j]->evaluate(s, v, nullptr);
@@ -113,9 +114,9 @@ VecX FeatureStack::value(const Eigen::Ref<const VecX>& s) const {
 
 void FeatureStack::error(const Eigen::Ref<const VecX>& y, const Eigen::Ref<const VecX>& y_star,
                          Eigen::Ref<VecX> dy) const {
-  require(y.size() == h_ && y_star.size() == h_ && dy.size() == h_, "FeatureStack::error",
-          describe("y, y* and dy must have h = ", h_, " entries, got ", y.size(), ", ",
-                   y_star.size(), ", ", dy.size()));
+  DS_REQUIRE(y.size() == h_ && y_star.size() == h_ && dy.size() == h_, "FeatureStack::error",
+             describe("y, y* and dy must have h = ", h_, " entries, got ", y.size(), ", ",
+                      y_star.size(), ", ", dy.size()));
   for (int r = 0; r < h_; ++r) {
     const double d = y(r) - y_star(r);
     dy(r) = angle_[r] != 0 ? wrapAngle(d) : d;
@@ -124,8 +125,8 @@ void FeatureStack::error(const Eigen::Ref<const VecX>& y, const Eigen::Ref<const
 
 void FeatureStack::dyds(const Eigen::Ref<const VecX>& s, Eigen::Ref<MatX> out) const {
   checkSize(s.size(), "FeatureStack::dyds");
-  require(out.rows() == h_ && out.cols() == 2 * k_, "FeatureStack::dyds",
-          describe("out must be h x 2k = ", h_, " x ", 2 * k_));
+  DS_REQUIRE(out.rows() == h_ && out.cols() == 2 * k_, "FeatureStack::dyds",
+             describe("out must be h x 2k = ", h_, " x ", 2 * k_));
   out.setZero();
   LocalValue v;
   LocalJacobian jac;
@@ -148,9 +149,9 @@ void FeatureStack::evaluate(const Eigen::Ref<const VecX>& s,
                             const Eigen::Ref<const PointJacobian>& Js, Eigen::Ref<VecX> y,
                             Eigen::Ref<DeformationJacobian> J) const {
   checkSize(s.size(), "FeatureStack::evaluate");
-  require(Js.rows() == 2 * k_ && y.size() == h_ && J.rows() == h_, "FeatureStack::evaluate",
-          describe("expected Js 2k x 3 = ", 2 * k_, " x 3, y of ", h_, " and J of ", h_,
-                   " x 3; got Js ", Js.rows(), " rows, y ", y.size(), ", J ", J.rows()));
+  DS_REQUIRE(Js.rows() == 2 * k_ && y.size() == h_ && J.rows() == h_, "FeatureStack::evaluate",
+             describe("expected Js 2k x 3 = ", 2 * k_, " x 3, y of ", h_, " and J of ", h_,
+                      " x 3; got Js ", Js.rows(), " rows, y ", y.size(), ", J ", J.rows()));
   LocalValue v;
   LocalJacobian jac;
   for (std::size_t j = 0; j < features_.size(); ++j) {
@@ -174,7 +175,8 @@ void FeatureStack::flow(const Eigen::Ref<const VecX>& s, const Eigen::Ref<const 
                         Eigen::Ref<VecX> ydot) const {
   checkSize(s.size(), "FeatureStack::flow");
   checkSize(sdot.size(), "FeatureStack::flow");
-  require(ydot.size() == h_, "FeatureStack::flow", describe("ydot must have h = ", h_, " entries"));
+  DS_REQUIRE(ydot.size() == h_, "FeatureStack::flow",
+             describe("ydot must have h = ", h_, " entries"));
   LocalValue v;
   LocalJacobian jac;
   for (std::size_t j = 0; j < features_.size(); ++j) {

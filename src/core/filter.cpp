@@ -6,15 +6,15 @@
 namespace deformservo {
 
 LowPassFilter::LowPassFilter(int size, double gamma) : f_(VecX::Zero(size)), gamma_(gamma) {
-  require(size > 0, "LowPassFilter", describe("size must be positive, got ", size));
-  require(gamma > 0 && std::isfinite(gamma), "LowPassFilter",
-          describe("gamma (eq 70) must be positive, got ", gamma));
+  DS_REQUIRE(size > 0, "LowPassFilter", describe("size must be positive, got ", size));
+  DS_REQUIRE(gamma > 0 && std::isfinite(gamma), "LowPassFilter",
+             describe("gamma (eq 70) must be positive, got ", gamma));
 }
 
 const VecX& LowPassFilter::update(const Eigen::Ref<const VecX>& measured, double dt) {
-  require(measured.size() == f_.size(), "LowPassFilter::update",
-          describe("measurement has ", measured.size(), " entries, expected ", f_.size()));
-  require(dt > 0, "LowPassFilter::update", describe("dt must be positive, got ", dt));
+  DS_REQUIRE(measured.size() == f_.size(), "LowPassFilter::update",
+             describe("measurement has ", measured.size(), " entries, expected ", f_.size()));
+  DS_REQUIRE(dt > 0, "LowPassFilter::update", describe("dt must be positive, got ", dt));
   if (!initialised_) {
     f_ = measured;
     initialised_ = true;
@@ -31,7 +31,7 @@ void LowPassFilter::reset() {
 }
 
 void LowPassFilter::reset(const Eigen::Ref<const VecX>& value) {
-  require(value.size() == f_.size(), "LowPassFilter::reset", "size mismatch");
+  DS_REQUIRE(value.size() == f_.size(), "LowPassFilter::reset", "size mismatch");
   f_ = value;
   initialised_ = true;
 }
@@ -40,9 +40,9 @@ FilteredDifferentiator::FilteredDifferentiator(int size, double gamma)
     : previous_(VecX::Zero(size)), raw_(VecX::Zero(size)), filter_(size, gamma) {}
 
 const VecX& FilteredDifferentiator::update(const Eigen::Ref<const VecX>& signal, double dt) {
-  require(signal.size() == previous_.size(), "FilteredDifferentiator::update",
-          describe("signal has ", signal.size(), " entries, expected ", previous_.size()));
-  require(dt > 0, "FilteredDifferentiator::update", describe("dt must be positive, got ", dt));
+  DS_REQUIRE(signal.size() == previous_.size(), "FilteredDifferentiator::update",
+             describe("signal has ", signal.size(), " entries, expected ", previous_.size()));
+  DS_REQUIRE(dt > 0, "FilteredDifferentiator::update", describe("dt must be positive, got ", dt));
   if (has_previous_) {
     raw_ = (signal - previous_) / dt;
   } else {

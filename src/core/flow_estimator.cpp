@@ -16,18 +16,18 @@ bool positiveDefinite(const Mat2& K) {
 }  // namespace
 
 void FlowEstimatorConfig::validate(int k) const {
-  require((gamma.array() > 0).all() && gamma.allFinite(), "FlowEstimatorConfig.gamma",
-          "every entry of Gamma_1's block (eq 68) must be positive and finite");
-  require(K1.empty() || static_cast<int>(K1.size()) == k, "FlowEstimatorConfig.K1",
-          describe("needs 0 or k = ", k, " blocks, got ", K1.size()));
+  DS_REQUIRE((gamma.array() > 0).all() && gamma.allFinite(), "FlowEstimatorConfig.gamma",
+             "every entry of Gamma_1's block (eq 68) must be positive and finite");
+  DS_REQUIRE(K1.empty() || static_cast<int>(K1.size()) == k, "FlowEstimatorConfig.K1",
+             describe("needs 0 or k = ", k, " blocks, got ", K1.size()));
   for (std::size_t i = 0; i < K1.size(); ++i) {
-    require(positiveDefinite(K1[i]), "FlowEstimatorConfig.K1",
-            describe("block ", i, " must be symmetric positive definite"));
+    DS_REQUIRE(positiveDefinite(K1[i]), "FlowEstimatorConfig.K1",
+               describe("block ", i, " must be symmetric positive definite"));
   }
-  require(std::isfinite(a_fixed) && a_fixed != 0.0, "FlowEstimatorConfig.a_fixed",
-          describe("must be finite and non-zero, got ", a_fixed));
-  require(min_depth > 0 && std::isfinite(min_depth), "FlowEstimatorConfig.min_depth",
-          describe("must be positive, got ", min_depth));
+  DS_REQUIRE(std::isfinite(a_fixed) && a_fixed != 0.0, "FlowEstimatorConfig.a_fixed",
+             describe("must be finite and non-zero, got ", a_fixed));
+  DS_REQUIRE(min_depth > 0 && std::isfinite(min_depth), "FlowEstimatorConfig.min_depth",
+             describe("must be positive, got ", min_depth));
 }
 
 FlowEstimator::FlowEstimator(int k, FlowEstimatorConfig config)
@@ -91,16 +91,16 @@ void FlowEstimator::update(const EstimatorInput& in) {
 
 void FlowEstimator::setTheta(const Eigen::Ref<const VecX>& theta, const Vec3& x,
                              const Eigen::Ref<const VecX>& s) {
-  require(theta.size() == theta_.size(), "FlowEstimator::setTheta",
-          describe("theta must have 11k = ", theta_.size(), " entries, got ", theta.size()));
-  require(s.size() == 2 * k_, "FlowEstimator::setTheta", "s must have 2k entries");
+  DS_REQUIRE(theta.size() == theta_.size(), "FlowEstimator::setTheta",
+             describe("theta must have 11k = ", theta_.size(), " entries, got ", theta.size()));
+  DS_REQUIRE(s.size() == 2 * k_, "FlowEstimator::setTheta", "s must have 2k entries");
   theta_ = theta;
   guarded_ = 0;
   for (int i = 0; i < k_; ++i) refreshJacobian(i, s.segment<2>(2 * i), x);
 }
 
 double FlowEstimator::lyapunov(const Eigen::Ref<const VecX>& theta_true) const {
-  require(theta_true.size() == theta_.size(), "FlowEstimator::lyapunov", "theta size mismatch");
+  DS_REQUIRE(theta_true.size() == theta_.size(), "FlowEstimator::lyapunov", "theta size mismatch");
   double L = 0.0;
   for (int i = 0; i < k_; ++i) {
     const Vec11 d = theta_.segment<kParamsPerPoint>(kParamsPerPoint * i) -

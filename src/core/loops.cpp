@@ -16,15 +16,16 @@ long tickCount(double duration, double dt) {
 }  // namespace
 
 void FlowServoConfig::validate(int h) const {
-  require(dt > 0 && std::isfinite(dt), "FlowServoConfig.dt",
-          describe("must be positive, got ", dt));
-  require(duration > 0, "FlowServoConfig.duration", describe("must be positive, got ", duration));
-  require(small_val > 0, "FlowServoConfig.small_val",
-          describe("must be positive, got ", small_val));
-  require(init_period >= 0, "FlowServoConfig.init_period", "must be >= 0");
-  require(v_slow.allFinite() && (v_slow.array() >= 0).all(), "FlowServoConfig.v_slow",
-          "must be finite and non-negative");
-  require(flow_gamma > 0, "FlowServoConfig.flow_gamma", "must be positive");
+  DS_REQUIRE(dt > 0 && std::isfinite(dt), "FlowServoConfig.dt",
+             describe("must be positive, got ", dt));
+  DS_REQUIRE(duration > 0, "FlowServoConfig.duration",
+             describe("must be positive, got ", duration));
+  DS_REQUIRE(small_val > 0, "FlowServoConfig.small_val",
+             describe("must be positive, got ", small_val));
+  DS_REQUIRE(init_period >= 0, "FlowServoConfig.init_period", "must be >= 0");
+  DS_REQUIRE(v_slow.allFinite() && (v_slow.array() >= 0).all(), "FlowServoConfig.v_slow",
+             "must be finite and non-negative");
+  DS_REQUIRE(flow_gamma > 0, "FlowServoConfig.flow_gamma", "must be positive");
   if (law == FlowLaw::kDynamic) {
     dynamic.validate(h);
   } else {
@@ -40,20 +41,20 @@ FlowServoLoop::FlowServoLoop(FeatureStack features, VecX y_star, PointJacobianEs
       y_star_(std::move(y_star)),
       estimator_(estimator),
       config_(std::move(config)) {
-  require(y_star_.size() == features_.dimension(), "FlowServoLoop",
-          describe("y* has ", y_star_.size(),
-                   " entries, the features have h = ", features_.dimension()));
-  require(estimator_.markerCount() == features_.markerCount(), "FlowServoLoop",
-          describe("estimator has ", estimator_.markerCount(), " markers, features ",
-                   features_.markerCount()));
+  DS_REQUIRE(y_star_.size() == features_.dimension(), "FlowServoLoop",
+             describe("y* has ", y_star_.size(),
+                      " entries, the features have h = ", features_.dimension()));
+  DS_REQUIRE(estimator_.markerCount() == features_.markerCount(), "FlowServoLoop",
+             describe("estimator has ", estimator_.markerCount(), " markers, features ",
+                      features_.markerCount()));
   config_.validate(features_.dimension());
 }
 
 ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) {
   const int k = features_.markerCount();
   const int h = features_.dimension();
-  require(plant.markerCount() == k, "FlowServoLoop::run",
-          describe("plant has ", plant.markerCount(), " markers, features expect ", k));
+  DS_REQUIRE(plant.markerCount() == k, "FlowServoLoop::run",
+             describe("plant has ", plant.markerCount(), " markers, features expect ", k));
   const double dt = config_.dt;
   Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero(), xdot = Vec3::Zero();
   VecX s = VecX::Zero(2 * k), y = VecX::Zero(h), dy = VecX::Zero(h), ydot = VecX::Zero(h),
@@ -91,18 +92,19 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
     if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, rank_deficient});
   };
 
-  // Step 1: slow exploratory motion, one sine period per axis, returning to x(0).
+  // Step 1: slow exploratory motion around x(0). All three axes move at once, axis j with
+  // j + 1 sine periods over the window, so every direction of J is excited together (one axis at
+  // a time lets the depth parameters, shared by all columns, drift) and x returns to x(0).
   if (config_.init_period > 0) {
-    const long n = std::max(1L, tickCount(config_.init_period, dt));
-    for (int axis = 0; axis < kDof; ++axis) {
-      for (long i = 0; i < n; ++i) {
-        sense();
-        v.setZero();
-        v(axis) = config_.v_slow(axis) *
-                  std::sin(kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
-        act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false);
-        ++result.init_ticks;
+    const long n = std::max(1L, tickCount(kDof * config_.init_period, dt));
+    for (long i = 0; i < n; ++i) {
+      sense();
+      const double phase = kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n);
+      for (int axis = 0; axis < kDof; ++axis) {
+        v(axis) = config_.v_slow(axis) * std::sin((axis + 1) * phase);
       }
+      act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false);
+      ++result.init_ticks;
     }
   }
 
@@ -131,14 +133,15 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
 }
 
 void AdaptiveServoConfig::validate() const {
-  require(dt > 0 && std::isfinite(dt), "AdaptiveServoConfig.dt",
-          describe("must be positive, got ", dt));
-  require(duration > 0, "AdaptiveServoConfig.duration", "must be positive");
-  require(small_val > 0, "AdaptiveServoConfig.small_val", "must be positive");
-  require(sample_offsets.size() >= 6, "AdaptiveServoConfig.sample_offsets",
-          describe("needs P >= 6 offline samples (Assumption 5.1), got ", sample_offsets.size()));
-  require(approach_gain > 0 && approach_tolerance > 0 && approach_timeout > 0,
-          "AdaptiveServoConfig.approach", "gain, tolerance and timeout must be positive");
+  DS_REQUIRE(dt > 0 && std::isfinite(dt), "AdaptiveServoConfig.dt",
+             describe("must be positive, got ", dt));
+  DS_REQUIRE(duration > 0, "AdaptiveServoConfig.duration", "must be positive");
+  DS_REQUIRE(small_val > 0, "AdaptiveServoConfig.small_val", "must be positive");
+  DS_REQUIRE(
+      sample_offsets.size() >= 6, "AdaptiveServoConfig.sample_offsets",
+      describe("needs P >= 6 offline samples (Assumption 5.1), got ", sample_offsets.size()));
+  DS_REQUIRE(approach_gain > 0 && approach_tolerance > 0 && approach_timeout > 0,
+             "AdaptiveServoConfig.approach", "gain, tolerance and timeout must be positive");
   controller.validate();
   VelocityLimiter check(velocity_limits, saturation);
   (void)check;
@@ -146,15 +149,15 @@ void AdaptiveServoConfig::validate() const {
 
 AdaptiveServoLoop::AdaptiveServoLoop(int marker, Vec2 s_star, AdaptiveServoConfig config)
     : marker_(marker), s_star_(std::move(s_star)), config_(std::move(config)) {
-  require(marker >= 0, "AdaptiveServoLoop", describe("marker id must be >= 0, got ", marker));
-  require(s_star_.allFinite(), "AdaptiveServoLoop", "target s* must be finite");
+  DS_REQUIRE(marker >= 0, "AdaptiveServoLoop", describe("marker id must be >= 0, got ", marker));
+  DS_REQUIRE(s_star_.allFinite(), "AdaptiveServoLoop", "target s* must be finite");
   config_.validate();
 }
 
 ServoResult AdaptiveServoLoop::run(ServoPlant& plant, const TickObserver& observer) {
   const int k = plant.markerCount();
-  require(marker_ < k, "AdaptiveServoLoop::run",
-          describe("marker ", marker_, " but the plant has ", k, " markers"));
+  DS_REQUIRE(marker_ < k, "AdaptiveServoLoop::run",
+             describe("marker ", marker_, " but the plant has ", k, " markers"));
   const double dt = config_.dt;
   Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero();
   VecX s = VecX::Zero(2 * k), y = VecX::Zero(2), dy = VecX::Zero(2), m = VecX::Zero(2);

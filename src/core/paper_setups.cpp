@@ -40,6 +40,11 @@ AdaptiveServoConfig paperAdaptiveConfig() {
     c.sample_offsets.push_back(0.5 * (xj - mean));
   }
   c.small_val = 1.0;
+  // theta-hat(0) = i (Algorithm 2) with "small arbitrary values" (section 5.4): 0.1 for G C and
+  // a, and 0.1 / 320 for g3^T C, which multiplies pixel coordinates of a few hundred in A-hat
+  // (eq 52). A-hat(0) is then small, and v(0) close to zero, as in Fig 22.
+  c.controller.theta0 = VecX::Constant(kParamsPerPoint, 0.1);
+  c.controller.theta0.segment<3>(6).setConstant(0.1 / 320.0);
   return c;
 }
 

@@ -5,20 +5,24 @@
 
 namespace deformservo {
 
+/// Both bounds are relative to the largest singular value of J, so one setting serves features
+/// in pixels and in radians alike.
 struct PseudoInverseConfig {
-  /// Below this smallest relevant singular value (units of J) damping starts (Nakamura's
-  /// damped least squares: lambda^2 = (1 - (sigma/eps)^2) lambda_max^2).
-  double singular_threshold = 1e-3;
-  /// lambda_max (units of J): the damping reached at exact rank loss.
-  double max_damping = 1e-2;
+  /// Damping starts when sigma_min < singular_threshold * sigma_max (Nakamura's damped least
+  /// squares: lambda^2 = (1 - (sigma_min/eps)^2) lambda_max^2, eps = threshold * sigma_max).
+  double singular_threshold = 0.02;
+  /// lambda_max / sigma_max: the damping reached at exact rank loss; it bounds |J^+| by
+  /// 1 / (2 lambda_max).
+  double max_damping = 0.02;
   void validate() const;
 };
 
 struct PseudoInverseReport {
   int rank_expected = 0;        ///< min(h, 3)
   double sigma_min = 0.0;       ///< the min(h,3)-th singular value of J
+  double sigma_max = 0.0;       ///< the largest singular value of J
   double damping = 0.0;         ///< lambda applied (0 when well conditioned)
-  bool rank_deficient = false;  ///< sigma_min < singular_threshold
+  bool rank_deficient = false;  ///< sigma_min < singular_threshold * sigma_max
 };
 
 /// J^+ = J^T (J J^T)^-1 for full row rank (eq 35), in general V diag(1/sigma^2) V^T J^T with

@@ -67,10 +67,10 @@ struct FlowServoConfig {
   double dt = 0.004;        ///< s, servo period (section 6.1)
   double duration = 60.0;   ///< s, longest servo phase
   double small_val = 1e-3;  ///< stop threshold on ||dy|| (Algorithm 1 step 10)
-  /// Algorithm 1 step 1: one sinusoidal period of amplitude v_slow(j) (m/s) along each axis j,
-  /// init_period s each, so x returns to x(0). init_period = 0 skips the initialisation.
-  Vec3 v_slow = Vec3::Constant(0.01);
-  double init_period = 1.0;
+  /// Algorithm 1 step 1: for 3 init_period s, axis j moves as v_slow(j) sin((j+1) w t) (m/s)
+  /// with w one turn over the window, so x returns to x(0). init_period = 0 skips it.
+  Vec3 v_slow = Vec3::Constant(0.02);
+  double init_period = 2.0;                     // with v_slow: a 6 mm excursion per axis
   double flow_gamma = 30.0;                     ///< eq 70 smoothing of s-dot and y-dot (1/s)
   Vec3 velocity_limits = Vec3::Constant(0.05);  ///< c_i of eq 2 (m/s)
   SaturationMode saturation = SaturationMode::kScale;

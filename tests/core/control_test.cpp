@@ -1,0 +1,384 @@
+// Control laws (eqs 34-36, 53-58, 69, 73) and eq 2: the energy identities the paper proves
+// (eqs 39, 45, 56, 62), pseudo-inverse properties, saturation, and bad input.
+
+#include <cmath>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <deformservo/control/adaptive.hpp>
+#include <deformservo/control/controllers.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/model/parameters.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+
+#include "support/alloc_counter.hpp"
+#include "support/numerical_gradient.hpp"
+#include "support/seeded.hpp"
+
+namespace deformservo {
+namespace {
+
+DeformationJacobian randomJ(std::mt19937_64& rng, int h) {
+  std::normal_distribution<double> n(0.0, 10.0);
+  DeformationJacobian J(h, 3);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < 3; ++c) J(r, c) = n(rng);
+  return J;
+}
+
+TEST(PseudoInverse, EqualsEq35ForFullRowRank) {
+  DS_SEEDED_RNG(rng);
+  DampedPseudoInverse pinv;
+  for (int h = 1; h <= 3; ++h) {
+    for (int i = 0; i < 50; ++i) {
+      const DeformationJacobian J = randomJ(rng, h);
+      const auto sv = Eigen::JacobiSVD<MatX>(J).singularValues();
+      if (sv(h - 1) < 0.05 * sv(0)) continue;  // ill-conditioned draws are damped by design
+      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp(3, h);
+      const auto rep = pinv.compute(J, Jp);
+      const MatX eq35 = J.transpose() * (J * J.transpose()).inverse();
+      EXPECT_LT((Jp - eq35).norm() / eq35.norm(), 1e-10) << "h = " << h;
+      EXPECT_FALSE(rep.rank_deficient);
+      EXPECT_EQ(rep.rank_expected, h);
+      EXPECT_NEAR(rep.sigma_max, sv(0), 1e-9 * sv(0));
+      EXPECT_NEAR(rep.sigma_min, sv(h - 1), 1e-9 * sv(0));
+    }
+  }
+}
+
+TEST(PseudoInverse, SatisfiesPenroseConditionsForTallJacobians) {
+  DS_SEEDED_RNG(rng);
+  DampedPseudoInverse pinv;
+  const DeformationJacobian J = randomJ(rng, 5);  // h > n: least squares
+  Eigen::Matrix<double, 3, Eigen::Dynamic> Jp(3, 5);
+  pinv.compute(J, Jp);
+  const MatX JJp = J * Jp, JpJ = Jp * J;
+  EXPECT_LT((J * Jp * J - J).norm(), 1e-10 * J.norm());
+  EXPECT_LT((Jp * J * Jp - Jp).norm(), 1e-10 * Jp.norm());
+  EXPECT_LT((JJp - JJp.transpose()).norm(), 1e-10);
+  EXPECT_LT((JpJ - JpJ.transpose()).norm(), 1e-10);
+}
+
+TEST(PseudoInverse, DampsAndReportsRankLoss) {
+  DeformationJacobian J(3, 3);
+  J << 1, 2, 3, 2, 4, 6, 0, 1, 1;  // rank 2
+  DampedPseudoInverse pinv;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> Jp(3, 3);
+  const auto rep = pinv.compute(J, Jp);
+  EXPECT_TRUE(rep.rank_deficient);
+  EXPECT_GT(rep.damping, 0.0);
+  EXPECT_NEAR(rep.sigma_min, 0.0, 1e-7);
+  EXPECT_TRUE(Jp.allFinite());
+  EXPECT_LT(Jp.norm(), 1e3);
+  EXPECT_THROW(DampedPseudoInverse(PseudoInverseConfig{0.0, 1e-2}), std::invalid_argument);
+  EXPECT_THROW(DampedPseudoInverse(PseudoInverseConfig{1.5, 1e-2}), std::invalid_argument);
+}
+
+TEST(SaturatedPotential, GradientIsTheDerivativeOfTheValue) {  // eq 69
+  SaturatedPotential U{3.0, (VecX(3) << 0.25, 0.15, 20.0).finished()};
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int i = 0; i < 100; ++i) {
+    VecX dy(3);
+    dy << 0.5 * n(rng), 0.3 * n(rng), 40 * n(rng);
+    VecX g(3);
+    U.gradient(dy, g);
+    auto f = [&](const Eigen::VectorXd& q) { return Eigen::VectorXd::Constant(1, U.value(q)); };
+    EXPECT_LT(testing::relativeError(g.transpose(), testing::centralDifference(f, dy, 1e-7)), 1e-6);
+    EXPECT_LE(g.cwiseAbs().maxCoeff(), 3.0 * 20.0 + 1e-12);
+    EXPECT_GT(U.value(dy), 0.0);
+  }
+  EXPECT_EQ(U.value(VecX::Zero(3)), 0.0);
+  EXPECT_THROW(U.validate(2), std::invalid_argument);
+}
+
+// Closed loop of eqs 33-36 with the exact Jacobian (Proposition 4.2), integrated finely.
+TEST(DynamicStateController, HamiltonianNeverIncreases) {  // eqs 38-39
+  const AnalyticScene scene = makeBeamScene();
+  auto cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic).dynamic;
+  DynamicStateController ctrl(2, cfg);
+  const double dt = 1e-3;
+  Vec3 x = scene.x0;
+  VecX y(2), dy(2);
+  DeformationJacobian J(2, 3);
+  auto sense = [&]() {
+    scene.features.evaluate(scene.plant.pixels(x), scene.plant.pointJacobian(x), y, J);
+    scene.features.error(y, scene.y_star, dy);
+  };
+  sense();
+  double H = ctrl.hamiltonian(dy);
+  const double H0 = H;
+  int checked = 0;
+  for (int i = 0; i < 40000; ++i) {
+    const ControlOutput out = ctrl.step(dy, J, dt);
+    x += out.v * dt;
+    sense();
+    const double H_next = ctrl.hamiltonian(dy);
+    ASSERT_LE(H_next, H + 1e-9 * H0) << "tick " << i;
+    const VecX& p = ctrl.momentum();
+    const double pDp = p.dot(cfg.D * p);
+    if (i % 500 == 0 && pDp > 1e-4 * H0) {
+      EXPECT_NEAR((H_next - H) / dt, -pDp, 0.05 * pDp) << "tick " << i;  // eq 39 itself
+      ++checked;
+    }
+    H = H_next;
+  }
+  EXPECT_GT(checked, 10);
+  EXPECT_LT(dy.norm(), 1e-3);  // eq 40: the only equilibrium is dy = 0
+}
+
+TEST(DynamicStateController, StartsFromZeroAndIsSmoothStaticStartsAtItsLargest) {
+  const AnalyticScene scene = makeBeamScene();
+  const auto cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  DynamicStateController dyn(2, cfg.dynamic);
+  StaticStateController stat(2, cfg.stat);
+  for (bool dynamic : {true, false}) {
+    Vec3 x = scene.x0;
+    VecX y(2), dy(2);
+    DeformationJacobian J(2, 3);
+    std::vector<double> speed;
+    double max_jump = 0;
+    Vec3 prev = Vec3::Zero();
+    for (int i = 0; i < 5000; ++i) {
+      scene.features.evaluate(scene.plant.pixels(x), scene.plant.pointJacobian(x), y, J);
+      scene.features.error(y, scene.y_star, dy);
+      const Vec3 v = dynamic ? dyn.step(dy, J, 0.004).v : stat.step(dy, J).v;
+      speed.push_back(v.norm());
+      if (i > 0) max_jump = std::max(max_jump, (v - prev).norm());
+      prev = v;
+      x += v * 0.004;
+    }
+    const double vmax = *std::max_element(speed.begin(), speed.end());
+    if (dynamic) {
+      EXPECT_LT(speed.front(), 0.05 * vmax) << "eq 34 starts near v = 0 (section 4.4)";
+      // p rises with time constant 1/D = 0.1 s, i.e. over ~25 ticks: no step in v.
+      EXPECT_LT(max_jump, 0.06 * vmax) << "and is smooth";
+    } else {
+      EXPECT_GT(speed.front(), 0.95 * vmax) << "eq 73 starts at its largest velocity";
+    }
+  }
+}
+
+TEST(DynamicStateController, RejectsBadGainsAndSizes) {
+  DynamicControllerConfig c;
+  c.potential.alpha = VecX::Constant(2, 0.1);
+  c.D = MatX::Identity(2, 2);
+  EXPECT_NO_THROW(DynamicStateController(2, c));
+  c.D(0, 0) = -1;
+  EXPECT_THROW(DynamicStateController(2, c), std::invalid_argument);
+  c.D = MatX::Identity(3, 3);
+  EXPECT_THROW(DynamicStateController(2, c), std::invalid_argument);
+  c.D = MatX::Identity(2, 2);
+  c.potential.Ky = 0;
+  EXPECT_THROW(DynamicStateController(2, c), std::invalid_argument);
+  c.potential.Ky = 3;
+  DynamicStateController ok(2, c);
+  EXPECT_THROW(ok.step(VecX::Zero(3), DeformationJacobian::Zero(2, 3), 0.004),
+               std::invalid_argument);
+  EXPECT_THROW(StaticStateController(2, StaticControllerConfig{-0.4, {}}), std::invalid_argument);
+}
+
+TEST(DynamicStateController, NonFiniteInputsGiveZeroCommands) {
+  DynamicControllerConfig c;
+  c.potential.alpha = VecX::Constant(2, 0.1);
+  c.D = MatX::Identity(2, 2);
+  DynamicStateController ctrl(2, c);
+  DeformationJacobian J = DeformationJacobian::Ones(2, 3);
+  VecX dy(2);
+  dy << std::nan(""), 0.1;
+  EXPECT_TRUE(ctrl.step(dy, J, 0.004).v.isZero());
+  EXPECT_TRUE(ctrl.momentum().allFinite());
+  dy << 0.1, 0.1;
+  J(0, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(ctrl.step(dy, J, 0.004).v.isZero());
+}
+
+TEST(VelocityLimiter, EnforcesEq2AndNeverPassesNaN) {
+  const Vec3 c(0.05, 0.02, 0.1);
+  VelocityLimiter scale(c), clamp(c, SaturationMode::kClamp);
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 0.2);
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 v(n(rng), n(rng), n(rng));
+    Vec3 a = v, b = v;
+    scale.apply(a);
+    clamp.apply(b);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_LE(std::abs(a(j)), c(j));
+      EXPECT_LE(std::abs(b(j)), c(j));
+    }
+    EXPECT_NEAR(a.normalized().dot(v.normalized()), 1.0, 1e-12) << "scaling keeps direction";
+  }
+  Vec3 bad(0.01, std::nan(""), 0.0);
+  const auto r = scale.apply(bad);
+  EXPECT_TRUE(r.non_finite);
+  EXPECT_TRUE(bad.isZero());
+  Vec3 small(0.01, 0.01, 0.01);
+  EXPECT_FALSE(scale.apply(small).saturated);
+  EXPECT_THROW(VelocityLimiter(Vec3(0.1, 0.0, 0.1)), std::invalid_argument);
+}
+
+// ---- Adaptive controller (section 5) on the analytic point plant ----
+
+struct PointTask {
+  AnalyticScene scene = makePointScene();
+  Vec11 theta_true = Vec11(scene.plant.trueTheta(1.0));
+  std::vector<AdaptiveSample> samples() const {
+    std::vector<AdaptiveSample> out;
+    for (const Vec3& off : paperAdaptiveConfig().sample_offsets) {
+      const Vec3 x = scene.x0 + off;
+      out.push_back({x, scene.plant.pixels(x)});
+    }
+    return out;
+  }
+  Vec2 s(const Vec3& x) const { return scene.plant.pixels(x); }
+  Vec2 target() const { return scene.y_star; }
+  double z(const Vec3& x) const { return params::depth(theta_true, x, 1.0); }  // scaled depth
+};
+
+TEST(AdaptiveController, ProjectionErrorIsLinearInTheParameterError) {  // eq 45
+  PointTask task;
+  AdaptiveController ctrl(task.samples());
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int i = 0; i < 50; ++i) {
+    Vec11 th = task.theta_true;
+    for (int j = 0; j < 11; ++j) th(j) += 0.2 * std::abs(th(j)) * n(rng) + 0.01 * n(rng);
+    ctrl.setTheta(th);
+    const Vec3 x = task.scene.x0 + 0.05 * Vec3(n(rng), n(rng), n(rng));
+    const Vec2 eps = ctrl.projectionError(x, task.s(x));
+    const Vec2 expected = AdaptiveController::regressionW(x, task.s(x)) * (th - task.theta_true);
+    EXPECT_LT((eps - expected).norm(), 1e-9 * std::max(1.0, expected.norm()));
+  }
+}
+
+TEST(AdaptiveController, YParameterisesTheInputMatrixError) {  // eqs 52, 56, 57
+  PointTask task;
+  AdaptiveController est(task.samples()), truth(task.samples());
+  truth.setTheta(task.theta_true);
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double ks = AdaptiveControllerConfig{}.ks;
+  for (int i = 0; i < 50; ++i) {
+    Vec11 th = task.theta_true;
+    for (int j = 0; j < 11; ++j) th(j) *= 1.0 + 0.3 * n(rng);
+    est.setTheta(th);
+    const Vec3 x = task.scene.x0 + 0.05 * Vec3(n(rng), n(rng), n(rng));
+    const Vec2 s = task.s(x), ss = task.target(), ds = s - ss;
+    const Mat23 Ahat = est.inputMatrix(s, ss), A = truth.inputMatrix(s, ss);
+    const Vec3 v = -Ahat.transpose() * ks * ds;  // eq 53
+    const Vec2 lhs = (Ahat - A) * Ahat.transpose() * ks * ds;
+    const Vec2 rhs = AdaptiveController::regressionY(v, s, ss) * (th - task.theta_true);
+    EXPECT_LT((lhs - rhs).norm(), 1e-9 * std::max(1.0, lhs.norm()));
+  }
+}
+
+TEST(AdaptiveController, EnergyNeverIncreasesAndThePointConverges) {  // eqs 61-62
+  PointTask task;
+  AdaptiveController ctrl(task.samples());
+  Vec3 x = task.scene.x0;
+  const double dt = 1e-3;
+  Vec2 s = task.s(x);
+  double R = ctrl.lyapunov(task.z(x), s - task.target(), task.theta_true);
+  const double R0 = R;
+  for (int i = 0; i < 60000; ++i) {
+    const Vec3 v = ctrl.step(x, s, task.target(), dt);
+    x += v * dt;
+    s = task.s(x);
+    const double R_next = ctrl.lyapunov(task.z(x), s - task.target(), task.theta_true);
+    ASSERT_LE(R_next, R + 1e-9 * R0) << "tick " << i;
+    R = R_next;
+  }
+  EXPECT_LT((s - task.target()).norm(), 1.0) << "px";
+}
+
+// Proposition 5.2: Delta theta -> 0 at the rate of the smallest eigenvalue of
+// Gamma_2 W-bar^T K_2 W-bar. With the paper's set-up (x ~ 0.5 m, pixels ~ 300, samples a few
+// cm apart) that eigenvalue is ~1e-7 1/s: theta is identifiable in principle only. Here the
+// samples are spread around x = 0, pixels are centred and Gamma_2 is normalised by W-bar's
+// column norms, so the identification itself can be observed.
+TEST(AdaptiveController, IdentifiesThetaFromWellSpreadSamples) {
+  AffineDeformation m;
+  Mat3 C;
+  C << 0.8, 0.05, -0.03, 0.04, 0.85, 0.02, -0.05, 0.03, 0.75;
+  m.C = {C};
+  m.o = {Vec3(0, 0, 0.02)};
+  const AnalyticPlant plant(m, PerspectiveCamera::lookAt(600, 600, 0, 0, Vec3(0.45, -0.15, 0.15),
+                                                         Vec3::Zero(), Vec3(0.05, 0, 1)));
+  std::vector<AdaptiveSample> samples;
+  Mat11 WtW = Mat11::Zero();
+  for (const Vec3& x : {Vec3(0.06, 0.03, -0.04), Vec3(0.01, -0.08, -0.01), Vec3(-0.05, -0.07, 0.04),
+                        Vec3(-0.03, 0.01, 0.0), Vec3(0.02, 0.08, 0.01), Vec3(-0.03, 0.02, 0.01),
+                        Vec3(0.0, 0.0, 0.06), Vec3(0.05, -0.02, 0.05)}) {
+    samples.push_back({x, plant.pixels(x)});
+    const Mat2x11 W = AdaptiveController::regressionW(x, plant.pixels(x));
+    WtW += W.transpose() * W;
+  }
+  AdaptiveControllerConfig cfg;
+  cfg.ks = 1e-6;
+  cfg.Gamma2 = 0.1 * WtW.diagonal().cwiseInverse();
+  AdaptiveController ctrl(samples, cfg);
+  const Vec11 theta_true = plant.trueTheta(1.0);
+  const Vec2 target = plant.pixels(Vec3(0.03, -0.02, 0.02));
+  Vec3 x = Vec3::Zero();
+  const double e0 = (ctrl.theta() - theta_true).norm();
+  for (int i = 0; i < 15000; ++i) x += ctrl.step(x, plant.pixels(x), target, 0.004) * 0.004;
+  EXPECT_LT((ctrl.theta() - theta_true).norm(), 1e-3 * e0) << "theta-hat -> theta";
+  EXPECT_LT((plant.pixels(x) - target).norm(), 1e-3) << "Delta s -> 0 (px)";
+}
+
+TEST(AdaptiveController, RejectsTooFewOrCollinearSamples) {
+  PointTask task;
+  auto samples = task.samples();
+  samples.pop_back();
+  try {
+    AdaptiveController c(samples);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("P >= 6"), std::string::npos) << e.what();
+  }
+  std::vector<AdaptiveSample> line;
+  for (int j = 0; j < 8; ++j) {
+    const Vec3 x = task.scene.x0 + 0.01 * j * Vec3(1, 2, -1);
+    line.push_back({x, task.s(x)});
+  }
+  try {
+    AdaptiveController c(line);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("collinear"), std::string::npos) << e.what();
+  }
+  AdaptiveControllerConfig bad;
+  bad.ks = -1;
+  EXPECT_THROW(AdaptiveController(task.samples(), bad), std::invalid_argument);
+  bad = {};
+  bad.K2 = VecX::Ones(5);
+  EXPECT_THROW(AdaptiveController(task.samples(), bad), std::invalid_argument);
+}
+
+TEST(ControlSteps, DoNotAllocate) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocation counting off";
+  PointTask task;
+  AdaptiveController adaptive(task.samples());
+  DynamicControllerConfig c;
+  c.potential.alpha = VecX::Constant(3, 0.15);
+  c.D = 10 * MatX::Identity(3, 3);
+  DynamicStateController dyn(3, c);
+  StaticStateController stat(3, StaticControllerConfig{});
+  VelocityLimiter lim(Vec3::Constant(0.05));
+  DeformationJacobian J = DeformationJacobian::Random(3, 3);
+  const VecX dy = VecX::Constant(3, 0.3);
+  const Vec3 x = task.scene.x0;
+  const Vec2 s = task.s(x), ss = task.target();
+  dyn.step(dy, J, 0.004);  // first call factorises I + dt D
+  testing::AllocationCounter counter;
+  for (int i = 0; i < 10; ++i) {
+    Vec3 v = dyn.step(dy, J, 0.004).v + stat.step(dy, J).v + adaptive.step(x, s, ss, 0.004);
+    lim.apply(v);
+  }
+  EXPECT_EQ(counter.count(), 0);
+}
+
+}  // namespace
+}  // namespace deformservo

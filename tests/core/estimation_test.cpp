@@ -1,0 +1,307 @@
+// Estimators of ds/dx (section 4, section 6.6) and the filter of eq 70, on analytic plants with
+// known parameters: the identities the paper proves (eqs 24, 30) and convergence.
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include <deformservo/estimation/affine_estimator.hpp>
+#include <deformservo/estimation/broyden.hpp>
+#include <deformservo/estimation/filter.hpp>
+#include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
+
+#include "support/alloc_counter.hpp"
+#include "support/seeded.hpp"
+
+namespace deformservo {
+namespace {
+
+// A smooth, persistently exciting end-effector trajectory: three sines of distinct frequencies
+// (rad/s: 1.1, 1.7, 2.3 times `rate`). The transverse directions of J are learnt at the rate at
+// which the motion direction turns, so identification tests use a faster rate.
+struct Excitation {
+  Vec3 x0;
+  double amplitude = 0.02;  // m
+  double rate = 1.0;
+  Vec3 w() const { return rate * Vec3(1.1, 1.7, 2.3); }
+  Vec3 x(double t) const {
+    const Vec3 f = w();
+    return x0 +
+           amplitude * Vec3(std::sin(f(0) * t), std::sin(f(1) * t + 0.5), std::sin(f(2) * t + 1));
+  }
+  Vec3 xdot(double t) const {
+    const Vec3 f = w();
+    return amplitude * Vec3(f(0) * std::cos(f(0) * t), f(1) * std::cos(f(1) * t + 0.5),
+                            f(2) * std::cos(f(2) * t + 1));
+  }
+};
+
+MatX denseQ(const Vec3& x, const Vec3& xdot, const VecX& s, const VecX& sdot) {
+  const int k = static_cast<int>(s.size() / 2);
+  MatX Q = MatX::Zero(2 * k, 11 * k);  // eq 25
+  for (int i = 0; i < k; ++i) {
+    Q.block<2, 11>(2 * i, 11 * i) =
+        FlowEstimator::regressionBlock(x, xdot, s.segment<2>(2 * i), sdot.segment<2>(2 * i));
+  }
+  return Q;
+}
+
+TEST(FlowEstimator, FlowErrorIsLinearInTheParameterError) {  // eq 24
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const AnalyticPlant plant = makeSheetPlant(5);
+  const VecX theta = plant.trueTheta(1.0);
+  for (int trial = 0; trial < testing::testCases(20); ++trial) {
+    const Vec3 x = Vec3(0.5, 0.15, -0.15) + 0.03 * Vec3(n(rng), n(rng), n(rng));
+    const Vec3 xdot = 0.02 * Vec3(n(rng), n(rng), n(rng));
+    const VecX s = plant.pixels(x);
+    const VecX sdot = plant.pointJacobian(x) * xdot;  // the true flow (eq 10)
+    VecX theta_hat = theta;
+    for (Eigen::Index j = 0; j < theta.size(); ++j)
+      theta_hat(j) += 0.1 * std::abs(theta(j)) * n(rng);
+    FlowEstimator est(5);
+    est.setTheta(theta_hat, x, s);
+    est.update({0.004, x, xdot, s, sdot});
+    const VecX expected = denseQ(x, xdot, s, sdot) * (theta_hat - theta);
+    EXPECT_LT((est.flowError() - expected).norm(), 1e-9 * std::max(1.0, expected.norm()));
+  }
+}
+
+class FlowLyapunov : public ::testing::TestWithParam<Integration> {};
+
+TEST_P(FlowLyapunov, NeverIncreasesAndFollowsEq30) {
+  const AnalyticPlant plant = makeSheetPlant(4);
+  const VecX theta = plant.trueTheta(1.0);
+  FlowEstimatorConfig cfg;
+  cfg.integration = GetParam();
+  FlowEstimator est(4, cfg);
+  const Excitation ex{Vec3(0.5, 0.15, -0.15)};
+  const double dt = GetParam() == Integration::kExplicit ? 1e-4 : 4e-3;
+  est.setTheta(VecX::Ones(44), ex.x(0), plant.pixels(ex.x(0)));
+  double L = est.lyapunov(theta);
+  const double L0 = L;
+  int checked = 0;
+  for (int i = 0; i < static_cast<int>(5.0 / dt); ++i) {
+    const double t = i * dt;
+    const Vec3 x = ex.x(t), xdot = ex.xdot(t);
+    const VecX s = plant.pixels(x);
+    const VecX sdot = plant.pointJacobian(x) * xdot;
+    est.update({dt, x, xdot, s, sdot});
+    const double L_next = est.lyapunov(theta);
+    ASSERT_LE(L_next, L * (1 + 1e-12) + 1e-12) << "tick " << i;  // eq 30: L-dot <= 0
+    if (GetParam() == Integration::kExplicit && i % 100 == 0) {
+      const double eKe = est.flowError().squaredNorm();  // K_1 = I
+      if (eKe > 1e-6 * L0) {
+        EXPECT_NEAR((L_next - L) / dt, -eKe, 0.05 * eKe) << "tick " << i;  // eq 30 itself
+        ++checked;
+      }
+    }
+    L = L_next;
+  }
+  EXPECT_LT(L, L0);
+  if (GetParam() == Integration::kExplicit) {
+    EXPECT_GT(checked, 10);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BothIntegrations, FlowLyapunov,
+                         ::testing::Values(Integration::kExplicit, Integration::kImplicit));
+
+// Runs an estimator over the excitation with exact flows; returns the relative flow error of
+// J-hat xdot against the true sdot over the last second, and the relative Jacobian error.
+template <typename E>
+std::pair<double, double> runExcited(E& est, const AnalyticPlant& plant, double duration,
+                                     Excitation ex = {Vec3(0.5, 0.15, -0.15)}) {
+  const double dt = 0.004;
+  double num = 0, den = 0, jac = 0;
+  int tail = 0;
+  for (int i = 0; i < static_cast<int>(duration / dt); ++i) {
+    const double t = i * dt;
+    const Vec3 x = ex.x(t), xdot = ex.xdot(t);
+    const VecX s = plant.pixels(x);
+    const PointJacobian Jtrue = plant.pointJacobian(x);
+    const VecX sdot = Jtrue * xdot;
+    est.update({dt, x, xdot, s, sdot});
+    if (t > duration - 1.0) {
+      num += (est.pointJacobian() * xdot - sdot).squaredNorm();
+      den += sdot.squaredNorm();
+      jac += (est.pointJacobian() - Jtrue).norm() / Jtrue.norm();
+      ++tail;
+    }
+  }
+  return {std::sqrt(num / den), jac / tail};
+}
+
+TEST(FlowEstimator, ReconstructsTheFlowUnderExcitingMotion) {
+  const AnalyticPlant plant = makeSheetPlant(6);
+  FlowEstimator est(6);
+  const auto [flow, jac] = runExcited(est, plant, 60.0, {Vec3(0.5, 0.15, -0.15), 0.01, 5.0});
+  EXPECT_LT(flow, 1e-2) << "J-hat xdot must reconstruct the flow";
+  EXPECT_LT(jac, 5e-2) << "with persistent excitation J-hat tends to J";
+  EXPECT_LT(est.flowError().norm(), 1.0);  // px * (depth units) per s
+}
+
+TEST(FlowEstimator, GuardsDepthEstimatesNearZero) {
+  const AnalyticPlant plant = makeSheetPlant(2);
+  FlowEstimator est(2);
+  const Vec3 x(0.5, 0.15, -0.15);
+  VecX theta = plant.trueTheta(1.0);
+  // Marker 1: g3C chosen so that z-hat = g3C x + 1 = 0 exactly.
+  theta.segment<3>(11 + 6) = -x / x.squaredNorm();
+  const VecX s = plant.pixels(x);
+  est.setTheta(theta, x, s);
+  EXPECT_EQ(est.guardedMarkers(), 1);
+  EXPECT_TRUE(est.pointJacobian().allFinite());
+  EXPECT_NEAR(est.depthEstimates()(1), 0.0, 1e-12);
+}
+
+TEST(FlowEstimator, HoldsMarkersThatWereNotSeen) {
+  const AnalyticPlant plant = makeSheetPlant(3);
+  FlowEstimator est(3);
+  const Vec3 x(0.5, 0.15, -0.15), xdot(0.01, -0.02, 0.01);
+  const VecX s = plant.pixels(x), sdot = plant.pointJacobian(x) * xdot;
+  const MarkerMask valid = {1, 0, 1};
+  const VecX before = est.theta();
+  est.update({0.004, x, xdot, s, sdot, &valid});
+  EXPECT_TRUE(est.theta().segment<11>(11).isApprox(before.segment<11>(11)));
+  EXPECT_FALSE(est.theta().segment<11>(0).isApprox(before.segment<11>(0)));
+}
+
+TEST(FlowEstimator, RejectsBadInput) {
+  FlowEstimatorConfig bad;
+  bad.gamma(3) = 0;
+  try {
+    FlowEstimator e(2, bad);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("FlowEstimatorConfig.gamma"), std::string::npos);
+  }
+  FlowEstimatorConfig k1;
+  k1.K1 = {Mat2::Identity()};
+  EXPECT_THROW(FlowEstimator(2, k1), std::invalid_argument);  // needs k blocks
+  k1.K1 = {Mat2::Identity(), -Mat2::Identity()};
+  EXPECT_THROW(FlowEstimator(2, k1), std::invalid_argument);  // not positive definite
+  FlowEstimator est(2);
+  const Vec3 x = Vec3::Zero();
+  const VecX s3 = VecX::Zero(6), s4 = VecX::Zero(4);
+  EXPECT_THROW(est.update({0.004, x, x, s3, s3}), std::invalid_argument);
+  EXPECT_THROW(est.update({0.0, x, x, s4, s4}), std::invalid_argument);
+  EXPECT_THROW(FlowEstimator(0), std::invalid_argument);
+}
+
+TEST(BroydenEstimator, SecantUpdatesConvergeOnALinearMap) {
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  PointJacobian A(4, 3);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 3; ++c) A(r, c) = 500.0 * n(rng);
+  BroydenEstimator est(2);
+  const Vec3 x = Vec3::Zero();
+  const VecX s = VecX::Zero(4);
+  for (int i = 0; i < 4000; ++i) {
+    const Vec3 xdot = 0.01 * Vec3(n(rng), n(rng), n(rng));
+    const VecX sdot = A * xdot;
+    est.update({0.004, x, xdot, s, sdot});
+  }
+  EXPECT_LT((est.pointJacobian() - A).norm() / A.norm(), 1e-6);
+  EXPECT_GT(est.updates(), 3900);  // the few steps shorter than min_step accumulate
+}
+
+TEST(BroydenEstimator, AccumulatesTinyMotionInsteadOfUpdating) {
+  BroydenConfig cfg;
+  cfg.min_step = 1e-4;
+  BroydenEstimator est(1, cfg);
+  const Vec3 x = Vec3::Zero(), xdot(1e-3, 0, 0);  // 4 um per tick
+  const VecX s = VecX::Zero(2), sdot = (VecX(2) << 1.0, 0.0).finished();
+  for (int i = 0; i < 24; ++i) est.update({0.004, x, xdot, s, sdot});
+  EXPECT_EQ(est.updates(), 0);
+  est.update({0.004, x, xdot, s, sdot});  // 25 ticks: 100 um
+  EXPECT_EQ(est.updates(), 1);
+  EXPECT_NEAR(est.pointJacobian()(0, 0), cfg.gain * 1000.0, 1e-9);  // ds/dx = 1 px / 1 mm
+  EXPECT_THROW(BroydenEstimator(1, BroydenConfig{2.5, 1e-5}), std::invalid_argument);
+}
+
+TEST(AffineEstimator, ConvergesOnAnAffineCamera) {
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  PointJacobian A(6, 3);
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 3; ++c) A(r, c) = 400.0 * n(rng);
+  for (auto integration : {Integration::kExplicit, Integration::kImplicit}) {
+    AffineEstimatorConfig cfg;
+    cfg.integration = integration;
+    AffineEstimator est(3, cfg);
+    const Excitation ex{Vec3::Zero(), 0.01, 5.0};
+    const VecX s = VecX::Zero(6);
+    for (int i = 0; i < 15000; ++i) {
+      const double t = i * 0.004;
+      const Vec3 x = ex.x(t), xdot = ex.xdot(t);
+      const VecX sdot = A * xdot;  // s = A x + a: the affine camera
+      est.update({0.004, x, xdot, s, sdot});
+    }
+    EXPECT_LT((est.pointJacobian() - A).norm() / A.norm(), 1e-3);
+    EXPECT_LT(est.flowError().norm(), 1e-3 * (A * ex.xdot(60.0)).norm());
+  }
+}
+
+TEST(Estimators, AllThreeReconstructThePerspectiveFlow) {
+  // Section 6.6 compares them on a point; on the exact perspective plant each must follow the
+  // flow, the perspective one best (its model is exact).
+  const AnalyticPlant plant = makeSheetPlant(1);
+  FlowEstimator flow(1);
+  BroydenEstimator broyden(1);
+  AffineEstimator affine(1);
+  const double f = runExcited(flow, plant, 60.0).first;
+  const double b = runExcited(broyden, plant, 60.0).first;
+  const double a = runExcited(affine, plant, 60.0).first;
+  EXPECT_LT(f, 0.01);
+  EXPECT_LT(b, 0.1);
+  EXPECT_LT(a, 0.1);
+}
+
+TEST(Estimators, UpdatesDoNotAllocate) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocation counting off";
+  const AnalyticPlant plant = makeSheetPlant(6);
+  FlowEstimator flow(6);
+  BroydenEstimator broyden(6);
+  AffineEstimator affine(6);
+  FilteredDifferentiator diff(12, 30.0);
+  const Vec3 x(0.5, 0.15, -0.15), xdot(0.01, 0.02, -0.01);
+  const VecX s = plant.pixels(x), sdot = plant.pointJacobian(x) * xdot;
+  const MarkerMask valid(6, 1);
+  diff.update(s, 0.004);
+  testing::AllocationCounter counter;
+  for (int i = 0; i < 10; ++i) {
+    diff.update(s, 0.004);
+    flow.update({0.004, x, xdot, s, sdot, &valid});
+    broyden.update({0.004, x, xdot, s, sdot, &valid});
+    affine.update({0.004, x, xdot, s, sdot, &valid});
+  }
+  EXPECT_EQ(counter.count(), 0);
+}
+
+TEST(LowPassFilter, StepResponseIsExactFirstOrder) {  // eq 70
+  LowPassFilter f(2, 20.0);
+  f.update(VecX::Zero(2), 0.004);
+  const VecX one = VecX::Ones(2);
+  for (int i = 1; i <= 100; ++i) {
+    f.update(one, 0.004);
+    EXPECT_NEAR(f.value()(0), 1.0 - std::exp(-20.0 * 0.004 * i), 1e-12);
+  }
+  EXPECT_THROW(LowPassFilter(2, 0.0), std::invalid_argument);
+  EXPECT_THROW(f.update(VecX::Ones(3), 0.004), std::invalid_argument);
+}
+
+TEST(FilteredDifferentiator, RecoversTheSlopeOfARamp) {
+  FilteredDifferentiator d(1, 30.0);
+  VecX v(1);
+  for (int i = 0; i < 500; ++i) {
+    v(0) = 3.0 + 7.5 * i * 0.004;
+    d.update(v, 0.004);
+  }
+  EXPECT_NEAR(d.rate()(0), 7.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace deformservo

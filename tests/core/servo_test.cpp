@@ -1,0 +1,197 @@
+// Algorithms 1 and 2 closed on the analytic plant, for every controller x estimator pair the
+// paper uses, from the paper's initial errors.
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/servo/analytic_servo_plant.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+
+#include "support/oracle.hpp"
+
+namespace deformservo {
+namespace {
+
+struct Trace {
+  std::vector<Vec3> v;
+  std::vector<Vec3> x;
+  double max_component_ratio = 0;  // max |v_i| / c_i over the run
+  bool finite = true;
+};
+
+TickObserver record(Trace& tr, const Vec3& limits) {
+  return [&tr, limits](const TickRecord& r) {
+    tr.finite = tr.finite && r.v.allFinite();
+    tr.max_component_ratio =
+        std::max(tr.max_component_ratio, (r.v.cwiseAbs().array() / limits.array()).maxCoeff());
+    if (r.phase == ServoPhase::kServo) {
+      tr.v.push_back(r.v);
+      tr.x.push_back(r.x);
+    }
+  };
+}
+
+struct FlowCase {
+  const char* scene;
+  const char* estimator;
+  FlowLaw law;
+};
+
+std::string caseName(const ::testing::TestParamInfo<FlowCase>& info) {
+  return std::string(info.param.scene) + "_" + info.param.estimator + "_" +
+         (info.param.law == FlowLaw::kDynamic ? "dynamic" : "static");
+}
+
+class FlowClosedLoop : public ::testing::TestWithParam<FlowCase> {};
+
+TEST_P(FlowClosedLoop, ConvergesFromThePapersInitialError) {
+  const FlowCase c = GetParam();
+  const AnalyticScene scene = makeAnalyticScene(c.scene);
+  AnalyticServoPlant plant(scene.plant, scene.x0);
+  auto estimator = makePaperEstimator(c.estimator, scene.plant.markerCount());
+  FlowServoConfig cfg = paperFlowConfig(scene.features, c.law);
+  FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
+  Trace tr;
+  const ServoResult res = loop.run(plant, record(tr, cfg.velocity_limits));
+  EXPECT_TRUE(res.converged) << "final |dy| = " << res.final_error_norm;
+  EXPECT_LT(res.final_error_norm, cfg.small_val);
+  EXPECT_TRUE(tr.finite);
+  EXPECT_LE(tr.max_component_ratio, 1.0 + 1e-12) << "eq 2";
+  ASSERT_GT(tr.v.size(), 100u);
+  double vmax = 0, jump = 0;
+  for (std::size_t i = 0; i < tr.v.size(); ++i) {
+    vmax = std::max(vmax, tr.v[i].norm());
+    if (i > 0) jump = std::max(jump, (tr.v[i] - tr.v[i - 1]).norm());
+  }
+  if (c.law == FlowLaw::kDynamic) {
+    // p rises with time constant 1/D (~25 ticks): the first command and every step are small.
+    EXPECT_LT(tr.v.front().norm(), 0.1 * vmax) << "starts at v = 0 (section 4.4)";
+    EXPECT_LT(jump, 0.1 * vmax) << "smooth";
+  } else {
+    EXPECT_GT(tr.v.front().norm(), 0.9 * vmax) << "static law starts at its largest velocity";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Paper, FlowClosedLoop,
+    ::testing::Values(FlowCase{"beam", "perspective", FlowLaw::kDynamic},   // Figs 8a, 9
+                      FlowCase{"foam", "perspective", FlowLaw::kDynamic},   // Figs 8b, 10
+                      FlowCase{"point", "perspective", FlowLaw::kDynamic},  // Fig 20 D
+                      FlowCase{"point", "perspective", FlowLaw::kStatic},   // Fig 20 S
+                      FlowCase{"point", "broyden", FlowLaw::kDynamic},      // section 6.6
+                      FlowCase{"point", "affine", FlowLaw::kDynamic},       // section 6.6
+                      FlowCase{"beam", "perspective", FlowLaw::kStatic},
+                      FlowCase{"foam", "affine", FlowLaw::kDynamic}),
+    caseName);
+
+TEST(AdaptiveClosedLoop, ConvergesOnThePointTask) {  // Figs 17-19, Fig 20 A
+  const AnalyticScene scene = makePointScene();
+  AnalyticServoPlant plant(scene.plant, scene.x0);
+  AdaptiveServoConfig cfg = paperAdaptiveConfig();
+  AdaptiveServoLoop loop(0, scene.y_star, cfg);
+  Trace tr;
+  const ServoResult res = loop.run(plant, record(tr, cfg.velocity_limits));
+  EXPECT_TRUE(res.converged) << "final |ds| = " << res.final_error_norm << " px";
+  EXPECT_NEAR(res.initial_error.norm(), 99.0, 1.0);
+  EXPECT_EQ(loop.samples().size(), 6u);
+  EXPECT_LE(tr.max_component_ratio, 1.0 + 1e-12);
+  double vmax = 0;
+  for (const Vec3& v : tr.v) vmax = std::max(vmax, v.norm());
+  EXPECT_LT(tr.v.front().norm(), 0.1 * vmax) << "a small theta-hat(0) starts near v = 0 (Fig 22)";
+}
+
+TEST(FlowServoLoop, InitialisationReturnsToTheStart) {
+  const AnalyticScene scene = makeBeamScene();
+  AnalyticServoPlant plant(scene.plant, scene.x0);
+  auto estimator = makePaperEstimator("perspective", 3);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  cfg.duration = 0.004;
+  FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
+  Vec3 first_servo_x = Vec3::Constant(std::nan(""));
+  double max_excursion = 0;
+  loop.run(plant, [&](const TickRecord& r) {
+    if (r.phase == ServoPhase::kInitialisation) {
+      max_excursion = std::max(max_excursion, (r.x - scene.x0).norm());
+    } else if (!first_servo_x.allFinite()) {
+      first_servo_x = r.x;
+    }
+  });
+  EXPECT_LT((first_servo_x - scene.x0).norm(), 1e-12);
+  EXPECT_GT(max_excursion, 1e-3) << "the slow motion must actually deform the object";
+}
+
+// A plant whose pixels go bad for a while: the command must stay finite and limited.
+class FlakyPlant final : public ServoPlant {
+ public:
+  FlakyPlant(const AnalyticScene& s) : inner_(s.plant, s.x0) {}
+  int markerCount() const override { return inner_.markerCount(); }
+  void measure(Vec3& x, VecX& s, MarkerMask& valid) override {
+    inner_.measure(x, s, valid);
+    if (++tick_ > 900 && tick_ < 950) s(1) = std::numeric_limits<double>::quiet_NaN();
+  }
+  void command(const Vec3& v, double dt) override {
+    finite_ = finite_ && v.allFinite();
+    inner_.command(v, dt);
+  }
+  bool finite_ = true;
+
+ private:
+  AnalyticServoPlant inner_;
+  int tick_ = 0;
+};
+
+TEST(FlowServoLoop, NaNNeverReachesTheRobot) {
+  const AnalyticScene scene = makeBeamScene();
+  FlakyPlant plant(scene);
+  auto estimator = makePaperEstimator("perspective", 3);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  cfg.duration = 5.0;
+  FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
+  const ServoResult res = loop.run(plant);
+  EXPECT_TRUE(plant.finite_);
+  EXPECT_FALSE(res.converged);
+}
+
+TEST(FlowServoLoop, ConvergesWithPixelNoise) {
+  const AnalyticScene scene = makeFoamScene();
+  AnalyticServoPlant plant(scene.plant, scene.x0, 0.3, 7);  // 0.3 px, the tracker's budget
+  auto estimator = makePaperEstimator("perspective", 6);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  cfg.small_val = 0.02;
+  cfg.flow_gamma = 5.0;  // differentiated pixel noise needs a lower cut-off (eq 70)
+  FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
+  const ServoResult res = loop.run(plant);
+  EXPECT_TRUE(res.converged) << res.final_error_norm;
+}
+
+TEST(FlowServoLoop, OracleJacobianConvergesOnEveryScene) {
+  for (const char* name : {"beam", "foam", "point"}) {
+    const AnalyticScene scene = makeAnalyticScene(name);
+    AnalyticServoPlant plant(scene.plant, scene.x0);
+    testing::OracleEstimator oracle(scene.plant);
+    FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+    cfg.init_period = 0;
+    FlowServoLoop loop(scene.features, scene.y_star, oracle, cfg);
+    EXPECT_TRUE(loop.run(plant).converged) << name;
+  }
+}
+
+TEST(FlowServoLoop, RejectsMismatchedSizes) {
+  const AnalyticScene scene = makeBeamScene();
+  auto estimator = makePaperEstimator("perspective", 3);
+  auto wrong = makePaperEstimator("perspective", 4);
+  const FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  EXPECT_THROW(FlowServoLoop(scene.features, VecX::Zero(3), *estimator, cfg),
+               std::invalid_argument);
+  EXPECT_THROW(FlowServoLoop(scene.features, scene.y_star, *wrong, cfg), std::invalid_argument);
+  EXPECT_THROW(makePaperEstimator("kalman", 3), std::invalid_argument);
+  AdaptiveServoConfig a = paperAdaptiveConfig();
+  a.sample_offsets.resize(5);
+  EXPECT_THROW(AdaptiveServoLoop(0, Vec2::Zero(), a), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace deformservo
