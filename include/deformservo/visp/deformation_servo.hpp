@@ -33,6 +33,11 @@ enum class ServoDof {
  * - eJe is set again before every computeControlLaw(), since vpServo marks it stale after each
  *   call.
  *
+ * vpServo's pseudo-inverse is not damped near rank loss (the core's DampedPseudoInverse of
+ * eq 35 is): an online estimate that passes through a singular configuration gives a velocity
+ * spike for a tick or two. Always bound the output by eq 2 (deformservo::VelocityLimiter), or
+ * raise task().setPseudoInverseThreshold().
+ *
  * ViSP features whose interaction matrix is a camera-frame one (vpFeaturePoint,
  * vpFeatureThetaU) can join the task when their 6 columns are expressed in the same
  * end-effector coordinates (for a camera held by the gripper, L cVe with the hand-eye twist).
