@@ -13,7 +13,7 @@ target_include_directories(deformservo_visp PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # ViSP's headers live in the multiarch include dir; SYSTEM keeps their warnings out of ours.
-target_include_directories(deformservo_visp SYSTEM PUBLIC ${VISP_INCLUDE_DIRS})
+target_include_directories(deformservo_visp SYSTEM PUBLIC "$<BUILD_INTERFACE:${VISP_INCLUDE_DIRS}>")
 # ViSP was built with OpenMP (VISP_HAVE_OPENMP): some of its headers use it.
 target_link_libraries(deformservo_visp PUBLIC
   deformservo::core visp_core visp_visual_features visp_vs OpenMP::OpenMP_CXX)
