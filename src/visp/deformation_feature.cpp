@@ -59,11 +59,16 @@ DeformationFeature::DeformationFeature(const DeformationFeature& other)
       pixels_(other.pixels_),
       y_(other.y_),
       dyds_(other.dyds_),
-      Js_(other.Js_) {}
+      Js_(other.Js_) {
+  // A copy belongs to whoever made it, even a copy of a desired feature that vpServo owns.
+  deallocate = vpBasicFeature::user;
+}
 
 DeformationFeature& DeformationFeature::operator=(const DeformationFeature& other) {
   if (this != &other) {
+    const vpBasicFeatureDeallocatorType owner = deallocate;  // assignment keeps the owner
     vpBasicFeature::operator=(other);
+    deallocate = owner;
     core_ = other.core_->clone();
     ids_ = other.ids_;
     kind_ = other.kind_;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 
 #include <gtest/gtest.h>
 
@@ -101,6 +102,8 @@ struct SceneCase {
   double paper_initial_norm;  // |Delta y(0)| of the paper's experiment
   bool well_conditioned;      // the core's pseudo-inverse never damps on this run
 };
+
+void PrintTo(const SceneCase& c, std::ostream* os) { *os << c.name; }
 
 class VispClosedLoop : public ::testing::TestWithParam<SceneCase> {};
 

@@ -252,8 +252,11 @@ TEST(VispFeatures, VpServoMakesAZeroDesiredFeatureByDuplicateAndInit) {
   EXPECT_EQ(e[1], 250.0);
   EXPECT_EQ(e[2], a.get_angle());
   EXPECT_EQ(e[3], c.get_curvature());
-  for (const vpBasicFeature* d : servo.task().desiredFeatureList) {
-    EXPECT_EQ(const_cast<vpBasicFeature*>(d)->getDeallocate(), vpBasicFeature::vpServo);
+  for (vpBasicFeature* d : servo.task().desiredFeatureList) {
+    EXPECT_EQ(d->getDeallocate(), vpBasicFeature::vpServo);
+    // A duplicate of a feature vpServo owns is the caller's (kill() must not delete it).
+    std::unique_ptr<vpBasicFeature> copy(d->duplicate());
+    EXPECT_EQ(copy->getDeallocate(), vpBasicFeature::user);
   }
   servo.task().kill();
 }
