@@ -36,11 +36,13 @@ enum class ServoDof {
  * vpServo's pseudo-inverse is not damped near rank loss (the core's DampedPseudoInverse of
  * eq 35 is): an online estimate that passes through a singular configuration gives a velocity
  * spike for a tick or two. Always bound the output by eq 2 (deformservo::VelocityLimiter), or
- * raise task().setPseudoInverseThreshold().
+ * raise task().setPseudoInverseThreshold(). vpServo and the vpBasicFeature contract return
+ * matrices by value, so a tick allocates; the core's own drivers (FlowServoLoop) do not.
  *
- * ViSP features whose interaction matrix is a camera-frame one (vpFeaturePoint,
- * vpFeatureThetaU) can join the task when their 6 columns are expressed in the same
- * end-effector coordinates (for a camera held by the gripper, L cVe with the hand-eye twist).
+ * ViSP's own features (vpFeaturePoint, vpFeatureThetaU, ...) can share the task. vpServo applies
+ * the one cVe = identity to every row, so their interaction matrices must then be in the same
+ * end-effector coordinates: true for a camera frame that is the end-effector's, otherwise
+ * transform L first (e.g. a vpGenericFeature holding L cVe).
  *
  * \code
  * #include <deformservo/estimation/flow_estimator.hpp>
