@@ -3,6 +3,7 @@
 // select helpers, duplicate/init, print, errors on misuse.
 
 #include <cmath>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <support/numerical_gradient.hpp>
@@ -160,6 +161,14 @@ TEST(VispFeatures, AngleErrorIsWrappedAcrossPlusMinusPi) {
   EXPECT_NEAR(a_star.get_angle(), -kPi + eps, 1e-12);
   EXPECT_NEAR(a.error(a_star)[0], -2 * eps, 1e-12) << "the short way, not 2 pi - 0.2";
   EXPECT_NEAR(a_star.error(a)[0], 2 * eps, 1e-12);
+  // Through vpServo: the task error is the wrapped one, so the command turns the short way.
+  a.setPointJacobian(MatX::Identity(4, 3) * 600.0);
+  DeformationServo servo(0.4);
+  servo.addFeature(a, a_star);
+  const vpColVector v = servo.computeControlLaw();
+  EXPECT_NEAR(servo.task().getError()[0], -2 * eps, 1e-12);
+  const VecX L = fromVp(a.interaction()).leftCols(3).transpose();
+  EXPECT_NEAR(L.dot(toEigen(v)), 0.4 * 2 * eps, 1e-12) << "d theta/dt = -lambda e";
   // Curvature is not an angle: no wrapping even for a large difference.
   FeatureCurvature c, c_star;
   c.buildFrom(0, 0, 100, 100, 200, 0);
@@ -281,6 +290,16 @@ TEST(VispFeatures, PrintNamesTheFeatureAndItsValue) {
   EXPECT_EQ(out,
             "line_angle(0,2,horizontal): theta=0.785398\n"
             "curvature(3,4,5,unsigned): c=1\n");
+
+  // vpServo's own print lists the features through print(select).
+  DeformationServo servo(0.4);
+  servo.addFeature(p, FeatureMarkerPoint::selectU());
+  servo.addFeature(a);
+  ::testing::internal::CaptureStdout();
+  servo.task().print(vpServo::FEATURE_CURRENT, std::cout);
+  out = ::testing::internal::GetCapturedStdout();
+  EXPECT_NE(out.find("marker_point(4): u=321.5\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("line_angle(0,2,horizontal): theta=0.785398\n"), std::string::npos) << out;
 }
 
 }  // namespace
