@@ -94,6 +94,15 @@ TEST(VispDisplay, StandardViSPLoopCallsWork) {
   vpDisplay::setBackground(I, vpColor::black);
   EXPECT_EQ(countNonZero(I), 0);
   EXPECT_THROW(d.init(10, 10), vpDisplayException);
+  // Another image shown on this display replaces the pixels (as luminance on grey), and
+  // vpDisplay::getImage reads them back in colour.
+  vpImage<vpRGBa> red(60, 80, vpColor::red);
+  d.displayImage(red);
+  EXPECT_EQ(I[30][40], 76);
+  vpImage<vpRGBa> back;
+  vpDisplay::getImage(I, back);
+  ASSERT_EQ(back.getWidth(), 80u);
+  EXPECT_TRUE(same(back[30][40], vpRGBa(76, 76, 76, vpRGBa::alpha_default)));
 }
 
 }  // namespace
