@@ -10,3 +10,5 @@ endfunction()
 
 add_subdirectory(support)
 add_subdirectory(core)
+add_subdirectory(visp)
+add_subdirectory(install)
