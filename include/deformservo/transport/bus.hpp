@@ -1,0 +1,233 @@
+#pragma once
+// A small publish/subscribe interface over LCM, so that components and tests do not depend on
+// how bytes travel: LcmBus (udpm:// between processes, memq:// inside one), RecordingBus (any
+// bus, with everything published through it also written to an LCM log) and LogReplayBus
+// (an LCM log read back, as fast as the reader asks, for offline replay).
+//
+// A bus is used from one thread: publish, subscribe and handle are not synchronised.
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <deformservo/transport/translation.hpp>
+
+namespace deformservo {
+
+/// A message as received; the bytes are valid only during the handler call.
+struct ReceivedMessage {
+  std::string_view channel;
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+  /// Receive time, microseconds since the Unix epoch (for a log: the event's timestamp).
+  std::int64_t recv_utime = 0;
+};
+
+class Bus {
+ public:
+  using Handler = std::function<void(const ReceivedMessage&)>;
+  using SubscriptionId = int;
+
+  virtual ~Bus() = default;
+
+  /// Sends size bytes on channel; false when the transport refused them.
+  virtual bool publish(std::string_view channel, const void* data, std::size_t size) = 0;
+  /// Calls handler for every message on channel. LCM buses take channel as a regular
+  /// expression matched against the whole name (".*" is every channel).
+  virtual SubscriptionId subscribe(std::string_view channel, Handler handler) = 0;
+  virtual void unsubscribe(SubscriptionId id) = 0;
+  /// Waits up to timeout for a message, then dispatches it and every other one already
+  /// waiting. Returns how many were dispatched (0: timeout), or -1 on error or end of log.
+  virtual int handle(std::chrono::milliseconds timeout) = 0;
+
+  /// Received messages that did not decode, counted (and then dropped) by the Subscribers.
+  std::int64_t droppedCount() const { return dropped_; }
+  /// "<channel>: <reason>" of the last dropped message, or empty.
+  const std::string& lastDropReason() const { return last_drop_; }
+  void countDropped(std::string_view channel, const std::string& reason);
+
+ private:
+  std::int64_t dropped_ = 0;
+  std::string last_drop_;
+};
+
+/// LCM's default udpm URL, usable on loopback (ttl=0), with a receive buffer large enough for
+/// camera images (bench/RESULTS.md, "Transport").
+std::string defaultUdpmUrl();
+
+/// A bus on one LCM instance: "udpm://...", "memq://", or anything LCM's URL accepts.
+class LcmBus final : public Bus {
+ public:
+  /// Throws std::runtime_error naming the URL when LCM cannot start on it.
+  explicit LcmBus(const std::string& url);
+  ~LcmBus() override;
+  LcmBus(const LcmBus&) = delete;
+  LcmBus& operator=(const LcmBus&) = delete;
+
+  bool publish(std::string_view channel, const void* data, std::size_t size) override;
+  SubscriptionId subscribe(std::string_view channel, Handler handler) override;
+  void unsubscribe(SubscriptionId id) override;
+  int handle(std::chrono::milliseconds timeout) override;
+
+  /// Messages LCM queues per subscription before it drops (LCM's default is 30).
+  void setQueueCapacity(int messages);
+  const std::string& url() const { return url_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string url_;
+};
+
+/// Appends events to an LCM log file (readable by lcm-logplayer and Python's lcm.EventLog).
+class LogWriter {
+ public:
+  /// Throws std::runtime_error naming the path when the file cannot be created.
+  explicit LogWriter(const std::string& path);
+  ~LogWriter();
+  LogWriter(const LogWriter&) = delete;
+  LogWriter& operator=(const LogWriter&) = delete;
+
+  /// timestamp: microseconds (wall clock, or the run clock for a deterministic log).
+  bool write(std::int64_t timestamp, std::string_view channel, const void* data, std::size_t size);
+  std::int64_t eventCount() const { return events_; }
+  void flush();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::int64_t events_ = 0;
+};
+
+/// Microseconds since the Unix epoch.
+std::int64_t wallClockUtime();
+
+/// Forwards to an inner bus and writes everything published through it to a log.
+class RecordingBus final : public Bus {
+ public:
+  using Clock = std::function<std::int64_t()>;
+  /// clock stamps the log events (default: wall clock). Both references must outlive this.
+  RecordingBus(Bus& inner, LogWriter& log, Clock clock = wallClockUtime);
+
+  bool publish(std::string_view channel, const void* data, std::size_t size) override;
+  SubscriptionId subscribe(std::string_view channel, Handler handler) override;
+  void unsubscribe(SubscriptionId id) override;
+  int handle(std::chrono::milliseconds timeout) override;
+
+ private:
+  Bus& inner_;
+  LogWriter& log_;
+  Clock clock_;
+};
+
+/// Plays an LCM log back: each handle() dispatches the next event to the subscribers of its
+/// channel (exact channel names here, no regular expressions; "" or ".*" is every channel).
+/// The timeout is ignored: replay is as fast as the caller. publish() is refused.
+class LogReplayBus final : public Bus {
+ public:
+  /// Throws std::runtime_error naming the path when the file cannot be read.
+  explicit LogReplayBus(const std::string& path);
+  ~LogReplayBus() override;
+  LogReplayBus(const LogReplayBus&) = delete;
+  LogReplayBus& operator=(const LogReplayBus&) = delete;
+
+  bool publish(std::string_view channel, const void* data, std::size_t size) override;
+  SubscriptionId subscribe(std::string_view channel, Handler handler) override;
+  void unsubscribe(SubscriptionId id) override;
+  /// 1 when an event was read (dispatched or not), -1 at the end of the log.
+  int handle(std::chrono::milliseconds timeout) override;
+
+  bool atEnd() const { return at_end_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::map<SubscriptionId, std::pair<std::string, Handler>> handlers_;
+  SubscriptionId next_id_ = 1;
+  bool at_end_ = false;
+};
+
+/// Sends values of one type on one channel; numbers them with header.seq = 0, 1, 2, ...
+template <typename T>
+class Publisher {
+ public:
+  Publisher(Bus& bus, std::string channel) : bus_(bus), channel_(std::move(channel)) {}
+
+  /// Encodes value with its header.utime and this publisher's next seq, and sends it. false
+  /// (nothing sent, *error says why) for a value that validate() refuses or a bus error.
+  bool publish(const T& value, std::string* error = nullptr) {
+    if (!toMessage(value, &msg_, error)) return false;
+    msg_.header.seq = seq_;
+    const int n = msg_.getEncodedSize();
+    bytes_.resize(static_cast<std::size_t>(n));
+    if (msg_.encode(bytes_.data(), 0, n) != n ||
+        !bus_.publish(channel_, bytes_.data(), bytes_.size())) {
+      if (error) *error = "publish on " + channel_ + " failed";
+      return false;
+    }
+    ++seq_;
+    return true;
+  }
+  std::int64_t nextSeq() const { return seq_; }
+  const std::string& channel() const { return channel_; }
+
+ private:
+  Bus& bus_;
+  std::string channel_;
+  LcmType<T> msg_;
+  std::vector<std::uint8_t> bytes_;
+  std::int64_t seq_ = 0;
+};
+
+/// Receives values of one type from one channel. A message that does not decode is counted
+/// here and on the bus (Bus::countDropped) and dropped; it never reaches the callback.
+template <typename T>
+class Subscriber {
+ public:
+  using Callback = std::function<void(const T&)>;
+
+  Subscriber(Bus& bus, std::string channel, Callback callback = {})
+      : bus_(bus), channel_(std::move(channel)), callback_(std::move(callback)) {
+    id_ = bus_.subscribe(channel_, [this](const ReceivedMessage& m) { onMessage(m); });
+  }
+  ~Subscriber() { bus_.unsubscribe(id_); }
+  Subscriber(const Subscriber&) = delete;
+  Subscriber& operator=(const Subscriber&) = delete;
+
+  /// The last value received, or nullptr before the first.
+  const T* latest() const { return received_ > 0 ? &value_ : nullptr; }
+  std::int64_t received() const { return received_; }
+  std::int64_t dropped() const { return dropped_; }
+  const std::string& lastError() const { return last_error_; }
+
+ private:
+  void onMessage(const ReceivedMessage& m) {
+    const DecodeResult r = decode<T>(m.data, m.size, &msg_, &incoming_, &last_error_);
+    if (r != DecodeResult::kOk) {
+      ++dropped_;
+      bus_.countDropped(channel_, last_error_);
+      return;
+    }
+    std::swap(value_, incoming_);
+    ++received_;
+    if (callback_) callback_(value_);
+  }
+
+  Bus& bus_;
+  std::string channel_;
+  Callback callback_;
+  Bus::SubscriptionId id_ = 0;
+  LcmType<T> msg_;
+  T incoming_;
+  T value_;
+  std::int64_t received_ = 0;
+  std::int64_t dropped_ = 0;
+  std::string last_error_;
+};
+
+}  // namespace deformservo
