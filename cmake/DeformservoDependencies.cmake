@@ -45,3 +45,20 @@ endif()
 if(DEFORMSERVO_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
+
+# Python 3 with the lcm module, for the generated Python types and tools/ (Debian has no
+# python3-lcm; tools/install-deps.sh puts PyPI's lcm into /opt/deformservo/venv, a venv so
+# that the wheel's own lcm-gen and lcm-logger do not shadow Debian's on the PATH).
+if(EXISTS /opt/deformservo/venv/bin/python3)
+  set(_deformservo_python /opt/deformservo/venv/bin/python3)
+else()
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  set(_deformservo_python ${Python3_EXECUTABLE})
+endif()
+set(DEFORMSERVO_PYTHON ${_deformservo_python} CACHE FILEPATH "Python 3 that can import lcm")
+execute_process(COMMAND ${DEFORMSERVO_PYTHON} -c "import lcm"
+                RESULT_VARIABLE _deformservo_py_lcm OUTPUT_QUIET ERROR_QUIET)
+if(NOT _deformservo_py_lcm EQUAL 0)
+  message(WARNING "deformservo: ${DEFORMSERVO_PYTHON} cannot import lcm; run "
+                  "tools/install-deps.sh (the Python log test will fail until then)")
+endif()

@@ -7,25 +7,38 @@ packages=(
   cmake g++ make pkg-config
   libeigen3-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev
   libopencv-dev libvisp-dev libbullet-dev
-  liblcm-dev liblcm-bin liblcm-java
-  clang-format python3
+  liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
+  clang-format python3 python3-venv
+  xvfb x11-apps imagemagick
 )
+# Python's lcm module: Debian has no python3-lcm, so PyPI's wheel goes into a venv of its own
+# (installed system-wide, its lcm-gen and lcm-logger would shadow Debian's on the PATH).
+venv=/opt/deformservo/venv
+lcm_python=1.5.3
 
 missing=()
 for p in "${packages[@]}"; do
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
   [[ $status == "install ok installed" ]] || missing+=("$p")
 done
-if ((${#missing[@]} == 0)); then
+python_ok() { "$venv/bin/python3" -c "import lcm" 2>/dev/null; }
+if ((${#missing[@]} == 0)) && python_ok; then
   exit 0
 fi
 
-echo "install-deps: installing ${missing[*]}"
 sudo=""
 if ((EUID != 0)); then
   command -v sudo >/dev/null || { echo "install-deps: need root or sudo to install ${missing[*]}" >&2; exit 1; }
   sudo=sudo
 fi
 export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -qq
-$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+if ((${#missing[@]})); then
+  echo "install-deps: installing ${missing[*]}"
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+if ! python_ok; then
+  echo "install-deps: Python lcm $lcm_python into $venv"
+  $sudo /usr/bin/python3 -m venv "$venv"
+  $sudo "$venv/bin/pip" install -q --disable-pip-version-check "lcm==$lcm_python"
+fi
