@@ -1,1 +1,12 @@
+# Google Benchmark programs; results and the commands that produced them in RESULTS.md.
+add_executable(bench_transport bench_transport.cpp)
+target_link_libraries(bench_transport PRIVATE deformservo::transport benchmark::benchmark
+                      Threads::Threads)
+deformservo_strict(bench_transport)
 
+# Image codecs as the alternative to raw images on udpm (OpenCV's imgcodecs, bench only).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_executable(bench_image_codec bench_image_codec.cpp)
+target_link_libraries(bench_image_codec PRIVATE opencv_core opencv_imgproc opencv_imgcodecs
+                      benchmark::benchmark)
+deformservo_strict(bench_image_codec)
