@@ -16,7 +16,8 @@ namespace {
 cv::Mat frame(bool noisy) {
   cv::Mat img(480, 640, CV_8UC1, cv::Scalar(30));
   for (int r = 120; r < 360; ++r) {
-    for (int c = 160; c < 480; ++c) img.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(120 + (c - 160) / 4);
+    for (int c = 160; c < 480; ++c)
+      img.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(120 + (c - 160) / 4);
   }
   for (int i = 0; i < 12; ++i) {
     cv::circle(img, cv::Point(190 + 25 * i, 200 + 7 * (i % 5)), 6, cv::Scalar(10), cv::FILLED,
@@ -39,8 +40,8 @@ void BM_Codec(benchmark::State& state) {
   const bool noisy = state.range(1) != 0;
   const cv::Mat img = frame(noisy);
   const std::string ext = jpeg ? ".jpg" : ".png";
-  const std::vector<int> params =
-      jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 90} : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 1};
+  const std::vector<int> params = jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 90}
+                                       : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 1};
   std::vector<std::uint8_t> buf;
   cv::Mat out;
   for (auto _ : state) {

@@ -8,8 +8,6 @@
 // Runs on its own multicast port (7699) so that it does not flood a system running on 7667.
 // DEFORMSERVO_BENCH_URL overrides the base URL (without recv_buf_size).
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -17,6 +15,7 @@
 #include <cstring>
 #include <string>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -56,7 +55,8 @@ void report(benchmark::State& state, const std::vector<double>& us, const char* 
   state.counters[std::string(prefix) + "p50_us"] = percentile(us, 0.5);
   state.counters[std::string(prefix) + "p99_us"] = percentile(us, 0.99);
   state.counters[std::string(prefix) + "p999_us"] = percentile(us, 0.999);
-  state.counters[std::string(prefix) + "max_us"] = us.empty() ? 0.0 : *std::max_element(us.begin(), us.end());
+  state.counters[std::string(prefix) + "max_us"] =
+      us.empty() ? 0.0 : *std::max_element(us.begin(), us.end());
 }
 
 deformservo::CameraImage makeImage() {
@@ -165,7 +165,8 @@ void BM_ImageStream(benchmark::State& state) {
       rx.setQueueCapacity(count);  // measure socket loss, not LCM's per-subscription queue
       deformservo::Subscriber<deformservo::CameraImage> sub(
           rx, ch, [&](const deformservo::CameraImage& img) {
-            latency.push_back(static_cast<double>(deformservo::wallClockUtime() - img.header.utime));
+            latency.push_back(
+                static_cast<double>(deformservo::wallClockUtime() - img.header.utime));
             received.fetch_add(1);
             if (work.count() > 0) {
               const auto until = Clock::now() + work;
@@ -204,6 +205,8 @@ BENCHMARK(BM_ImageStream)
     ->Args({30, 0, 0})
     ->Args({250, 0, 0})
     ->Args({250, 0, 3000})
+    ->Args({30, 208, 0})  // what recv_buf_size gets where net.core.rmem_max is the default
+    ->Args({250, 208, 0})
     ->Args({30, 4096, 0})
     ->Args({250, 4096, 0})
     ->Args({250, 4096, 3000})

@@ -9,7 +9,7 @@ packages=(
   libopencv-dev libvisp-dev libbullet-dev
   liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
   clang-format python3 python3-venv
-  xvfb x11-apps imagemagick
+  xvfb x11-apps imagemagick xdotool
 )
 # Python's lcm module: Debian has no python3-lcm, so PyPI's wheel goes into a venv of its own
 # (installed system-wide, its lcm-gen and lcm-logger would shadow Debian's on the PATH).
