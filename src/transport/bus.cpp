@@ -89,8 +89,10 @@ void LcmBus::unsubscribe(SubscriptionId id) {
 int LcmBus::handle(std::chrono::milliseconds timeout) {
   const int first = impl_->lcm.handleTimeout(static_cast<int>(timeout.count()));
   if (first <= 0) return first < 0 ? -1 : 0;
+  // Drain what is already waiting, bounded so that a flood cannot hold the caller forever.
+  constexpr int kMaxPerCall = 1000;
   int n = 1;
-  while (impl_->lcm.handleTimeout(0) > 0) ++n;
+  while (n < kMaxPerCall && impl_->lcm.handleTimeout(0) > 0) ++n;
   return n;
 }
 
@@ -141,7 +143,6 @@ bool RecordingBus::publish(std::string_view channel, const void* data, std::size
 }
 
 Bus::SubscriptionId RecordingBus::subscribe(std::string_view channel, Handler handler) {
-  // Drops counted by Subscribers on this bus are counted on the inner bus too.
   return inner_.subscribe(channel, std::move(handler));
 }
 

@@ -275,6 +275,15 @@ TEST(Log, MissingFileIsAClearError) {
   }
 }
 
+TEST(LcmBus, UnknownUrlIsAClearError) {
+  try {
+    LcmBus bus("nosuchprovider://x");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nosuchprovider://x"), std::string::npos) << e.what();
+  }
+}
+
 // ---- udpm on loopback
 
 TEST(UdpmBus, LoopbackDeliversAnImageAndAPoint) {

@@ -41,8 +41,9 @@ class Bus {
   /// expression matched against the whole name (".*" is every channel).
   virtual SubscriptionId subscribe(std::string_view channel, Handler handler) = 0;
   virtual void unsubscribe(SubscriptionId id) = 0;
-  /// Waits up to timeout for a message, then dispatches it and every other one already
-  /// waiting. Returns how many were dispatched (0: timeout), or -1 on error or end of log.
+  /// Waits up to timeout for a message, then dispatches it and the others already waiting
+  /// (LcmBus: at most 1000). Returns how many were dispatched (0: timeout), or -1 on error or
+  /// end of log.
   virtual int handle(std::chrono::milliseconds timeout) = 0;
 
   /// Received messages that did not decode, counted (and then dropped) by the Subscribers.
