@@ -2,6 +2,7 @@
 //   BM_PingPong     raw ping-pong with an echo thread on its own LCM instance (own socket):
 //                   round-trip median / p99 / p99.9 for a command-sized message and a
 //                   640x480 8-bit image.
+//   BM_Ring         the same over a ring of 4 hops (3 relay threads), the loop's shape.
 //   BM_ImageStream  640x480 images published at a fixed rate to a receiver that decodes each
 //                   (and optionally works on it for work_us): loss and one-way latency, with
 //                   the kernel's default receive buffer and with recv_buf_size.
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <thread>
 #include <unistd.h>
@@ -144,6 +146,79 @@ void BM_PingPong(benchmark::State& state) {
   state.counters["lost"] = static_cast<double>(lost);
 }
 BENCHMARK(BM_PingPong)->Arg(0)->Arg(1)->ArgName("image")->UseRealTime()->MinTime(2.0);
+
+// Passes a small message on from its own thread and LCM instance: one stage of a ring.
+class Relay {
+ public:
+  Relay(const std::string& url, std::string in, std::string out, std::vector<std::uint8_t> bytes)
+      : bus_(url), in_(std::move(in)), out_(std::move(out)), bytes_(std::move(bytes)) {
+    bus_.subscribe(in_, [this](const deformservo::ReceivedMessage& m) {
+      // Carry the sequence tag of the tail over to this stage's own (small) message.
+      std::memcpy(bytes_.data() + bytes_.size() - 8, m.data + m.size - 8, 8);
+      bus_.publish(out_, bytes_.data(), bytes_.size());
+    });
+    thread_ = std::thread([this] {
+      while (!stop_) bus_.handle(10ms);
+    });
+  }
+  ~Relay() {
+    stop_ = true;
+    thread_.join();
+  }
+
+ private:
+  LcmBus bus_;
+  std::string in_, out_;
+  std::vector<std::uint8_t> bytes_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// The control loop's shape with raw LCM: hops-1 relay threads (track, estimate, command), the
+// first hop carrying an image when image = 1 (sim -> track), the others a command-sized
+// message. The baseline for the full-loop benchmark of the processes (same number of hops).
+void BM_Ring(benchmark::State& state) {
+  const int hops = static_cast<int>(state.range(0));
+  const bool image = state.range(1) != 0;
+  const std::string url = withBuffer(baseUrl(), 4 << 20);
+  auto name = [](int i) { return channel(("RING" + std::to_string(i)).c_str()); };
+  std::vector<std::unique_ptr<Relay>> relays;
+  for (int i = 0; i + 1 < hops; ++i) {
+    relays.push_back(std::make_unique<Relay>(url, name(i), name(i + 1), payload(false)));
+  }
+  std::vector<std::uint8_t> bytes = payload(image);
+  LcmBus bus(url);
+  std::int64_t seq = 0, got_seq = -1;
+  bus.subscribe(name(hops - 1), [&](const deformservo::ReceivedMessage& m) {
+    std::memcpy(&got_seq, m.data + m.size - sizeof got_seq, sizeof got_seq);
+  });
+  std::this_thread::sleep_for(50ms);
+  std::vector<double> rtt;
+  rtt.reserve(100000);
+  std::int64_t lost = 0;
+  for (auto _ : state) {
+    ++seq;
+    std::memcpy(bytes.data() + bytes.size() - sizeof seq, &seq, sizeof seq);
+    const auto t0 = Clock::now();
+    bus.publish(name(0), bytes.data(), bytes.size());
+    while (got_seq != seq) {
+      if (Clock::now() - t0 > 200ms) {
+        ++lost;
+        break;
+      }
+      bus.handle(5ms);
+    }
+    rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  report(state, rtt, "loop_");
+  state.counters["lost"] = static_cast<double>(lost);
+}
+BENCHMARK(BM_Ring)
+    ->ArgNames({"hops", "image"})
+    ->Args({4, 0})
+    ->Args({4, 1})
+    ->UseRealTime()
+    ->MinTime(2.0);
 
 // Args: rate in Hz, receive buffer in KiB (0: the kernel's default), receiver work per image
 // in microseconds.
