@@ -20,3 +20,14 @@ add_test(NAME transport_python_reads_log
           ${DEFORMSERVO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/read_log.py ${_log})
 set_tests_properties(transport_python_reads_log PROPERTIES
   FIXTURES_REQUIRED sample_log LABELS test_transport)
+
+set(_faults ${CMAKE_CURRENT_BINARY_DIR}/faults.lcmlog)
+add_test(NAME transport_write_faults_log COMMAND write_sample_log --faults ${_faults})
+set_tests_properties(transport_write_faults_log PROPERTIES
+  FIXTURES_SETUP faults_log LABELS test_transport)
+add_test(NAME transport_log_summary
+  COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DEFORMSERVO_LCMTYPES_PYTHONPATH}
+          ${DEFORMSERVO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_log_summary.py
+          ${PROJECT_SOURCE_DIR}/tools/log-summary.py ${_faults})
+set_tests_properties(transport_log_summary PROPERTIES
+  FIXTURES_REQUIRED faults_log LABELS test_transport)

@@ -1,9 +1,12 @@
 // Writes one sample of every message type (samples.hpp), each on its channel, to the LCM log
 // named on the command line, through a RecordingBus as a run would. read_log.py checks it.
+// With --faults it writes instead a log with a lost FEATURE_POINTS message (seq 0, 1, 3) and
+// two COMMAND events that do not decode (junk, truncated), for tools/log-summary.py.
 
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
@@ -25,14 +28,40 @@ bool send(deformservo::Bus& bus, std::string_view channel, const T& value) {
 
 }  // namespace
 
+namespace {
+
+int writeFaults(const char* path) {
+  using namespace deformservo;
+  LogWriter log(path);
+  feature_points_t msg;
+  std::vector<std::uint8_t> bytes;
+  FeaturePoints f = testing::sampleFeaturePoints();
+  std::int64_t t = 0;
+  for (std::int64_t seq : {0, 1, 3}) {
+    f.header.seq = seq;
+    if (!encode(f, &msg, &bytes, nullptr)) return 1;
+    log.write(t += 4000, channels::kFeaturePoints, bytes.data(), bytes.size());
+  }
+  const std::uint8_t junk[12] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  log.write(t += 4000, channels::kCommand, junk, sizeof junk);
+  command_t cmd;
+  if (!encode(testing::sampleCommand(), &cmd, &bytes, nullptr)) return 1;
+  log.write(t += 4000, channels::kCommand, bytes.data(), bytes.size() / 2);
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: write_sample_log <file.lcmlog>\n");
+  const bool faults = argc == 3 && std::string(argv[1]) == "--faults";
+  if (argc != 2 && !faults) {
+    std::fprintf(stderr, "usage: write_sample_log [--faults] <file.lcmlog>\n");
     return 2;
   }
   try {
     using namespace deformservo;
     using namespace deformservo::testing;
+    if (faults) return writeFaults(argv[2]);
     LcmBus memq("memq://");
     LogWriter log(argv[1]);
     std::int64_t t = 0;

@@ -1,0 +1,59 @@
+#!/usr/bin/env python3
+"""Summarises an LCM log of a deformservo run: per channel the type (by fingerprint), the
+number of events, the rate, the gaps in header.seq (lost messages) and the events that do
+not decode.
+
+usage: PYTHONPATH=build/lcmtypes/python /opt/deformservo/venv/bin/python3 \\
+           tools/log-summary.py run.lcmlog
+"""
+
+import sys
+from collections import defaultdict
+
+import lcm
+import deformservo as ds
+
+TYPES = [getattr(ds, name) for name in dir(ds) if name.endswith("_t") and name != "header_t"]
+BY_FINGERPRINT = {t._get_packed_fingerprint(): t for t in TYPES}
+
+
+def summarise(path):
+    stats = defaultdict(lambda: {"type": "?", "n": 0, "bad": 0, "lost": 0, "t0": None,
+                                 "t1": None, "seq": None})
+    for ev in lcm.EventLog(path, "r"):
+        s = stats[ev.channel]
+        s["n"] += 1
+        s["t0"] = ev.timestamp if s["t0"] is None else s["t0"]
+        s["t1"] = ev.timestamp
+        t = BY_FINGERPRINT.get(ev.data[:8])
+        if t is None:
+            s["bad"] += 1
+            continue
+        try:
+            msg = t.decode(ev.data)
+        except Exception:  # truncated or inconsistent: counted, as the C++ bus does
+            s["bad"] += 1
+            continue
+        s["type"] = t.__name__
+        if s["seq"] is not None and msg.header.seq > s["seq"] + 1:
+            s["lost"] += msg.header.seq - s["seq"] - 1
+        s["seq"] = msg.header.seq
+    return stats
+
+
+def main(argv):
+    if len(argv) != 2:
+        raise SystemExit(__doc__)
+    stats = summarise(argv[1])
+    print(f"{'channel':<16} {'type':<18} {'events':>7} {'rate_hz':>8} {'seq_gaps':>8} "
+          f"{'undecodable':>11}")
+    for channel in sorted(stats):
+        s = stats[channel]
+        span = (s["t1"] - s["t0"]) / 1e6
+        rate = (s["n"] - 1) / span if span > 0 else 0.0
+        print(f"{channel:<16} {s['type']:<18} {s['n']:>7} {rate:>8.1f} {s['lost']:>8} "
+              f"{s['bad']:>11}")
+
+
+if __name__ == "__main__":
+    main(sys.argv)
