@@ -26,10 +26,6 @@ bool send(deformservo::Bus& bus, std::string_view channel, const T& value) {
   return true;
 }
 
-}  // namespace
-
-namespace {
-
 int writeFaults(const char* path) {
   using namespace deformservo;
   LogWriter log(path);
