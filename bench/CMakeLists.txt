@@ -2,3 +2,15 @@
 add_executable(bench_core bench_core.cpp)
 target_link_libraries(bench_core PRIVATE deformservo::core benchmark::benchmark)
 deformservo_strict(bench_core)
+
+add_executable(bench_transport bench_transport.cpp)
+target_link_libraries(bench_transport PRIVATE deformservo::transport benchmark::benchmark
+                      Threads::Threads)
+deformservo_strict(bench_transport)
+
+# Image codecs as the alternative to raw images on udpm (OpenCV's imgcodecs, bench only).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_executable(bench_image_codec bench_image_codec.cpp)
+target_link_libraries(bench_image_codec PRIVATE opencv_core opencv_imgproc opencv_imgcodecs
+                      benchmark::benchmark)
+deformservo_strict(bench_image_codec)
