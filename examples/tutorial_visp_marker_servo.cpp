@@ -11,6 +11,7 @@
 #include <deformservo/estimation/flow_estimator.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
+#include <deformservo/servo/loops.hpp>
 #include <deformservo/visp/deformation_servo.hpp>
 #include <deformservo/visp/feature_marker_point.hpp>
 
@@ -24,6 +25,7 @@ int main() {
   FilteredDifferentiator sdot(2, 30.0);         // optical flow with the filter of eq 70
   LowPassFilter xdot(3, 30.0);                  // the same lag on the end-effector velocity
   VelocityLimiter limit(Vec3::Constant(0.05));  // eq 2: |v_i| <= 5 cm/s
+  const ExplorationMotion explore(Vec3::Constant(0.02), 2.0, dt);  // Algorithm 1 step 1
 
   visp::FeatureMarkerPoint p(0), p_star(0);
   p_star.buildFrom(scene.plant.pixels(scene.x_target));
@@ -37,14 +39,13 @@ int main() {
     robot.measure(x, s, seen);
     estimator.update({dt, x, Vec3(xdot.update(v, dt)), s, sdot.update(s, dt), &seen});
     p.buildFrom(s, estimator.pointJacobian());
-    if (tick < 750) {  // Algorithm 1 step 1: a slow sine along each axis to excite J-hat_s
-      v = Vec3::Zero();
-      v(tick / 250) = 0.01 * std::sin(2 * M_PI * (tick % 250 + 0.5) / 250);
+    if (tick < explore.ticks()) {  // Algorithm 1 step 1: slow motion to excite J-hat_s
+      v = explore.velocity(tick);
     } else {
       const vpColVector command = servo.computeControlLaw();  // eq 73
       const double error = servo.task().getError().frobeniusNorm();
-      if ((tick - 750) % 250 == 0)
-        std::printf("t = %4.1f s  |s - s*| = %7.3f px\n", (tick - 750) * dt, error);
+      if ((tick - explore.ticks()) % 250 == 0)
+        std::printf("t = %4.1f s  |s - s*| = %7.3f px\n", (tick - explore.ticks()) * dt, error);
       if (error < 1.0) {
         std::printf("reached the target: |s - s*| = %.3f px\n", error);
         return 0;

@@ -15,6 +15,21 @@ long tickCount(double duration, double dt) {
 }
 }  // namespace
 
+ExplorationMotion::ExplorationMotion(const Vec3& v_slow, double period, double dt)
+    : v_slow_(v_slow), n_(period > 0 ? std::max(1L, tickCount(kDof * period, dt)) : 0) {
+  DS_REQUIRE(v_slow.allFinite() && (v_slow.array() >= 0).all(), "ExplorationMotion",
+             "v_slow must be finite and non-negative");
+  DS_REQUIRE(period >= 0 && dt > 0, "ExplorationMotion", "needs period >= 0 and dt > 0");
+}
+
+Vec3 ExplorationMotion::velocity(long i) const {
+  Vec3 v = Vec3::Zero();
+  if (i < 0 || i >= n_) return v;
+  const double phase = kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n_);
+  for (int axis = 0; axis < kDof; ++axis) v(axis) = v_slow_(axis) * std::sin((axis + 1) * phase);
+  return v;
+}
+
 void FlowServoConfig::validate(int h) const {
   DS_REQUIRE(dt > 0 && std::isfinite(dt), "FlowServoConfig.dt",
              describe("must be positive, got ", dt));
@@ -92,20 +107,13 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
     if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, rank_deficient});
   };
 
-  // Step 1: slow exploratory motion around x(0). All three axes move at once, axis j with
-  // j + 1 sine periods over the window, so every direction of J is excited together (one axis at
-  // a time lets the depth parameters, shared by all columns, drift) and x returns to x(0).
-  if (config_.init_period > 0) {
-    const long n = std::max(1L, tickCount(kDof * config_.init_period, dt));
-    for (long i = 0; i < n; ++i) {
-      sense();
-      const double phase = kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n);
-      for (int axis = 0; axis < kDof; ++axis) {
-        v(axis) = config_.v_slow(axis) * std::sin((axis + 1) * phase);
-      }
-      act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false);
-      ++result.init_ticks;
-    }
+  // Step 1: slow exploratory motion around x(0).
+  const ExplorationMotion explore(config_.v_slow, config_.init_period, dt);
+  for (long i = 0; i < explore.ticks(); ++i) {
+    sense();
+    v = explore.velocity(i);
+    act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false);
+    ++result.init_ticks;
   }
 
   // Steps 2-10.

@@ -15,8 +15,8 @@ vpMatrix DeformationServo::endEffectorJacobian(ServoDof dof) {
 }
 
 void DeformationServo::configure(vpServo& task, double lambda, ServoDof dof) {
-  require(lambda > 0 && std::isfinite(lambda), "DeformationServo",
-          describe("lambda must be positive and finite, got ", lambda));
+  DS_REQUIRE(lambda > 0 && std::isfinite(lambda), "DeformationServo",
+             describe("lambda must be positive and finite, got ", lambda));
   task.setServo(vpServo::EYEINHAND_L_cVe_eJe);
   task.setInteractionMatrixType(vpServo::CURRENT, vpServo::PSEUDO_INVERSE);
   task.set_cVe(vpVelocityTwistMatrix());  // identity

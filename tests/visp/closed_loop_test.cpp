@@ -20,8 +20,6 @@
 namespace deformservo::visp {
 namespace {
 
-constexpr double kTwoPi = 6.28318530717958647692;
-
 struct LoopResult {
   bool converged = false;
   long ticks = 0;
@@ -62,16 +60,12 @@ LoopResult runWithVpServo(const AnalyticScene& scene, const FlowServoConfig& con
     v_prev = v;
   };
 
-  // Algorithm 1 step 1: one slow sine period along each axis, back to x(0).
-  const long n = std::lround(config.init_period / dt);
-  for (int axis = 0; axis < kDof; ++axis) {
-    for (long i = 0; i < n; ++i) {
-      sense();
-      v.setZero();
-      v(axis) = config.v_slow(axis) *
-                std::sin(kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
-      act();
-    }
+  // Algorithm 1 step 1: the core's exploratory motion, back to x(0).
+  const ExplorationMotion explore(config.v_slow, config.init_period, dt);
+  for (long i = 0; i < explore.ticks(); ++i) {
+    sense();
+    v = explore.velocity(i);
+    act();
   }
 
   LoopResult r;
@@ -122,8 +116,8 @@ TEST_P(VispClosedLoop, ConvergesFromThePaperInitialErrorLikeTheCoreDriver) {
 
   // The core's Algorithm 1 with the same law, estimator and gains gives the same run as long as
   // its pseudo-inverse is never damped (eq 35 near rank loss; vpServo does not damp, eq 2 then
-  // bounds its spike). The beam and point runs stay well conditioned, the foam's estimate
-  // passes through a singular configuration early in the servo phase.
+  // bounds its spike). With the core's exploratory motion all three paper scenes stay well
+  // conditioned; an estimate crossing rank loss would make the two differ.
   AnalyticServoPlant plant(scene.plant, scene.x0);
   FlowEstimator estimator(scene.plant.markerCount());
   FlowServoLoop loop(scene.features, scene.y_star, estimator, config);
@@ -144,7 +138,7 @@ TEST_P(VispClosedLoop, ConvergesFromThePaperInitialErrorLikeTheCoreDriver) {
 
 INSTANTIATE_TEST_SUITE_P(PaperScenes, VispClosedLoop,
                          ::testing::Values(SceneCase{"beam", std::hypot(0.7, 0.4), true},
-                                           SceneCase{"foam", std::sqrt(1.0 + 0.64 + 0.25), false},
+                                           SceneCase{"foam", std::sqrt(1.0 + 0.64 + 0.25), true},
                                            SceneCase{"point", std::hypot(70.0, 70.0), true}),
                          [](const auto& scene_case) { return std::string(scene_case.param.name); });
 

@@ -57,6 +57,24 @@ struct ServoResult {
   bool non_finite_command = false;  ///< a NaN/inf command was replaced by zero
 };
 
+/// Algorithm 1 step 1: slow exploratory motion around x(0). All three axes move at once, axis j
+/// as v_slow(j) sin((j + 1) w t) with w one turn over 3 * period, so every direction of J is
+/// excited together (one axis at a time lets the depth parameters, shared by all columns,
+/// drift) and x returns exactly to x(0).
+class ExplorationMotion {
+ public:
+  /// v_slow: amplitudes (m/s, >= 0); period (s, >= 0; 0 gives no motion); dt: tick (s).
+  ExplorationMotion(const Vec3& v_slow, double period, double dt);
+  /// Number of ticks of the motion.
+  long ticks() const { return n_; }
+  /// Velocity command (m/s) for tick i; zero outside [0, ticks()).
+  Vec3 velocity(long i) const;
+
+ private:
+  Vec3 v_slow_;
+  long n_;
+};
+
 /// The deformation control law of Algorithm 1.
 enum class FlowLaw {
   kDynamic,  ///< eqs 34-36
@@ -67,8 +85,7 @@ struct FlowServoConfig {
   double dt = 0.004;        ///< s, servo period (section 6.1)
   double duration = 60.0;   ///< s, longest servo phase
   double small_val = 1e-3;  ///< stop threshold on ||dy|| (Algorithm 1 step 10)
-  /// Algorithm 1 step 1: for 3 init_period s, axis j moves as v_slow(j) sin((j+1) w t) (m/s)
-  /// with w one turn over the window, so x returns to x(0). init_period = 0 skips it.
+  /// Algorithm 1 step 1 (ExplorationMotion): amplitudes (m/s) and period (s, 0 skips it).
   Vec3 v_slow = Vec3::Constant(0.02);
   double init_period = 2.0;                     // with v_slow: a 6 mm excursion per axis
   double flow_gamma = 30.0;                     ///< eq 70 smoothing of s-dot and y-dot (1/s)
