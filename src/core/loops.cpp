@@ -1,4 +1,5 @@
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <deformservo/core/check.hpp>
@@ -12,6 +13,24 @@ constexpr double kTwoPi = 6.28318530717958647692;
 
 long tickCount(double duration, double dt) {
   return static_cast<long>(std::llround(duration / dt));
+}
+
+// A marker the plant did not see (valid = 0, or a non-finite pixel) keeps its last seen pixel
+// and is flagged invalid, so that neither the flow filter nor the features see a NaN; before it
+// was ever seen it stays NaN and the commands built on it are zeroed downstream.
+void holdLostMarkers(VecX& s, MarkerMask& valid, VecX& held) {
+  const auto k = static_cast<int>(held.size() / 2);
+  if (valid.size() != static_cast<std::size_t>(k)) valid.assign(static_cast<std::size_t>(k), 1);
+  for (int i = 0; i < k; ++i) {
+    auto si = s.segment<2>(2 * i);
+    auto hi = held.segment<2>(2 * i);
+    if (valid[static_cast<std::size_t>(i)] != 0 && si.allFinite()) {
+      hi = si;
+    } else {
+      valid[static_cast<std::size_t>(i)] = 0;
+      si = hi;
+    }
+  }
 }
 }  // namespace
 
@@ -89,8 +108,10 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
   ServoResult result;
 
   // Measure, filter, estimate, evaluate: Algorithm 1 steps 4-6 and the features.
+  VecX s_held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
   auto sense = [&]() {
     plant.measure(x, s, valid);
+    holdLostMarkers(s, valid, s_held);
     const VecX& sdot = sdiff.update(s, dt);
     xdot = xdot_filter.update(v_prev, dt);
     estimator_.update({dt, x, xdot, s, sdot, &valid});
@@ -175,8 +196,10 @@ ServoResult AdaptiveServoLoop::run(ServoPlant& plant, const TickObserver& observ
   VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
   ServoResult result;
 
+  VecX s_held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
   auto sense = [&]() {
     plant.measure(x, s, valid);
+    holdLostMarkers(s, valid, s_held);
     y = s.segment<2>(2 * marker_);
     dy = y - s_star_;
     ydiff.update(y, dt);

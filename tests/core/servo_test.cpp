@@ -130,7 +130,10 @@ class FlakyPlant final : public ServoPlant {
   int markerCount() const override { return inner_.markerCount(); }
   void measure(Vec3& x, VecX& s, MarkerMask& valid) override {
     inner_.measure(x, s, valid);
-    if (++tick_ > 900 && tick_ < 950) s(1) = std::numeric_limits<double>::quiet_NaN();
+    if (++tick_ > 900 && tick_ < 950) {  // marker 0 lost, as a tracker reports it
+      s.segment<2>(0).setConstant(std::numeric_limits<double>::quiet_NaN());
+      valid[0] = 0;
+    }
   }
   void command(const Vec3& v, double dt) override {
     finite_ = finite_ && v.allFinite();
@@ -143,16 +146,16 @@ class FlakyPlant final : public ServoPlant {
   int tick_ = 0;
 };
 
-TEST(FlowServoLoop, NaNNeverReachesTheRobot) {
+TEST(FlowServoLoop, NaNNeverReachesTheRobotAndALostMarkerIsRidden) {
   const AnalyticScene scene = makeBeamScene();
   FlakyPlant plant(scene);
   auto estimator = makePaperEstimator("perspective", 3);
   FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
-  cfg.duration = 5.0;
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   const ServoResult res = loop.run(plant);
   EXPECT_TRUE(plant.finite_);
-  EXPECT_FALSE(res.converged);
+  EXPECT_FALSE(res.non_finite_command) << "the last seen pixel is held while the marker is lost";
+  EXPECT_TRUE(res.converged) << res.final_error_norm;
 }
 
 TEST(FlowServoLoop, ConvergesWithPixelNoise) {
