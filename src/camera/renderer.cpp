@@ -1,0 +1,254 @@
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include <deformservo/camera/renderer.hpp>
+#include <deformservo/core/check.hpp>
+
+namespace deformservo {
+
+void RenderConfig::validate() const {
+  require(std::isfinite(marker_radius) && marker_radius > 0, "RenderConfig.marker_radius",
+          describe("must be > 0 (m), got ", marker_radius));
+  for (double l : {background_level, object_level, marker_level})
+    require(std::isfinite(l) && l >= 0 && l <= 255, "RenderConfig.*_level",
+            describe("grey levels must lie in [0, 255], got ", l));
+  require(std::isfinite(noise_mean), "RenderConfig.noise_mean", "must be finite");
+  require(std::isfinite(noise_std) && noise_std >= 0, "RenderConfig.noise_std",
+          describe("must be >= 0, got ", noise_std));
+  require(supersampling >= 1 && supersampling <= 128, "RenderConfig.supersampling",
+          describe("must be in 1..128, got ", supersampling));
+}
+
+namespace {
+
+/// Standard normal quantile (Acklam's rational approximation, then one Halley step on erfc).
+double normalQuantile(double p) {
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
+                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
+  static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+                             6.680131188771972e+01, -1.328068155288572e+01};
+  static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
+  static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
+                             3.754408661907416e+00};
+  double x;
+  if (p < 0.02425) {
+    const double q = std::sqrt(-2 * std::log(p));
+    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else if (p > 1 - 0.02425) {
+    const double q = std::sqrt(-2 * std::log(1 - p));
+    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else {
+    const double q = p - 0.5, r = q * q;
+    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  }
+  const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+  const double u = e * std::sqrt(2 * 3.14159265358979323846) * std::exp(x * x / 2);
+  return x - u / (1 + x * u / 2);
+}
+
+std::uint64_t splitmix64(std::uint64_t& x) {
+  std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+inline std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+}  // namespace
+
+MarkerRenderer::MarkerRenderer(PinholeCamera camera, RenderConfig config)
+    : camera_(std::move(camera)), config_(config) {
+  config_.validate();
+  reseed(config_.noise_seed);
+  constexpr int kN = 1 << 16;
+  normal_table_.resize(kN);
+  double sum2 = 0.0;
+  for (int i = 0; i < kN; ++i) {
+    const double z = normalQuantile((i + 0.5) / kN);
+    normal_table_[static_cast<std::size_t>(i)] = static_cast<float>(z);
+    sum2 += z * z;
+  }
+  const double scale = 1.0 / std::sqrt(sum2 / kN);
+  for (float& z : normal_table_) z = static_cast<float>(static_cast<double>(z) * scale);
+}
+
+void MarkerRenderer::reseed(std::uint64_t seed) {
+  std::uint64_t x = seed;
+  for (std::uint64_t& s : rng_) s = splitmix64(x);
+}
+
+std::uint64_t MarkerRenderer::nextRandom() {
+  const std::uint64_t result = rotl(rng_[1] * 5, 7) * 9;
+  const std::uint64_t t = rng_[1] << 17;
+  rng_[2] ^= rng_[0];
+  rng_[3] ^= rng_[1];
+  rng_[1] ^= rng_[2];
+  rng_[0] ^= rng_[3];
+  rng_[2] ^= t;
+  rng_[3] = rotl(rng_[3], 45);
+  return result;
+}
+
+void MarkerRenderer::render(const SceneView& view, cv::Mat& image) {
+  renderWith(camera_, view, image);
+}
+
+void MarkerRenderer::render(const SceneView& view, const CameraPose& pose, cv::Mat& image) {
+  renderWith(camera_.withPose(pose), view, image);
+}
+
+void MarkerRenderer::render(const std::vector<Vec3>& markers, cv::Mat& image) {
+  SceneView view;
+  view.markers = &markers;
+  renderWith(camera_, view, image);
+}
+
+bool MarkerRenderer::drawDisc(cv::Mat& image, const Vec2& c, double r, double level, int S) {
+  CV_Assert(image.type() == CV_32FC1);
+  if (!(r > 0) || !c.allFinite()) return false;
+  // A pixel's tent footprint spans +-1 px: it is fully inside the disc when d + sqrt2 <= r.
+  const double reach = r + 1.5;
+  const int i0 = std::max(0, static_cast<int>(std::floor(c.x() - reach)));
+  const int i1 = std::min(image.cols - 1, static_cast<int>(std::ceil(c.x() + reach)));
+  const int j0 = std::max(0, static_cast<int>(std::floor(c.y() - reach)));
+  const int j1 = std::min(image.rows - 1, static_cast<int>(std::ceil(c.y() + reach)));
+  if (i0 > i1 || j0 > j1) return false;
+  const double sqrt2 = 1.4142135623730951;
+  const double r2 = r * r;
+  const int n = 2 * S;
+  // Rows of the footprint (y offsets) and their tent weights, which sum to 1.
+  double off[256], w[256];
+  for (int k = 0; k < n; ++k) {
+    off[k] = -1.0 + (k + 0.5) / S;
+    w[k] = (1.0 - std::abs(off[k])) / S;
+  }
+  // Integral of the tent 1 - |t| from 0 to t, t in [-1, 1].
+  const auto F = [](double t) { return t >= 0 ? t - 0.5 * t * t : t + 0.5 * t * t; };
+  bool touched = false;
+  for (int j = j0; j <= j1; ++j) {
+    float* row = image.ptr<float>(j);
+    const double dy = j - c.y();
+    for (int i = i0; i <= i1; ++i) {
+      const double dx = i - c.x();
+      const double d = std::sqrt(dx * dx + dy * dy);
+      double a;
+      if (d + sqrt2 <= r) {
+        a = 1.0;
+      } else if (d - sqrt2 >= r) {
+        continue;
+      } else {
+        // Per row, the chord of the disc is integrated exactly against the x tent.
+        a = 0.0;
+        for (int l = 0; l < n; ++l) {
+          const double yy = dy + off[l];
+          const double rem = r2 - yy * yy;
+          if (rem <= 0) continue;
+          const double h = std::sqrt(rem);
+          const double t0 = std::max(-1.0, -h - dx), t1 = std::min(1.0, h - dx);
+          if (t1 > t0) a += w[l] * (F(t1) - F(t0));
+        }
+        if (a <= 0.0) continue;
+      }
+      touched = true;
+      row[i] = static_cast<float>((1.0 - a) * static_cast<double>(row[i]) + a * level);
+    }
+  }
+  return touched;
+}
+
+void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view, cv::Mat& image) {
+  require(view.markers != nullptr, "MarkerRenderer::render", "SceneView.markers is null");
+  const std::size_t k = view.markers->size();
+  require(view.visible == nullptr || view.visible->empty() || view.visible->size() == k,
+          "MarkerRenderer::render", "SceneView.visible must have one flag per marker");
+  require(view.radii == nullptr || view.radii->size() == k, "MarkerRenderer::render",
+          "SceneView.radii must have one radius per marker");
+  const CameraIntrinsics& K = cam.intrinsics();
+  image.create(K.height, K.width, CV_8UC1);
+  image.setTo(cv::Scalar(config_.background_level));
+  if (view.outline != nullptr && view.outline->size() >= 3) {
+    constexpr int kShift = 8;  // sub-pixel vertices: 1/256 px
+    polygon_.clear();
+    bool ok = true;
+    for (const Vec3& p : *view.outline) {
+      Vec2 px;
+      if (!cam.project(p, px)) {
+        ok = false;
+        break;
+      }
+      polygon_.emplace_back(static_cast<int>(std::lround(px.x() * (1 << kShift))),
+                            static_cast<int>(std::lround(px.y() * (1 << kShift))));
+    }
+    if (ok) {
+      const cv::Point* pts = polygon_.data();
+      const int npts = static_cast<int>(polygon_.size());
+      cv::fillPoly(image, &pts, &npts, 1, cv::Scalar(config_.object_level), cv::LINE_AA, kShift);
+    }
+  }
+  image.convertTo(work_, CV_32F);
+  truth_.pixels.resize(k);
+  truth_.radii.resize(k);
+  truth_.drawn.assign(k, 0);
+  for (std::size_t i = 0; i < k; ++i) {
+    const Vec3& r = (*view.markers)[i];
+    Vec2 px;
+    if (!cam.project(r, px)) {
+      truth_.pixels[i].setConstant(std::nan(""));
+      truth_.radii[i] = 0.0;
+      continue;
+    }
+    const double radius = view.radii ? (*view.radii)[i] : config_.marker_radius;
+    truth_.pixels[i] = px;
+    truth_.radii[i] = cam.radiusInPixels(radius, cam.depth(r));
+    if (!markerValid(view.visible, static_cast<int>(i))) continue;
+    truth_.drawn[i] =
+        drawDisc(work_, px, truth_.radii[i], config_.marker_level, config_.supersampling) ? 1 : 0;
+  }
+  if (config_.noise_std > 0.0) {
+    const float mean = static_cast<float>(config_.noise_mean);
+    const float sd = static_cast<float>(config_.noise_std);
+    const float* table = normal_table_.data();
+    for (int j = 0; j < work_.rows; ++j) {
+      const float* in = work_.ptr<float>(j);
+      std::uint8_t* out = image.ptr<std::uint8_t>(j);
+      std::uint64_t bits = 0;
+      for (int i = 0; i < work_.cols; ++i) {
+        if ((i & 3) == 0) bits = nextRandom();
+        const float v = in[i] + mean + sd * table[bits & 0xffff];
+        bits >>= 16;
+        out[i] = cv::saturate_cast<std::uint8_t>(v);  // rounds to nearest, clamps to [0, 255]
+      }
+    }
+  } else {
+    work_.convertTo(image, CV_8U, 1.0, config_.noise_mean);  // rounds and saturates
+  }
+}
+
+FrameClock::FrameClock(double rate, double t0) : rate_(rate), t0_(t0) {
+  require(std::isfinite(rate) && rate > 0, "FrameClock.rate",
+          describe("frames per second must be > 0, got ", rate));
+  require(std::isfinite(t0), "FrameClock.t0", "must be finite");
+}
+
+bool FrameClock::due(double t) {
+  // A tolerance of 1e-9 frame absorbs the rounding of t accumulated from fixed ticks.
+  const double n = std::floor((t - t0_) * rate_ + 1e-9);
+  if (!(n > static_cast<double>(last_))) return false;
+  last_ = static_cast<long>(n);
+  return true;
+}
+
+void FrameClock::reset(double t0) {
+  require(std::isfinite(t0), "FrameClock.t0", "must be finite");
+  t0_ = t0;
+  last_ = -1;
+}
+
+}  // namespace deformservo
