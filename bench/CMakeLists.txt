@@ -1,1 +1,6 @@
+# Google Benchmark programs; results and commands in bench/RESULTS.md.
 
+# Camera: rendering time per 640 x 480 frame.
+add_executable(bench_camera bench_camera.cpp)
+target_link_libraries(bench_camera PRIVATE deformservo::camera benchmark::benchmark)
+deformservo_strict(bench_camera)
