@@ -1,4 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(robot)
 add_subdirectory(camera)
+add_subdirectory(tracking)
 add_subdirectory(apps)
