@@ -4,3 +4,9 @@
 add_executable(bench_camera bench_camera.cpp)
 target_link_libraries(bench_camera PRIVATE deformservo::camera benchmark::benchmark)
 deformservo_strict(bench_camera)
+
+# Tracking: time per 640 x 480 frame (frames rendered by the camera layer before timing).
+add_executable(bench_tracking bench_tracking.cpp)
+target_link_libraries(bench_tracking PRIVATE deformservo::tracking deformservo::camera
+                      benchmark::benchmark)
+deformservo_strict(bench_tracking)

@@ -254,24 +254,40 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
   if (!initialised_) {
     initialise(image);
     initialised_ = true;
-    cv::buildOpticalFlowPyramid(image, pyr_prev_, win, config_.pyramid_levels, true,
-                                cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
   } else {
-    cv::buildOpticalFlowPyramid(image, pyr_next_, win, config_.pyramid_levels, true,
-                                cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
+    require(image.size() == prev_image_.size(), "KltTracker::track",
+            "the image size changed between frames");
+    // KLT runs on the region that holds every valid marker and all that its window can see
+    // at the top pyramid level: the cost follows the markers' spread, not the image size.
     prev_pts_.clear();
     klt_ids_.clear();
+    double umin = 1e300, vmin = 1e300, umax = -1e300, vmax = -1e300;
     for (int i = 0; i < k_; ++i) {
       const Marker& m = markers_[static_cast<std::size_t>(i)];
       if (!m.valid) continue;
       prev_pts_.emplace_back(static_cast<float>(m.p.x()), static_cast<float>(m.p.y()));
       klt_ids_.push_back(i);
+      umin = std::min(umin, m.p.x());
+      umax = std::max(umax, m.p.x());
+      vmin = std::min(vmin, m.p.y());
+      vmax = std::max(vmax, m.p.y());
     }
     if (!prev_pts_.empty()) {
+      const double margin =
+          config_.max_jump + (config_.window / 2 + 2) * double(1 << config_.pyramid_levels);
+      const int x0 = std::max(0, static_cast<int>(std::floor(umin - margin)));
+      const int y0 = std::max(0, static_cast<int>(std::floor(vmin - margin)));
+      const int x1 = std::min(image.cols, static_cast<int>(std::ceil(umax + margin)) + 1);
+      const int y1 = std::min(image.rows, static_cast<int>(std::ceil(vmax + margin)) + 1);
+      const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
+      for (cv::Point2f& q : prev_pts_)
+        q -= cv::Point2f(static_cast<float>(x0), static_cast<float>(y0));
       const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                   config_.max_iterations, config_.epsilon);
-      cv::calcOpticalFlowPyrLK(pyr_prev_, pyr_next_, prev_pts_, next_pts_, status_, err_, win,
-                               config_.pyramid_levels, crit, 0, 1e-4);
+      cv::calcOpticalFlowPyrLK(prev_image_(roi), image(roi), prev_pts_, next_pts_, status_, err_,
+                               win, config_.pyramid_levels, crit, 0, 1e-4);
+      for (cv::Point2f& q : next_pts_)
+        q += cv::Point2f(static_cast<float>(x0), static_cast<float>(y0));
     }
     // Predictions first (every marker's), then the refinement that uses its neighbours'.
     std::vector<Vec2>& prev = previous_;
@@ -303,8 +319,8 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
     }
     for (int i = 0; i < k_; ++i)
       if (!markers_[static_cast<std::size_t>(i)].valid) reacquire(image, i);
-    std::swap(pyr_prev_, pyr_next_);
   }
+  image.copyTo(prev_image_);
   if (out.s.size() != 2 * k_) out.s.resize(2 * k_);
   if (static_cast<int>(out.valid.size()) != k_) out.valid.assign(static_cast<std::size_t>(k_), 0);
   for (int i = 0; i < k_; ++i) {

@@ -76,7 +76,7 @@ class KltTracker final : public MarkerTracker {
   long frames_ = 0;
   std::vector<Marker> markers_;
   std::vector<Vec2> previous_;
-  std::vector<cv::Mat> pyr_prev_, pyr_next_;
+  cv::Mat prev_image_;
   std::vector<cv::Point2f> prev_pts_, next_pts_;
   std::vector<unsigned char> status_;
   std::vector<float> err_;
