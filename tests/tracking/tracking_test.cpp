@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <deformservo/camera/renderer.hpp>
-#include <deformservo/tracking/klt_tracker.hpp>
+#include <deformservo/tracking/factory.hpp>
 
 #include "support/seeded.hpp"
 
@@ -333,6 +333,41 @@ TEST(IdealTracker, DropoutsDelayAndVisibility) {
   std::vector<Vec2> wrong(2);
   fr.truth = &wrong;
   EXPECT_THROW(tracker.track(fr, out), std::invalid_argument);
+}
+
+TEST(TrackerFactory, BothTrackersBehindOneInterface) {
+  MarkerRenderer renderer(testCamera(), RenderConfig{});
+  cv::Mat img;
+  const std::vector<Vec3> m = sheetMarkers();
+  renderer.render(m, img);
+  TrackerSettings s;
+  s.markers = 6;
+  s.klt.initial_pixels = renderer.truth().pixels;
+  TrackerFrame fr;
+  fr.image = &img;
+  fr.truth = &renderer.truth().pixels;
+  for (const char* name : {"ideal", "klt"}) {
+    s.kind = trackerKindFromString(name);
+    EXPECT_STREQ(toString(s.kind), name);
+    const std::unique_ptr<MarkerTracker> t = makeTracker(s);
+    MarkerMeasurement out;
+    ASSERT_TRUE(t->track(fr, out));
+    ASSERT_EQ(t->markerCount(), 6);
+    for (int i = 0; i < 6; ++i)
+      EXPECT_LT(
+          (out.s.segment<2>(2 * i) - renderer.truth().pixels[static_cast<std::size_t>(i)]).norm(),
+          0.05);
+  }
+  try {
+    trackerKindFromString("lk", "experiment.tracker");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("experiment.tracker"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("ideal or klt"), std::string::npos);
+  }
+  s.kind = TrackerKind::kKlt;
+  s.markers = 5;
+  EXPECT_THROW(makeTracker(s), std::invalid_argument);
 }
 
 }  // namespace
