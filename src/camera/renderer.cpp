@@ -170,6 +170,10 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
           "MarkerRenderer::render", "SceneView.visible must have one flag per marker");
   require(view.radii == nullptr || view.radii->size() == k, "MarkerRenderer::render",
           "SceneView.radii must have one radius per marker");
+  if (view.radii != nullptr)
+    for (double r : *view.radii)
+      require(std::isfinite(r) && r > 0, "MarkerRenderer::render",
+              describe("SceneView.radii must be positive (m), got ", r));
   const CameraIntrinsics& K = cam.intrinsics();
   image.create(K.height, K.width, CV_8UC1);
   image.setTo(cv::Scalar(config_.background_level));

@@ -35,6 +35,8 @@ void KltTrackerConfig::validate() const {
   require(max_iterations > 0, "KltTrackerConfig.max_iterations", "must be > 0");
   require(std::isfinite(epsilon) && epsilon > 0, "KltTrackerConfig.epsilon", "must be > 0");
   require(std::isfinite(max_jump) && max_jump > 0, "KltTrackerConfig.max_jump", "must be > 0");
+  require(std::isfinite(max_klt_error) && max_klt_error > 0, "KltTrackerConfig.max_klt_error",
+          "must be > 0");
   require(std::isfinite(min_mass_ratio) && min_mass_ratio > 0 && min_mass_ratio < 1,
           "KltTrackerConfig.min_mass_ratio", describe("must lie in (0, 1), got ", min_mass_ratio));
   require(refine_iterations >= 1 && refine_iterations <= 20, "KltTrackerConfig.refine_iterations",
@@ -296,7 +298,8 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
     for (std::size_t a = 0; a < klt_ids_.size(); ++a) {
       Marker& m = markers_[static_cast<std::size_t>(klt_ids_[a])];
       const Vec2 q(next_pts_[a].x, next_pts_[a].y);
-      if (!status_[a] || !q.allFinite() || (q - m.p).norm() > config_.max_jump) {
+      if (!status_[a] || !q.allFinite() || (q - m.p).norm() > config_.max_jump ||
+          !(static_cast<double>(err_[a]) <= config_.max_klt_error)) {
         m.valid = false;
         continue;
       }

@@ -24,6 +24,9 @@ struct KltTrackerConfig {
   int max_iterations = 20;        ///< KLT iterations per level
   double epsilon = 0.01;          ///< px, KLT convergence
   double max_jump = 15.0;         ///< px between successive frames; beyond it the marker is lost
+  /// KLT residual (mean absolute grey-level difference over the window) beyond which the
+  /// marker is lost.
+  double max_klt_error = 40.0;
   /// Refined blob mass relative to its mass at acquisition: outside [r, 1/r] the marker is
   /// lost (occluded or merged).
   double min_mass_ratio = 0.4;
@@ -36,8 +39,8 @@ struct KltTrackerConfig {
 /// The KLT tracker. Frame 0 initialises: every marker is found as a blob near its initial
 /// pixel (std::runtime_error naming the marker when one cannot be found), blobs are matched to
 /// ids one-to-one by distance. Later frames: KLT predicts each valid marker, the intensity
-/// centroid of its blob refines it (no drift); a marker that fails the KLT status, jumps,
-/// leaves the image or loses its blob is reported invalid and searched for near its last
+/// centroid of its blob refines it (no drift); a marker that fails the KLT status or residual,
+/// jumps, leaves the image or loses its blob is reported invalid and searched for near its last
 /// position in the following frames.
 class KltTracker final : public MarkerTracker {
  public:
