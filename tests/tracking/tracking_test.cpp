@@ -118,6 +118,46 @@ TEST(KltTracker, RmsErrorOnRenderedSequencesOfEveryScene) {
   }
 }
 
+TEST(KltTracker, NoDriftOverALongRun) {
+  DS_SEEDED_RNG(rng);
+  RenderConfig rc;
+  rc.noise_std = 2.0;
+  rc.noise_seed = rng();
+  MarkerRenderer renderer(testCamera(), rc);
+  Sequence seq{sheetMarkers()};
+  cv::Mat img;
+  std::vector<Vec3> m = seq.at(0.0);
+  SceneView view;
+  view.markers = &m;
+  view.outline = &kOutline;
+  renderer.render(view, img);
+  KltTracker tracker(kltFor(renderer.truth().pixels, rng, 3.0));
+  MarkerMeasurement out;
+  constexpr int kFrames = 1800;  // 60 s at 30 frames per second
+  double first = 0, last = 0;
+  for (int f = 0; f < kFrames; ++f) {
+    m = seq.at(f / 30.0);
+    renderer.render(view, img);
+    TrackerFrame fr;
+    fr.time = f / 30.0;
+    fr.image = &img;
+    tracker.track(fr, out);
+    for (int i = 0; i < 6; ++i) {
+      ASSERT_TRUE(out.valid[static_cast<std::size_t>(i)]);
+      const double e2 =
+          (out.s.segment<2>(2 * i) - renderer.truth().pixels[static_cast<std::size_t>(i)])
+              .squaredNorm();
+      if (f < 300) first += e2;
+      if (f >= kFrames - 300) last += e2;
+    }
+  }
+  first = std::sqrt(first / 1800.0);
+  last = std::sqrt(last / 1800.0);
+  std::printf("[  STATS   ] RMS first 10 s %.4f px, last 10 s %.4f px\n", first, last);
+  EXPECT_LT(last, 0.3);
+  EXPECT_LT(last, 2.0 * first + 0.01);
+}
+
 TEST(KltTracker, OccludedMarkerIsInvalidThenReacquiredWithItsId) {
   DS_SEEDED_RNG(rng);
   RenderConfig rc;
