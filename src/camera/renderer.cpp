@@ -17,6 +17,9 @@ void RenderConfig::validate() const {
   require(std::isfinite(noise_mean), "RenderConfig.noise_mean", "must be finite");
   require(std::isfinite(noise_std) && noise_std >= 0, "RenderConfig.noise_std",
           describe("must be >= 0, got ", noise_std));
+  require(std::isfinite(frame_rate) && frame_rate > 0, "RenderConfig.frame_rate",
+          describe("frames per second must be > 0, got ", frame_rate));
+  require(std::isfinite(first_frame_time), "RenderConfig.first_frame_time", "must be finite");
   require(supersampling >= 1 && supersampling <= 128, "RenderConfig.supersampling",
           describe("must be in 1..128, got ", supersampling));
 }
@@ -64,8 +67,9 @@ inline std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 
 }  // namespace
 
 MarkerRenderer::MarkerRenderer(PinholeCamera camera, RenderConfig config)
-    : camera_(std::move(camera)), config_(config) {
-  config_.validate();
+    : camera_(std::move(camera)),
+      config_((config.validate(), config)),  // named errors before the clock checks its own
+      clock_(config.frame_rate, config.first_frame_time) {
   reseed(config_.noise_seed);
   constexpr int kN = 1 << 16;
   normal_table_.resize(kN);

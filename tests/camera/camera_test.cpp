@@ -342,6 +342,20 @@ TEST(FrameClock, SchedulesFramesAtTheConfiguredRate) {
   EXPECT_FALSE(clock.due(0.49));
   EXPECT_TRUE(clock.due(0.5));
   EXPECT_THROW(FrameClock(0.0), std::invalid_argument);
+  // The renderer carries its own clock at the configured rate.
+  RenderConfig rc;
+  rc.frame_rate = 25.0;
+  MarkerRenderer renderer(PinholeCamera{}, rc);
+  int n = 0;
+  for (long tick = 0; tick < 250; ++tick) n += renderer.frameDue(tick * dt) ? 1 : 0;  // 1 s
+  EXPECT_EQ(n, 25);
+  rc.frame_rate = -1;
+  try {
+    MarkerRenderer bad(PinholeCamera{}, rc);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("RenderConfig.frame_rate"), std::string::npos);
+  }
 }
 
 TEST(Overlay, DrawsFeaturesRedAndTargetsGreen) {

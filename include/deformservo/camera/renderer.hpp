@@ -26,7 +26,32 @@ struct RenderConfig {
   /// y. The tent is a partition of unity that reproduces linear functions, so a blob's
   /// intensity centroid is the disc's centre up to the row sampling (~1e-3 px at 16).
   int supersampling = 16;
+  double frame_rate = 30.0;       ///< frames per second (section 6.1's webcam class)
+  double first_frame_time = 0.0;  ///< s
   void validate() const;
+};
+
+/// Frame scheduling at a fixed rate: frame n is due at t0 + n / rate.
+class FrameClock {
+ public:
+  /// rate: frames per second (> 0); t0: s, time of frame 0.
+  explicit FrameClock(double rate = 30.0, double t0 = 0.0);
+  /// True when a frame is due at time t (s) and none has been taken for it yet; then marks it
+  /// taken. When t jumped over several frame times, only the latest is due (frames are dropped,
+  /// never queued).
+  bool due(double t);
+  /// Index of the last frame taken (-1 before the first).
+  long lastFrame() const { return last_; }
+  /// Time (s) of the last frame taken (its nominal capture time).
+  double lastFrameTime() const { return t0_ + static_cast<double>(last_) / rate_; }
+  /// Time (s) of the next frame.
+  double nextFrameTime() const { return t0_ + static_cast<double>(last_ + 1) / rate_; }
+  double rate() const { return rate_; }
+  void reset(double t0 = 0.0);
+
+ private:
+  double rate_, t0_;
+  long last_ = -1;
 };
 
 /// What one frame shows (world coordinates, m).
@@ -57,6 +82,11 @@ class MarkerRenderer {
   /// Convenience: markers only.
   void render(const std::vector<Vec3>& markers, cv::Mat& image);
 
+  /// True when a frame is due at time t (s) by the configured frame rate; marks it taken
+  /// (see FrameClock::due).
+  bool frameDue(double t) { return clock_.due(t); }
+  const FrameClock& clock() const { return clock_; }
+
   const RenderTruth& truth() const { return truth_; }
   const PinholeCamera& camera() const { return camera_; }
   const RenderConfig& config() const { return config_; }
@@ -77,35 +107,13 @@ class MarkerRenderer {
   PinholeCamera camera_;
   RenderConfig config_;
   RenderTruth truth_;
+  FrameClock clock_;
   std::uint64_t rng_[4] = {0, 0, 0, 0};  ///< xoshiro256** state
   /// Standard normal quantiles at (i + 1/2) / 65536, rescaled to unit variance: sampling by
   /// inverse transform with 16 random bits per pixel, 4 pixels per 64-bit draw.
   std::vector<float> normal_table_;
   cv::Mat work_;
   std::vector<cv::Point> polygon_;
-};
-
-/// Frame scheduling at a fixed rate: frame n is due at t0 + n / rate.
-class FrameClock {
- public:
-  /// rate: frames per second (> 0); t0: s, time of frame 0.
-  explicit FrameClock(double rate = 30.0, double t0 = 0.0);
-  /// True when a frame is due at time t (s) and none has been taken for it yet; then marks it
-  /// taken. When t jumped over several frame times, only the latest is due (frames are dropped,
-  /// never queued).
-  bool due(double t);
-  /// Index of the last frame taken (-1 before the first).
-  long lastFrame() const { return last_; }
-  /// Time (s) of the last frame taken (its nominal capture time).
-  double lastFrameTime() const { return t0_ + static_cast<double>(last_) / rate_; }
-  /// Time (s) of the next frame.
-  double nextFrameTime() const { return t0_ + static_cast<double>(last_ + 1) / rate_; }
-  double rate() const { return rate_; }
-  void reset(double t0 = 0.0);
-
- private:
-  double rate_, t0_;
-  long last_ = -1;
 };
 
 }  // namespace deformservo
