@@ -10,3 +10,8 @@ add_executable(bench_tracking bench_tracking.cpp)
 target_link_libraries(bench_tracking PRIVATE deformservo::tracking deformservo::camera
                       benchmark::benchmark)
 deformservo_strict(bench_tracking)
+
+# Robot: per-tick cost of the resolver and the simulated arm.
+add_executable(bench_robot bench_robot.cpp)
+target_link_libraries(bench_robot PRIVATE deformservo::robot benchmark::benchmark)
+deformservo_strict(bench_robot)
