@@ -1,4 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(transport)
+add_subdirectory(robot)
+add_subdirectory(camera)
+add_subdirectory(tracking)
 add_subdirectory(apps)
 add_subdirectory(visp)
