@@ -13,9 +13,12 @@ namespace {
 // is aligned with a world axis: the controllers must not rely on it.
 const Vec3 kCentre(0.5, 0.15, -0.15);
 
-PerspectiveCamera paperCamera() {
-  return PerspectiveCamera::lookAt(600.0, 600.0, 320.0, 240.0, kCentre + Vec3(0.75, -0.2, 0.2),
-                                   kCentre, Vec3(0.05, 0.0, 1.0));
+CameraRig paperRig() {
+  CameraRig rig;
+  rig.eye = kCentre + Vec3(0.75, -0.2, 0.2);
+  rig.target = kCentre;
+  rig.up = Vec3(0.05, 0.0, 1.0);
+  return rig;
 }
 
 Mat3 coupling(double a, double b, double c, double d, double e, double f) {
@@ -57,11 +60,13 @@ Vec3 solveTarget(const AnalyticPlant& plant, const FeatureStack& f, const Vec3& 
   throw std::logic_error("analytic scene: target solve did not converge");
 }
 
-AnalyticScene finish(std::string name, AnalyticPlant plant, const Vec3& x0, FeatureStack f,
-                     const VecX& dy0) {
+AnalyticScene finish(std::string name, const CameraRig& rig, const AffineDeformation& model,
+                     const Vec3& x0, FeatureStack f, const VecX& dy0) {
+  AnalyticPlant plant(model, rig.camera());
   const Vec3 xt = solveTarget(plant, f, x0, dy0);
   VecX y_star = f.value(plant.pixels(xt));
-  return AnalyticScene{std::move(name), std::move(plant), x0, xt, std::move(f), std::move(y_star)};
+  return AnalyticScene{std::move(name),  rig, std::move(plant), x0, xt, std::move(f),
+                       std::move(y_star)};
 }
 
 }  // namespace
@@ -79,11 +84,11 @@ AnalyticScene makeBeamScene() {
           coupling(0.02, -0.01, 0.45, 0.03, -0.02, 0.01),
       Vec3(0.8, 0.9, 0.85).asDiagonal().toDenseMatrix() +
           coupling(0.05, 0.02, -0.04, 0.06, 0.03, -0.05)};
-  AnalyticPlant plant(makeModel(C, rest, x0), paperCamera());
   FeatureStack f(3);
   f.emplace<CurvatureFeature>(0, 1, 2, CurvatureSign::kSigned);
   f.emplace<LineAngleFeature>(0, 2, AngleReference::kVertical);
-  return finish("beam", std::move(plant), x0, std::move(f), (VecX(2) << 0.7, 0.4).finished());
+  return finish("beam", paperRig(), makeModel(C, rest, x0), x0, std::move(f),
+                (VecX(2) << 0.7, 0.4).finished());
 }
 
 AnalyticScene makeFoamScene() {
@@ -108,12 +113,12 @@ AnalyticScene makeFoamScene() {
       diag(0.50, 0.10, 0.45) + coupling(-0.05, 0.02, 0.80, -0.05, -0.03, 0.02),
       diag(0.70, 0.30, 0.95) + coupling(0.03, 0.05, 0.05, 0.05, -0.04, 0.02),
       diag(0.70, 0.30, 0.20) + coupling(-0.03, -0.05, -0.05, -0.05, 0.04, -0.02)};
-  AnalyticPlant plant(makeModel(C, rest, x0), paperCamera());
   FeatureStack f(6);
   f.emplace<LineAngleFeature>(0, 1, AngleReference::kVertical);
   f.emplace<LineAngleFeature>(2, 3, AngleReference::kVertical);
   f.emplace<LineAngleFeature>(4, 5, AngleReference::kHorizontal);
-  return finish("foam", std::move(plant), x0, std::move(f), (VecX(3) << 1.0, 0.8, 0.5).finished());
+  return finish("foam", paperRig(), makeModel(C, rest, x0), x0, std::move(f),
+                (VecX(3) << 1.0, 0.8, 0.5).finished());
 }
 
 AnalyticScene makePointScene() {
@@ -123,13 +128,15 @@ AnalyticScene makePointScene() {
   const std::vector<Vec3> rest = {x0 + Vec3(0, 0.0, 0.03)};
   const std::vector<Mat3> C = {Vec3(0.8, 0.85, 0.75).asDiagonal().toDenseMatrix() +
                                coupling(0.05, -0.03, 0.04, 0.02, -0.05, 0.03)};
-  const PerspectiveCamera camera = PerspectiveCamera::lookAt(
-      600.0, 600.0, 320.0, 240.0, x0 + Vec3(0.45, -0.15, 0.15), x0, Vec3(0.05, 0.0, 1.0));
-  AnalyticPlant plant(makeModel(C, rest, x0), camera);
+  CameraRig rig;
+  rig.eye = x0 + Vec3(0.45, -0.15, 0.15);
+  rig.target = x0;
+  rig.up = Vec3(0.05, 0.0, 1.0);
   FeatureStack f(1);
   f.emplace<PointFeature>(0);
   // About 100 px of image motion (section 6.4's task), reachable by construction.
-  return finish("point", std::move(plant), x0, std::move(f), (VecX(2) << -70.0, 70.0).finished());
+  return finish("point", rig, makeModel(C, rest, x0), x0, std::move(f),
+                (VecX(2) << -70.0, 70.0).finished());
 }
 
 AnalyticScene makeAnalyticScene(const std::string& name) {
@@ -154,7 +161,7 @@ AnalyticPlant makeSheetPlant(int k) {
     C.push_back(follow * Mat3::Identity() +
                 coupling(0.05 * u, 0.02, -0.03 * w, 0.04 * u, 0.01, 0.02 * w));
   }
-  return AnalyticPlant(makeModel(C, rest, x0), paperCamera());
+  return AnalyticPlant(makeModel(C, rest, x0), paperRig().camera());
 }
 
 }  // namespace deformservo

@@ -16,11 +16,10 @@ namespace deformservo {
 namespace {
 
 /// The analytic scenes' camera (analytic_scenes.cpp): 600 px, 640 x 480, 0.8 m from the object.
-PinholeCamera sceneCamera() {
-  const Vec3 centre(0.5, 0.15, -0.15);
-  return PinholeCamera(
-      {600, 600, 320, 240, 640, 480}, {},
-      CameraPose::lookAt(centre + Vec3(0.75, -0.2, 0.2), centre, Vec3(0.05, 0.0, 1.0)));
+PinholeCamera sceneCamera(const AnalyticScene& scene) {
+  const CameraRig& r = scene.rig;
+  return PinholeCamera({r.fx, r.fy, r.cx, r.cy, r.width, r.height}, {},
+                       CameraPose::lookAt(r.eye, r.target, r.up));
 }
 
 /// Scene coordinates are the robot base frame shifted by `offset`, which brings the scenes'
@@ -32,7 +31,7 @@ class RobotCameraPlant final : public ServoPlant {
   RobotCameraPlant(const AnalyticScene& scene, double fps, double noise)
       : plant_(scene.plant),
         clock_(fps),
-        renderer_(sceneCamera(), renderConfig(noise)),
+        renderer_(sceneCamera(scene), renderConfig(noise)),
         arm_(armAt(scene.x0 + kOffset), startPosture(scene.x0 + kOffset)),
         tracker_(trackerFor(scene)) {}
 
@@ -133,7 +132,7 @@ class RobotCameraLoop : public ::testing::TestWithParam<LoopCase> {};
 TEST_P(RobotCameraLoop, FlowControllerConvergesOnTrackedImages) {
   const LoopCase& lc = GetParam();
   const AnalyticScene scene = makeAnalyticScene(lc.scene);
-  ASSERT_LT((sceneCamera().perspective().M() - scene.plant.camera().M()).norm(), 1e-9);
+  ASSERT_LT((sceneCamera(scene).perspective().M() - scene.plant.camera().M()).norm(), 1e-9);
   RobotCameraPlant plant(scene, lc.fps, 2.0);
   auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
   FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
