@@ -10,7 +10,9 @@ build=build
 extra=()
 if [[ ${1:-} == --sanitize ]]; then
   build=build-asan
-  extra=(-DDEFORMSERVO_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug -DDEFORMSERVO_BUILD_BENCH=OFF)
+  # Debug keeps assertions (Eigen bounds checks); -O1 keeps Eigen fast enough under ASan.
+  extra=(-DDEFORMSERVO_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1"
+         -DDEFORMSERVO_BUILD_BENCH=OFF)
 fi
 jobs=$(nproc)
 cmake -S . -B "$build" "${extra[@]}" >/dev/null
