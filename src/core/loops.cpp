@@ -15,6 +15,17 @@ long tickCount(double duration, double dt) {
   return static_cast<long>(std::llround(duration / dt));
 }
 
+// Error bookkeeping of one servo tick; true once ||dy|| < small_val (Algorithm 1 step 10,
+// Algorithm 2 step 8).
+bool reachedTarget(ServoResult& r, long tick, double t, const VecX& dy, double small_val) {
+  if (tick == 0) r.initial_error = dy;
+  r.final_error = dy;
+  r.final_error_norm = dy.norm();
+  r.settle_time = t;
+  r.converged = r.final_error_norm < small_val;
+  return r.converged;
+}
+
 // A marker the plant did not see (valid = 0, or a non-finite pixel) keeps its last seen pixel
 // and is flagged invalid, so that neither the flow filter nor the features see a NaN; before it
 // was ever seen it stays NaN and the commands built on it are zeroed downstream.
@@ -142,15 +153,7 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
   for (long i = 0; i <= max_ticks; ++i) {
     sense();
     const double t = static_cast<double>(i) * dt;
-    if (i == 0) result.initial_error = dy;
-    const double err = dy.norm();
-    result.final_error = dy;
-    result.final_error_norm = err;
-    result.settle_time = t;
-    if (err < config_.small_val) {
-      result.converged = true;
-      break;
-    }
+    if (reachedTarget(result, i, t, dy, config_.small_val)) break;
     if (i == max_ticks) break;
     const ControlOutput out = dynamic ? dynamic->step(dy, J, dt) : stat->step(dy, J);
     v = out.v;
@@ -248,15 +251,7 @@ ServoResult AdaptiveServoLoop::run(ServoPlant& plant, const TickObserver& observ
     const Vec11& th = controller_->theta();
     const double z = params::depth(th, x, config_.controller.a_fixed);
     J = params::depthIndependentJacobian(th, y) / (std::abs(z) > 1e-9 ? z : 1e-9);
-    if (i == 0) result.initial_error = dy;
-    const double err = dy.norm();
-    result.final_error = dy;
-    result.final_error_norm = err;
-    result.settle_time = t;
-    if (err < config_.small_val) {
-      result.converged = true;
-      break;
-    }
+    if (reachedTarget(result, i, t, dy, config_.small_val)) break;
     if (i == max_ticks) break;
     if (!markerValid(&valid, marker_)) {
       v.setZero();  // marker not seen: hold still rather than act on a stale pixel
