@@ -1,2 +1,3 @@
 add_subdirectory(core)
+add_subdirectory(config)
 add_subdirectory(apps)

@@ -1,0 +1,47 @@
+# Fig 15: the object of Fig 6a (beam.yaml) with a single marker, for the adaptive point task
+# (section 6.4). Its gripper position x0 = (0.49, 0.155, -0.145) is near the mean of Fig 16's
+# sample positions. World = robot base frame, metres.
+name: point
+description: the beam of Fig 6a with one marker near the gripper (Fig 15)
+simulation:
+  tick: 0.004            # s, the paper's servo period
+  substeps: 1
+  gravity: [0, 0, -9.81]
+  cg_tolerance: 1.0e-6
+  cg_max_iterations: 100
+  newton_iterations: 1
+  collision_margin: 0.001
+object:
+  centre: [0.49, 0.155, 0.055]
+  size: [0.04, 0.05, 0.40]   # thickness (x, toward the camera), width (y), length (z)
+  nodes: [3, 3, 11]          # 3 nodes (2 elements) through the thickness and the width
+material:
+  model: neo_hookean
+  young_modulus: 5.0e5   # Pa, a soft rubber
+  poisson_ratio: 0.3
+  density: 200           # kg/m^3
+  damping: 0.01          # s, stiffness-proportional
+fixtures:
+  - name: clamp
+    min: [-0.02, -0.025, 0.16]
+    max: [0.02, 0.025, 0.20]
+effector:
+  type: gripper
+  anchor: [0, 0, -0.20]      # the bottom end's centre is at x0 = (0.49, 0.155, -0.145)
+  min: [-0.02, -0.025, -0.20]
+  max: [0.02, 0.025, -0.16]
+markers:                     # one marker on the face x = +0.02, 5 cm above the gripper
+  - name: m1
+    position: [0.02, 0, -0.11]
+camera:                      # a 640 x 480 webcam 0.8 m away, tilted off every world axis
+  width: 640
+  height: 480
+  fx: 600
+  fy: 600
+  cx: 320
+  cy: 240
+  eye: [1.24, -0.045, 0.255]
+  target: [0.49, 0.155, 0.055]
+  up: [0.05, 0, 1]
+  noise: 0.0
+  frame_rate: 250

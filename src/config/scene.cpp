@@ -1,0 +1,155 @@
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <Eigen/Geometry>
+
+#include <deformservo/config/scene.hpp>
+
+namespace deformservo::config {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+BoxRegion readRegion(const MapReader& r) {
+  BoxRegion b;
+  b.min = r.required<Vec3>("min");
+  b.max = r.required<Vec3>("max");
+  r.check((b.min.array() <= b.max.array()).all(), "max", "expected max >= min in every coordinate");
+  return b;
+}
+
+SimulationSpec readSimulation(const MapReader& r) {
+  SimulationSpec s;
+  s.tick = r.number("tick", s.tick, 0.0, 1.0, true);
+  s.substeps = r.integer("substeps", s.substeps, 1, 1000);
+  s.gravity = r.optional<Vec3>("gravity", s.gravity);
+  s.cg_tolerance = r.number("cg_tolerance", s.cg_tolerance, 0.0, 1.0, true);
+  s.cg_max_iterations = r.integer("cg_max_iterations", s.cg_max_iterations, 1, 100000);
+  s.newton_iterations = r.integer("newton_iterations", s.newton_iterations, 1, 100);
+  s.collision_margin = r.number("collision_margin", s.collision_margin, 0.0, 1.0, true);
+  r.finish();
+  return s;
+}
+
+ObjectSpec readObject(const MapReader& r) {
+  ObjectSpec o;
+  o.centre = r.required<Vec3>("centre");
+  o.size = r.required<Vec3>("size");
+  r.check((o.size.array() > 0.0).all(), "size", "expected three lengths > 0 (m)");
+  o.nodes = r.required<std::array<int, 3>>("nodes");
+  for (int n : o.nodes) {
+    r.check(n >= 2 && n <= 200, "nodes", "expected 3 node counts in [2, 200]");
+  }
+  r.finish();
+  return o;
+}
+
+MaterialSpec readMaterial(const MapReader& r) {
+  MaterialSpec m;
+  const std::string model = r.choice("model", "neo_hookean", {"neo_hookean", "linear_elastic"});
+  m.model = model == "neo_hookean" ? MaterialModel::kNeoHookean : MaterialModel::kLinearElastic;
+  m.young_modulus = r.number("young_modulus", 0.0, kInf, true);
+  m.poisson_ratio = r.number("poisson_ratio", 0.0, 0.49);
+  m.density = r.number("density", 0.0, kInf, true);
+  m.damping = r.number("damping", 0.0, 0.0, kInf);
+  m.mass_damping = r.number("mass_damping", 0.0, 0.0, kInf);
+  r.check(m.mass_damping == 0.0 || m.model == MaterialModel::kLinearElastic, "mass_damping",
+          "expected 0 for the neo_hookean model (Bullet's Neo-Hookean force has only stiffness "
+          "damping)");
+  r.finish();
+  return m;
+}
+
+EffectorSpec readEffector(const MapReader& r) {
+  EffectorSpec e;
+  e.type = r.choice("type", {"gripper", "rod"}) == "gripper" ? EffectorType::kGripper
+                                                             : EffectorType::kRod;
+  e.anchor = r.required<Vec3>("anchor");
+  e.region = readRegion(r);
+  e.rod_radius = r.number("rod_radius", e.rod_radius, 0.0, 1.0, true);
+  e.rod_axis = r.optional<Vec3>("rod_axis", e.rod_axis);
+  r.check(e.rod_axis.norm() > 1e-9, "rod_axis", "expected a non-zero direction");
+  e.rod_axis.normalize();
+  e.rod_length = r.number("rod_length", e.rod_length, 0.0, 10.0, true);
+  r.finish();
+  return e;
+}
+
+CameraRigSpec readCamera(const MapReader& r) {
+  CameraRigSpec c;
+  c.width = r.integer("width", 1, 100000);
+  c.height = r.integer("height", 1, 100000);
+  c.fx = r.number("fx", 0.0, kInf, true);
+  c.fy = r.number("fy", 0.0, kInf, true);
+  c.cx = r.number("cx", -kInf, kInf);
+  c.cy = r.number("cy", -kInf, kInf);
+  c.eye = r.required<Vec3>("eye");
+  c.target = r.required<Vec3>("target");
+  r.check((c.target - c.eye).norm() > 1e-6, "target", "expected a target distinct from eye");
+  c.up = r.optional<Vec3>("up", c.up);
+  r.check(c.up.cross(c.target - c.eye).norm() > 1e-9 * c.up.norm() * (c.target - c.eye).norm() &&
+              c.up.norm() > 0,
+          "up", "expected a direction not parallel to the viewing direction");
+  c.distortion = r.optional<std::vector<double>>("distortion", {});
+  r.check(c.distortion.empty() || c.distortion.size() == 5, "distortion",
+          "expected 5 coefficients [k1, k2, p1, p2, k3] or none");
+  c.noise = r.number("noise", 0.0, 0.0, kInf);
+  c.frame_rate = r.number("frame_rate", c.frame_rate, 0.0, 100000.0, true);
+  c.seed = r.optional<std::uint64_t>("seed", c.seed);
+  r.finish();
+  return c;
+}
+
+}  // namespace
+
+SceneSpec parseScene(const YAML::Node& root, const Source& source) {
+  const MapReader r(root, std::make_shared<const Source>(source), "");
+  SceneSpec s;
+  s.file = source.file;
+  s.name = r.required<std::string>("name");
+  s.description = r.optional<std::string>("description", "");
+  if (auto sim = r.optionalMap("simulation")) s.simulation = readSimulation(*sim);
+  s.object = readObject(r.map("object"));
+  s.material = readMaterial(r.map("material"));
+
+  for (const MapReader& f : readMapSequence(r, "fixtures")) {
+    FixtureSpec fx;
+    fx.name = f.required<std::string>("name");
+    fx.region = readRegion(f);
+    f.finish();
+    s.fixtures.push_back(fx);
+  }
+  r.check(!s.fixtures.empty(), "fixtures", "expected at least one fixture");
+  s.effector = readEffector(r.map("effector"));
+
+  const Vec3 half = 0.5 * s.object.size;
+  const std::vector<MapReader> markers = readMapSequence(r, "markers");
+  r.check(!markers.empty(), "markers", "expected at least one marker");
+  for (const MapReader& m : markers) {
+    MarkerSpec mk;
+    mk.name = m.required<std::string>("name");
+    mk.position = m.required<Vec3>("position");
+    const double tol = 1e-6;
+    const bool inside = (mk.position.cwiseAbs().array() <= half.array() + tol).all();
+    const bool on_face = ((mk.position.cwiseAbs() - half).cwiseAbs().array() <= tol).any();
+    m.check(inside && on_face, "position",
+            "expected a point on the object's surface (object frame, |p_j| <= size_j / 2 with "
+            "equality on one axis)");
+    mk.radius = m.number("radius", mk.radius, 0.0, 1.0, true);
+    m.finish();
+    s.markers.push_back(mk);
+  }
+  s.camera = readCamera(r.map("camera"));
+  r.finish();
+  return s;
+}
+
+SceneSpec loadScene(const std::string& path, const std::vector<std::string>& overrides) {
+  YAML::Node root = loadFile(path);
+  for (const std::string& o : overrides) applyOverride(root, o);
+  return parseScene(root, Source{path, overrides});
+}
+
+}  // namespace deformservo::config
