@@ -27,7 +27,17 @@ if(NOT TARGET deformservo_bullet_deps)
     endif()
   endforeach()
   target_include_directories(deformservo_bullet_deps SYSTEM INTERFACE ${_bullet_incs})
-  target_link_libraries(deformservo_bullet_deps INTERFACE ${BULLET_LIBRARIES})
+  # BULLET_LIBRARIES names BulletInverseDynamics, which Debian's libbullet-dev does not ship:
+  # link the single-precision libraries that exist, by full path.
+  set(_bullet_libs "")
+  foreach(_l IN LISTS BULLET_LIBRARIES)
+    find_library(_bullet_lib_${_l} NAMES ${_l}
+                 HINTS "${BULLET_ROOT_DIR}/${BULLET_LIBRARY_DIRS}" NO_CACHE)
+    if(_bullet_lib_${_l})
+      list(APPEND _bullet_libs "${_bullet_lib_${_l}}")
+    endif()
+  endforeach()
+  target_link_libraries(deformservo_bullet_deps INTERFACE ${_bullet_libs})
   add_library(Deformservo::BulletDeps ALIAS deformservo_bullet_deps)
 endif()
 
