@@ -9,7 +9,7 @@ simulation:
   substeps: 1
   gravity: [0, 0, -9.81]
   cg_tolerance: 1.0e-6
-  cg_max_iterations: 100
+  cg_max_iterations: 8      # the cap binds during motion (see docs/scenes.md)
   newton_iterations: 1
   collision_margin: 0.001
 object:
@@ -18,10 +18,10 @@ object:
   nodes: [3, 3, 11]          # 3 nodes (2 elements) through the thickness and the width
 material:
   model: neo_hookean
-  young_modulus: 5.0e5   # Pa, a soft rubber
+  young_modulus: 1.0e5   # Pa, a soft silicone rubber
   poisson_ratio: 0.3
   density: 200           # kg/m^3
-  damping: 0.01          # s, stiffness-proportional
+  damping: 0              # s; backward Euler's own dissipation keeps it quasi-static
 fixtures:
   - name: clamp
     min: [-0.02, -0.025, 0.16]
@@ -31,13 +31,13 @@ effector:
   anchor: [0, 0, -0.20]      # the bottom end's centre is at x0 = (0.49, 0.155, -0.145)
   min: [-0.02, -0.025, -0.20]
   max: [0.02, 0.025, -0.16]
-markers:                     # on the face x = +0.02, at 15 %, 45 % and 85 % from the clamp
-  - name: m1
+markers:                     # on the face x = +0.02, at 5 %, 30 % and 55 % of the free length
+  - name: m1                 # below the clamp, where the bending is largest
     position: [0.02, 0, 0.14]
   - name: m2
-    position: [0.02, 0, 0.02]
+    position: [0.02, 0, 0.06]
   - name: m3
-    position: [0.02, 0, -0.14]
+    position: [0.02, 0, -0.02]
 camera:                      # a 640 x 480 webcam 0.8 m away, tilted off every world axis
   width: 640
   height: 480

@@ -10,7 +10,7 @@ simulation:
   substeps: 1
   gravity: [0, 0, -9.81]
   cg_tolerance: 1.0e-6
-  cg_max_iterations: 100
+  cg_max_iterations: 8      # the cap binds during motion (see docs/scenes.md)
   newton_iterations: 1
   collision_margin: 0.001
 object:
@@ -22,7 +22,7 @@ material:
   young_modulus: 5.0e4   # Pa, polyurethane foam
   poisson_ratio: 0.25
   density: 30            # kg/m^3
-  damping: 0.02          # s, stiffness-proportional
+  damping: 0             # s; backward Euler's own dissipation keeps it quasi-static
 fixtures:
   - name: top_edge
     min: [-0.01, -0.09, 0.15]

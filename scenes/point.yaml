@@ -8,7 +8,7 @@ simulation:
   substeps: 1
   gravity: [0, 0, -9.81]
   cg_tolerance: 1.0e-6
-  cg_max_iterations: 100
+  cg_max_iterations: 8      # the cap binds during motion (see docs/scenes.md)
   newton_iterations: 1
   collision_margin: 0.001
 object:
@@ -17,10 +17,10 @@ object:
   nodes: [3, 3, 11]          # 3 nodes (2 elements) through the thickness and the width
 material:
   model: neo_hookean
-  young_modulus: 5.0e5   # Pa, a soft rubber
+  young_modulus: 1.0e5   # Pa, a soft silicone rubber
   poisson_ratio: 0.3
   density: 200           # kg/m^3
-  damping: 0.01          # s, stiffness-proportional
+  damping: 0              # s; backward Euler's own dissipation keeps it quasi-static
 fixtures:
   - name: clamp
     min: [-0.02, -0.025, 0.16]

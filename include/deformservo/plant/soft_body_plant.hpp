@@ -1,0 +1,112 @@
+#pragma once
+// The Bullet soft-body plant: a scene's object as a tetrahedral FEM body in Bullet's deformable
+// world (implicit Euler with projection), clamped by its fixtures and driven by a kinematic
+// gripper or rod at the end-effector position x. Only this header's implementation sees Bullet.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <deformservo/config/scene.hpp>
+#include <deformservo/core/types.hpp>
+#include <deformservo/plant/tet_mesh.hpp>
+
+namespace deformservo::plant {
+
+/// k x 3 marker positions r_i (world = robot base frame, m), marker i in row i.
+using MarkerPoints = Eigen::Matrix<double, Eigen::Dynamic, 3>;
+/// 3k x 3 point Jacobian dr/dx (dimensionless), marker i in rows 3i..3i+2.
+using PointJacobian3D = Eigen::Matrix<double, Eigen::Dynamic, kDof>;
+
+/// Everything needed to continue a run exactly: end-effector, node positions and velocities.
+struct PlantState {
+  Vec3 x = Vec3::Zero();
+  std::vector<float> positions;   ///< 3 per node, Bullet's single precision
+  std::vector<float> velocities;  ///< 3 per node
+  long ticks = 0;
+};
+
+/// Settings of the finite-difference oracle (evaluation only, never fed to controllers).
+struct OracleConfig {
+  double step = 1e-3;     ///< m, central-difference displacement of x
+  int ramp_ticks = 25;    ///< ticks over which x moves to x +- step
+  int settle_ticks = 75;  ///< ticks held there before the markers are read
+};
+
+class SoftBodyPlant {
+ public:
+  /// Builds the mesh, the Bullet world and the tool. Throws config::ConfigError (naming the
+  /// scene file and key) if a fixture or the tool region selects no node or a marker cannot be
+  /// embedded.
+  explicit SoftBodyPlant(const config::SceneSpec& scene);
+  ~SoftBodyPlant();
+  SoftBodyPlant(const SoftBodyPlant&) = delete;
+  SoftBodyPlant& operator=(const SoftBodyPlant&) = delete;
+
+  const config::SceneSpec& scene() const { return scene_; }
+  /// s, the period of one step() (scene.simulation.tick).
+  double tick() const { return scene_.simulation.tick; }
+
+  /// One tick: the tool moves linearly from x to x_target over the tick's fixed substeps (its
+  /// nodes are set kinematically before every substep). Returns false, and leaves the state
+  /// marked unhealthy, if any node position or velocity became non-finite.
+  bool step(const Vec3& x_target);
+  /// Moves x at velocity v (m/s) for dt seconds; dt must be a positive multiple of tick()
+  /// (within 1e-6 relative), else std::invalid_argument. Returns healthy().
+  bool applyVelocity(const Vec3& v, double dt);
+
+  /// End-effector position x (world, m).
+  const Vec3& endEffector() const { return x_; }
+  /// x at rest (world, m).
+  Vec3 restEndEffector() const { return scene_.x0(); }
+  double time() const { return static_cast<double>(ticks_) * tick(); }
+  long ticks() const { return ticks_; }
+
+  int markerCount() const { return static_cast<int>(markers_.size()); }
+  /// r_i (world, m).
+  Vec3 marker(int i) const;
+  /// All r_i, k x 3 (m). The second form writes into a preallocated k x 3 matrix.
+  MarkerPoints markerPositions() const;
+  void markerPositions(Eigen::Ref<MarkerPoints> out) const;
+
+  int nodeCount() const;
+  int tetraCount() const { return static_cast<int>(mesh_.tets.size()); }
+  /// Current node positions (world, m).
+  std::vector<Vec3> nodePositions() const;
+  /// Rest mesh (nodes, tetrahedra, surface triangles, e.g. for a silhouette).
+  const TetMesh& mesh() const { return mesh_; }
+  /// Nodes held by the fixtures / by the tool.
+  const std::vector<int>& fixedNodes() const { return fixed_; }
+  const std::vector<int>& toolNodes() const { return tool_; }
+  /// sum 1/2 m v^2 over the free nodes (J).
+  double kineticEnergy() const;
+  /// All node positions and velocities finite.
+  bool healthy() const { return healthy_; }
+
+  PlantState saveState() const;
+  /// Restores a state saved from this plant (same node count, else std::invalid_argument).
+  void restoreState(const PlantState& s);
+
+  /// dr/dx (3k x 3) at the current state by central differences: each +-step run starts from a
+  /// saved copy of the state, ramps x and settles (OracleConfig); the state is restored after.
+  PointJacobian3D oracleMarkerJacobian(const OracleConfig& c = {});
+  /// ds/dx (2k x 3, px/m) through the scene camera: ds_i/dr_i (eq 10) times dr_i/dx.
+  PointJacobian oraclePixelJacobian(const OracleConfig& c = {});
+
+ private:
+  struct Bullet;
+  void setToolNodes(const Vec3& x_tool, double h);
+
+  config::SceneSpec scene_;
+  TetMesh mesh_;
+  std::vector<int> fixed_, tool_;
+  std::vector<Vec3> tool_rest_;
+  std::vector<Embedding> markers_;
+  std::vector<double> mass_;
+  Vec3 x_;
+  long ticks_ = 0;
+  bool healthy_ = true;
+  std::unique_ptr<Bullet> bt_;
+};
+
+}  // namespace deformservo::plant
