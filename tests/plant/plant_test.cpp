@@ -1,0 +1,238 @@
+// The Bullet plant against independent truths: mesh geometry, kinematic tool tracking, the
+// affine local model (eq 3), determinism, the oracle against a real displacement, stability.
+
+#include <cmath>
+#include <random>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <deformservo/plant/soft_body_plant.hpp>
+
+#include "plant_support.hpp"
+#include "support/seeded.hpp"
+
+namespace deformservo::plant {
+namespace {
+
+using testing::displace;
+using testing::hold;
+using testing::paperScene;
+
+TEST(TetMesh, BoxVolumeAreaAndConformity) {
+  const Vec3 size(0.04, 0.05, 0.40);
+  const TetMesh m = makeBoxMesh(Vec3(0.1, 0.2, 0.3), size, {3, 4, 6});
+  EXPECT_EQ(m.nodes.size(), 3u * 4u * 6u);
+  EXPECT_EQ(m.tets.size(), 5u * 2u * 3u * 5u);
+  double vol = 0.0;
+  for (int t = 0; t < static_cast<int>(m.tets.size()); ++t) {
+    EXPECT_GT(m.volume(t, m.nodes), 0.0);
+    vol += m.volume(t, m.nodes);
+  }
+  EXPECT_NEAR(vol, size.prod(), 1e-12);
+  // A conforming mesh has only the box's faces on its boundary: their area is the box's, and the
+  // outward normals integrate to zero.
+  double area = 0.0;
+  Vec3 normal_sum = Vec3::Zero();
+  for (const auto& f : m.surface) {
+    const Vec3 n = 0.5 * (m.nodes[f[1]] - m.nodes[f[0]]).cross(m.nodes[f[2]] - m.nodes[f[0]]);
+    area += n.norm();
+    normal_sum += n;
+    // Outward: the normal points away from the box centre.
+    const Vec3 c = (m.nodes[f[0]] + m.nodes[f[1]] + m.nodes[f[2]]) / 3.0 - Vec3(0.1, 0.2, 0.3);
+    EXPECT_GT(n.dot(c), 0.0);
+  }
+  EXPECT_NEAR(area, 2.0 * (size.x() * size.y() + size.y() * size.z() + size.x() * size.z()), 1e-12);
+  EXPECT_LT(normal_sum.norm(), 1e-12);
+}
+
+TEST(TetMesh, EmbeddingReproducesThePoint) {
+  DS_SEEDED_RNG(rng);
+  const TetMesh m = makeBoxMesh(Vec3::Zero(), Vec3(1, 2, 3), {3, 3, 4});
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  for (int c = 0; c < 50; ++c) {
+    const Vec3 p(u(rng), 2 * u(rng), 3 * u(rng));
+    const Embedding e = embedPoint(m, p);
+    Vec3 q = Vec3::Zero();
+    for (int j = 0; j < 4; ++j) q += e.weight(j) * m.nodes[e.node[j]];
+    EXPECT_LT((q - p).norm(), 1e-12);
+    EXPECT_NEAR(e.weight.sum(), 1.0, 1e-12);
+    EXPECT_GE(e.weight.minCoeff(), -1e-9);
+  }
+  EXPECT_THROW(embedPoint(m, Vec3(0.6, 0, 0)), std::invalid_argument);
+}
+
+TEST(SoftBodyPlant, SceneErrorsNameFileAndKey) {
+  config::SceneSpec s = paperScene("beam");
+  s.fixtures[0].region.min = Vec3(-0.02, -0.025, 0.17);  // between two node layers
+  s.fixtures[0].region.max = Vec3(0.02, 0.025, 0.18);
+  try {
+    SoftBodyPlant p(s);
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.file(), s.file);
+    EXPECT_EQ(e.key(), "fixtures[0]");
+    EXPECT_NE(std::string(e.what()).find("selects no mesh node"), std::string::npos);
+  }
+  s = paperScene("beam");
+  s.effector.region = s.fixtures[0].region;
+  try {
+    SoftBodyPlant p(s);
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key(), "effector");
+    EXPECT_NE(std::string(e.what()).find("beam.yaml"), std::string::npos);
+  }
+}
+
+TEST(SoftBodyPlant, RestsNearItsRestShapeAndTheToolTracksX) {
+  const config::SceneSpec s = paperScene("beam");
+  SoftBodyPlant p(s);
+  EXPECT_EQ(p.nodeCount(), 3 * 3 * 11);
+  EXPECT_EQ(p.markerCount(), 3);
+  hold(p, 250);
+  EXPECT_TRUE(p.healthy());
+  EXPECT_LT(p.kineticEnergy(), 1e-9);
+  for (int i = 0; i < p.markerCount(); ++i) {
+    // Gravity along the beam compresses it by well under a millimetre.
+    EXPECT_LT((p.marker(i) - (s.object.centre + s.markers[i].position)).norm(), 1e-3);
+  }
+  const Vec3 dx(0.01, -0.02, 0.005);
+  displace(p, dx, 25, 0);
+  const std::vector<Vec3> x = p.nodePositions();
+  for (int n : p.toolNodes()) {
+    EXPECT_LT((x[n] - (p.mesh().nodes[n] + dx)).norm(), 1e-6);
+  }
+  for (int n : p.fixedNodes()) EXPECT_LT((x[n] - p.mesh().nodes[n]).norm(), 1e-6);
+  EXPECT_EQ(p.endEffector(), s.x0() + dx);
+  EXPECT_NEAR(p.time(), 275 * 0.004, 1e-12);
+}
+
+TEST(SoftBodyPlant, ApplyVelocityNeedsAWholeNumberOfTicks) {
+  SoftBodyPlant p(paperScene("point"));
+  const Vec3 x0 = p.endEffector();
+  EXPECT_TRUE(p.applyVelocity(Vec3(0.01, 0, 0), 0.02));
+  EXPECT_EQ(p.ticks(), 5);
+  EXPECT_NEAR((p.endEffector() - x0 - Vec3(2e-4, 0, 0)).norm(), 0.0, 1e-15);
+  EXPECT_THROW(p.applyVelocity(Vec3::Zero(), 0.003), std::invalid_argument);
+  EXPECT_THROW(p.applyVelocity(Vec3(NAN, 0, 0), 0.004), std::invalid_argument);
+}
+
+// Eq 3: around a configuration, r_i = C_i dx + o_i. Least squares over random small
+// displacements (each from the same saved state) must explain the marker motion.
+class AffineResponse : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(AffineResponse, LinearFitExplainsSmallDisplacements) {
+  DS_SEEDED_RNG(rng);
+  SoftBodyPlant p(paperScene(GetParam()));
+  hold(p, 250);
+  const PlantState rest = p.saveState();
+  const MarkerPoints r0 = p.markerPositions();
+  const int k = p.markerCount();
+  const int samples = 10;
+  std::normal_distribution<double> n01(0.0, 1.0);
+  MatX A(samples, 4);  // [dx^T 1]
+  MatX B(samples, 3 * k);
+  for (int c = 0; c < samples; ++c) {
+    Vec3 dx(n01(rng), n01(rng), n01(rng));
+    dx *= 0.005 / dx.norm();  // 5 mm
+    p.restoreState(rest);
+    displace(p, dx);
+    const MarkerPoints r = p.markerPositions();
+    A.row(c) << dx.transpose(), 1.0;
+    for (int i = 0; i < k; ++i) B.block<1, 3>(c, 3 * i) = r.row(i) - r0.row(i);
+  }
+  const MatX X = A.colPivHouseholderQr().solve(B);
+  const MatX residual = A * X - B;
+  const double explained = 1.0 - residual.squaredNorm() / B.squaredNorm();
+  std::printf("[ AFFINE   ] %s: R^2 = %.6f, rms residual %.2e m, rms motion %.2e m\n", GetParam(),
+              explained, std::sqrt(residual.squaredNorm() / residual.size()),
+              std::sqrt(B.squaredNorm() / B.size()));
+  // Stated tolerance: the affine model explains >= 99 % of the variance of 5 mm responses and
+  // the residual is below 2 % of the typical marker motion.
+  EXPECT_GT(explained, 0.99);
+  EXPECT_LT(residual.norm(), 0.02 * B.norm() + 1e-7);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, AffineResponse, ::testing::Values("beam", "foam", "point"));
+
+TEST(SoftBodyPlant, SameCommandsGiveBitIdenticalMarkers) {
+  for (const char* name : {"beam", "foam"}) {
+    SCOPED_TRACE(name);
+    const config::SceneSpec s = paperScene(name);
+    SoftBodyPlant a(s), b(s);
+    for (int t = 0; t < 300; ++t) {
+      const Vec3 x = testing::slowPath(s.x0(), t * s.simulation.tick);
+      a.step(x);
+      b.step(x);
+      const MarkerPoints ra = a.markerPositions(), rb = b.markerPositions();
+      ASSERT_TRUE((ra.array() == rb.array()).all()) << "tick " << t;
+    }
+    EXPECT_EQ(a.kineticEnergy(), b.kineticEnergy());
+  }
+}
+
+TEST(SoftBodyPlant, RestoredStateContinuesTheSameRun) {
+  const config::SceneSpec s = paperScene("foam");
+  SoftBodyPlant p(s);
+  for (int t = 0; t < 100; ++t) p.step(testing::slowPath(s.x0(), t * 0.004));
+  const PlantState mid = p.saveState();
+  for (int t = 100; t < 200; ++t) p.step(testing::slowPath(s.x0(), t * 0.004));
+  const MarkerPoints first = p.markerPositions();
+  p.restoreState(mid);
+  EXPECT_EQ(p.ticks(), 100);
+  for (int t = 100; t < 200; ++t) p.step(testing::slowPath(s.x0(), t * 0.004));
+  EXPECT_LT((p.markerPositions() - first).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// The oracle against the real thing: a separate displacement of the plant along a random
+// direction moves the markers by J dx.
+TEST(SoftBodyPlant, OracleMatchesARealDisplacement) {
+  DS_SEEDED_RNG(rng);
+  for (const char* name : {"beam", "foam"}) {
+    SCOPED_TRACE(name);
+    SoftBodyPlant p(paperScene(name));
+    hold(p, 250);
+    const MarkerPoints r0 = p.markerPositions();
+    const PointJacobian3D J = p.oracleMarkerJacobian();
+    const PointJacobian Js = p.oraclePixelJacobian();
+    // The oracle leaves the state as it found it.
+    EXPECT_TRUE(((p.markerPositions() - r0).array() == 0.0).all());
+    EXPECT_EQ(J.rows(), 3 * p.markerCount());
+    std::normal_distribution<double> n01(0.0, 1.0);
+    Vec3 dx(n01(rng), n01(rng), n01(rng));
+    dx *= 0.002 / dx.norm();
+    const PerspectiveCamera cam = p.scene().camera.camera();
+    VecX s0(2 * p.markerCount());
+    for (int i = 0; i < p.markerCount(); ++i) s0.segment<2>(2 * i) = cam.project(p.marker(i));
+    displace(p, dx);
+    VecX dr(3 * p.markerCount()), ds(2 * p.markerCount());
+    for (int i = 0; i < p.markerCount(); ++i) {
+      dr.segment<3>(3 * i) = (p.marker(i) - r0.row(i).transpose());
+      ds.segment<2>(2 * i) = cam.project(p.marker(i)) - s0.segment<2>(2 * i);
+    }
+    // Stated tolerance: 3 % of the motion (second-order terms of a 2 mm step plus float noise).
+    EXPECT_LT((J * dx - dr).norm(), 0.03 * dr.norm()) << (J * dx - dr).transpose();
+    EXPECT_LT((Js * dx - ds).norm(), 0.03 * ds.norm()) << (Js * dx - ds).transpose();
+  }
+}
+
+// The CG iteration cap of the scenes (8) binds during motion; against a run with 100
+// iterations the marker trajectories stay within 0.2 mm (0.09 mm measured).
+TEST(SoftBodyPlant, IterationCapKeepsTrajectoriesClose) {
+  const config::SceneSpec capped = paperScene("foam");
+  const config::SceneSpec fine = paperScene("foam", {"simulation.cg_max_iterations=100"});
+  SoftBodyPlant a(capped), b(fine);
+  double worst = 0.0;
+  for (int t = 0; t < 500; ++t) {
+    const Vec3 x = testing::slowPath(capped.x0(), t * 0.004);
+    a.step(x);
+    b.step(x);
+    worst = std::max(worst, (a.markerPositions() - b.markerPositions()).cwiseAbs().maxCoeff());
+  }
+  std::printf("[ CG CAP   ] largest marker difference %.2e m\n", worst);
+  EXPECT_LT(worst, 2e-4);
+}
+
+}  // namespace
+}  // namespace deformservo::plant
