@@ -10,13 +10,13 @@ simulation:
   substeps: 1
   gravity: [0, 0, -9.81]
   cg_tolerance: 1.0e-6
-  cg_max_iterations: 8      # the cap binds during motion (see docs/scenes.md)
+  cg_max_iterations: 6      # the cap binds during motion (see docs/scenes.md)
   newton_iterations: 1
   collision_margin: 0.001
 object:
   centre: [0.5, 0.15, -0.03]
   size: [0.02, 0.18, 0.30]   # thickness (x, toward the camera), width (y), height (z)
-  nodes: [2, 7, 11]          # 3 cm cells in the sheet's plane, one element through 2 cm
+  nodes: [2, 6, 11]          # 3.6 x 3 cm cells in the sheet's plane, one element through 2 cm
 material:
   model: neo_hookean
   young_modulus: 5.0e4   # Pa, polyurethane foam
@@ -30,8 +30,8 @@ fixtures:
 effector:
   type: rod
   anchor: [-0.01, 0, -0.09]   # rod tip on the back face: x0 = (0.49, 0.15, -0.12)
-  min: [-0.01, -0.03, -0.09]  # the rod holds the 3 x 2 nodes of a 6 cm segment through the sheet
-  max: [0.01, 0.03, -0.09]
+  min: [-0.01, -0.02, -0.09]  # the rod tip holds the 2 x 2 nodes around it, through the sheet
+  max: [0.01, 0.02, -0.09]
   rod_radius: 0.005
   rod_axis: [-1, 0, 0]        # from the tip back to the end-effector
   rod_length: 0.15

@@ -132,7 +132,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"unknown_top", "name: beam", "name: beam\nspeed: 3", "speed", "speed: 3",
                 "unknown key"},
         // A missing key is reported at its map's first line, before the misspelt one.
-        BadCase{"missing", "  young_modulus: 5.0e5", "  young_modulus_typo: 5.0e5",
+        BadCase{"missing", "  young_modulus: 1.0e5", "  young_modulus_typo: 1.0e5",
                 "material.young_modulus", "model: neo_hookean", "missing required key"},
         BadCase{"missing_size", "  size: [0.04, 0.05, 0.40]", "", "object.size",
                 "centre:", "missing required key"},

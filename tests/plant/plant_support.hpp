@@ -28,7 +28,7 @@ inline void displace(SoftBodyPlant& p, const Vec3& dx, int ramp = 25, int settle
 }
 
 /// A slow, smooth excursion of a few centimetres around x0 (m), starting at x0, periods of
-/// 10-18 s per axis, top speed below 0.02 m/s.
+/// 10-18 s per axis, top speed 2.1 cm/s.
 inline Vec3 slowPath(const Vec3& x0, double t, double amplitude = 0.03) {
   return x0 + amplitude * Vec3(std::sin(0.5 * t), std::sin(0.35 * t), 0.5 * std::sin(0.6 * t));
 }

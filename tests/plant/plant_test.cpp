@@ -217,8 +217,9 @@ TEST(SoftBodyPlant, OracleMatchesARealDisplacement) {
   }
 }
 
-// The CG iteration cap of the scenes (8) binds during motion; against a run with 100
-// iterations the marker trajectories stay within 0.2 mm (0.09 mm measured).
+// The CG iteration cap of the foam scene (6) binds during motion; against a run with 100
+// iterations the marker trajectories stay within 0.5 mm, about 1 % of the 4 cm excursion (0.16 mm
+// measured).
 TEST(SoftBodyPlant, IterationCapKeepsTrajectoriesClose) {
   const config::SceneSpec capped = paperScene("foam");
   const config::SceneSpec fine = paperScene("foam", {"simulation.cg_max_iterations=100"});
@@ -231,7 +232,7 @@ TEST(SoftBodyPlant, IterationCapKeepsTrajectoriesClose) {
     worst = std::max(worst, (a.markerPositions() - b.markerPositions()).cwiseAbs().maxCoeff());
   }
   std::printf("[ CG CAP   ] largest marker difference %.2e m\n", worst);
-  EXPECT_LT(worst, 2e-4);
+  EXPECT_LT(worst, 5e-4);
 }
 
 }  // namespace

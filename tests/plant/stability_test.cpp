@@ -25,8 +25,8 @@ TEST_P(SlowMotion, StaysStableAndSettles) {
   double mass = 0.0;
   for (int t = 0; t < p.tetraCount(); ++t)
     mass += s.material.density * p.mesh().volume(t, p.mesh().nodes);
-  // The path's top speed is below 0.02 m/s; a rigid object at that speed has this much energy.
-  const double rigid_energy = 0.5 * mass * 0.02 * 0.02;
+  // The path's top speed is 2.1 cm/s; a rigid object at that speed has this much energy.
+  const double rigid_energy = 0.5 * mass * 0.021 * 0.021;
   double max_energy = 0.0, max_excursion = 0.0;
   const MarkerPoints r_rest = p.markerPositions();
   for (long t = 0; t < n; ++t) {
