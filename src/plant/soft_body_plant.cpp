@@ -69,6 +69,7 @@ SoftBodyPlant::SoftBodyPlant(const config::SceneSpec& scene)
     : scene_(scene),
       mesh_(makeBoxMesh(scene.object.centre, scene.object.size, scene.object.nodes)),
       x_(scene.x0()),
+      target_(scene.x0()),
       bt_(std::make_unique<Bullet>()) {
   const Vec3& c = scene_.object.centre;
   auto fail = [&](const std::string& key, const std::string& what) {
@@ -210,6 +211,7 @@ bool SoftBodyPlant::step(const Vec3& x_target) {
     }
   }
   x_ = x_target;
+  target_ = x_target;
   ++ticks_;
   for (int i = 0; i < sb.m_nodes.size() && healthy_; ++i) {
     const btSoftBody::Node& nd = sb.m_nodes[i];
@@ -310,6 +312,7 @@ void SoftBodyPlant::restoreState(const PlantState& s) {
     n.m_vn = n.m_v;
   }
   x_ = s.x;
+  target_ = s.x;
   ticks_ = s.ticks;
   healthy_ = true;
 }

@@ -116,6 +116,12 @@ TEST(SoftBodyPlant, ApplyVelocityNeedsAWholeNumberOfTicks) {
   EXPECT_NEAR((p.endEffector() - x0 - Vec3(2e-4, 0, 0)).norm(), 0.0, 1e-15);
   EXPECT_THROW(p.applyVelocity(Vec3::Zero(), 0.003), std::invalid_argument);
   EXPECT_THROW(p.applyVelocity(Vec3(NAN, 0, 0), 0.004), std::invalid_argument);
+  const Vec3 x1 = p.endEffector() + Vec3(0, 0, 1e-4);
+  p.setEndEffectorTarget(x1);
+  EXPECT_TRUE(p.step());
+  EXPECT_EQ(p.endEffector(), x1);
+  EXPECT_TRUE(p.step());  // holds the reached target
+  EXPECT_EQ(p.endEffector(), x1);
 }
 
 // Eq 3: around a configuration, r_i = C_i dx + o_i. Least squares over random small

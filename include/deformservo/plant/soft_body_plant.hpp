@@ -51,6 +51,9 @@ class SoftBodyPlant {
   /// nodes are set kinematically before every substep). Returns false, and leaves the state
   /// marked unhealthy, if any node position or velocity became non-finite.
   bool step(const Vec3& x_target);
+  /// The same in two calls: set the target of the next tick, then step() towards it.
+  void setEndEffectorTarget(const Vec3& x_target) { target_ = x_target; }
+  bool step() { return step(target_); }
   /// Moves x at velocity v (m/s) for dt seconds; dt must be a positive multiple of tick()
   /// (within 1e-6 relative), else std::invalid_argument. Returns healthy().
   bool applyVelocity(const Vec3& v, double dt);
@@ -104,6 +107,7 @@ class SoftBodyPlant {
   std::vector<Embedding> markers_;
   std::vector<double> mass_;
   Vec3 x_;
+  Vec3 target_;
   long ticks_ = 0;
   bool healthy_ = true;
   std::unique_ptr<Bullet> bt_;
