@@ -20,7 +20,7 @@
 namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<int> g_active{0};
-void note() {
+[[maybe_unused]] void note() {  // unused when the sanitizer build disables counting
   if (g_active.load(std::memory_order_relaxed) > 0) g_allocations.fetch_add(1);
 }
 }  // namespace
