@@ -45,42 +45,70 @@ TEST(SoftBodyServoPlant, NonFiniteCommandsAreReplacedByZero) {
 
 // Closed loop: the target y* is read from a copy of the plant displaced by dx, so it is
 // reachable by construction; Algorithm 1 (paper gains, flow estimator) must reduce ||dy||.
-TEST(SoftBodyServoPlant, FlowLoopServoesTheBeamToAReachableTarget) {
-  const config::SceneSpec s = testing::paperScene("beam");
-  FeatureStack f(3);
-  f.emplace<CurvatureFeature>(0, 1, 2, CurvatureSign::kSigned);
-  f.emplace<LineAngleFeature>(0, 2, AngleReference::kVertical);
+struct LoopOutcome {
+  double initial = 0.0;
+  ServoResult result;
+  bool healthy = false;
+};
+
+LoopOutcome servoToDisplacedTarget(const char* name, const FeatureStack& f, const Vec3& dx,
+                                   double duration) {
+  const config::SceneSpec s = testing::paperScene(name);
   const PerspectiveCamera cam = s.camera.camera();
+  const int k = f.markerCount();
   auto features = [&](const SoftBodyPlant& p) {
-    VecX px(6);
-    for (int i = 0; i < 3; ++i) px.segment<2>(2 * i) = cam.project(p.marker(i));
+    VecX px(2 * k);
+    for (int i = 0; i < k; ++i) px.segment<2>(2 * i) = cam.project(p.marker(i));
     return f.value(px);
   };
   VecX y_star;
   {
     SoftBodyPlant target(s);
     testing::hold(target, 100);
-    testing::displace(target, Vec3(0.0, 0.03, 0.01), 250, 250);
+    testing::displace(target, dx, 500, 250);
     y_star = features(target);
   }
   SoftBodyPlant p(s);
   testing::hold(p, 100);
-  const VecX y0 = features(p);
-  VecX dy0(2);
-  f.error(y0, y_star, dy0);
-  std::printf("[ SERVO    ] y0 = (%.4f, %.4f), y* = (%.4f, %.4f)\n", y0(0), y0(1), y_star(0),
-              y_star(1));
+  VecX dy0(f.dimension());
+  f.error(features(p), y_star, dy0);
   SoftBodyServoPlant sp(p);
   FlowServoConfig cfg = paperFlowConfig(f, FlowLaw::kDynamic);
-  cfg.duration = 20.0;
-  FlowEstimator est(3);
+  cfg.duration = duration;
+  FlowEstimator est(k);
   FlowServoLoop loop(f, y_star, est, cfg);
-  const ServoResult res = loop.run(sp);
-  std::printf("[ SERVO    ] |dy| %.4f -> %.4f in %.2f s (%ld ticks), converged %d\n", dy0.norm(),
-              res.final_error_norm, res.settle_time, res.ticks, res.converged);
-  EXPECT_TRUE(p.healthy());
-  EXPECT_FALSE(res.non_finite_command);
-  EXPECT_LT(res.final_error_norm, 0.2 * dy0.norm());
+  LoopOutcome out;
+  out.initial = dy0.norm();
+  out.result = loop.run(sp);
+  out.healthy = p.healthy();
+  std::printf("[ SERVO    ] %s: |dy| %.4f -> %.4f in %.2f s, converged %d\n", name, out.initial,
+              out.result.final_error_norm, out.result.settle_time, out.result.converged);
+  return out;
+}
+
+TEST(SoftBodyServoPlant, FlowLoopServoesTheBeamToAReachableTarget) {
+  FeatureStack f(3);
+  f.emplace<CurvatureFeature>(0, 1, 2, CurvatureSign::kSigned);
+  f.emplace<LineAngleFeature>(0, 2, AngleReference::kVertical);
+  const LoopOutcome o = servoToDisplacedTarget("beam", f, Vec3(0.0, 0.03, 0.01), 20.0);
+  EXPECT_TRUE(o.healthy);
+  EXPECT_FALSE(o.result.non_finite_command);
+  EXPECT_GT(o.initial, 0.05);
+  EXPECT_LT(o.result.final_error_norm, 0.2 * o.initial);
+}
+
+// The three-angle task of Fig 6b: its third direction is weak (the rod moving in depth), so the
+// loop is only required to remove most of the error in 30 s.
+TEST(SoftBodyServoPlant, FlowLoopReducesTheFoamSheetsThreeAngleError) {
+  FeatureStack f(6);
+  f.emplace<LineAngleFeature>(0, 1, AngleReference::kVertical);
+  f.emplace<LineAngleFeature>(2, 3, AngleReference::kVertical);
+  f.emplace<LineAngleFeature>(4, 5, AngleReference::kHorizontal);
+  const LoopOutcome o = servoToDisplacedTarget("foam", f, Vec3(0.02, 0.03, 0.02), 30.0);
+  EXPECT_TRUE(o.healthy);
+  EXPECT_FALSE(o.result.non_finite_command);
+  EXPECT_GT(o.initial, 0.1);
+  EXPECT_LT(o.result.final_error_norm, 0.2 * o.initial);
 }
 
 }  // namespace
