@@ -9,7 +9,7 @@ simulation:
   substeps: 1
   gravity: [0, 0, -9.81]
   cg_tolerance: 1.0e-6
-  cg_max_iterations: 8      # the cap binds during motion (see docs/scenes.md)
+  cg_max_iterations: 6      # the cap binds during motion (see docs/scenes.md)
   newton_iterations: 1
   collision_margin: 0.001
 object:

@@ -16,7 +16,7 @@ simulation:
 object:
   centre: [0.5, 0.15, -0.03]
   size: [0.02, 0.18, 0.30]   # thickness (x, toward the camera), width (y), height (z)
-  nodes: [2, 6, 11]          # 3.6 x 3 cm cells in the sheet's plane, one element through 2 cm
+  nodes: [2, 6, 9]           # 3.6 x 3.75 cm cells in the sheet's plane, one element through 2 cm
 material:
   model: neo_hookean
   young_modulus: 5.0e4   # Pa, polyurethane foam
@@ -29,9 +29,9 @@ fixtures:
     max: [0.01, 0.09, 0.15]
 effector:
   type: rod
-  anchor: [-0.01, 0, -0.09]   # rod tip on the back face: x0 = (0.49, 0.15, -0.12)
-  min: [-0.01, -0.02, -0.09]  # the rod tip holds the 2 x 2 nodes around it, through the sheet
-  max: [0.01, 0.02, -0.09]
+  anchor: [-0.01, 0, -0.1125] # rod tip on the back face: x0 = (0.49, 0.15, -0.1425)
+  min: [-0.01, -0.02, -0.1125]  # the rod tip holds the 2 x 2 nodes around it, through the sheet
+  max: [0.01, 0.02, -0.1125]
   rod_radius: 0.005
   rod_axis: [-1, 0, 0]        # from the tip back to the end-effector
   rod_length: 0.15

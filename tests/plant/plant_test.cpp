@@ -223,12 +223,15 @@ TEST(SoftBodyPlant, OracleMatchesARealDisplacement) {
   }
 }
 
-// The CG iteration cap of the foam scene (6) binds during motion; against a run with 100
-// iterations the marker trajectories stay within 0.5 mm, about 1 % of the 4 cm excursion (0.16 mm
-// measured).
-TEST(SoftBodyPlant, IterationCapKeepsTrajectoriesClose) {
-  const config::SceneSpec capped = paperScene("foam");
-  const config::SceneSpec fine = paperScene("foam", {"simulation.cg_max_iterations=100"});
+// The CG iteration cap of the scenes (6) binds during motion; against a run with 100
+// iterations the marker trajectories stay within 0.5 mm, about 1 % of the 4 cm excursion
+// (0.2 mm measured).
+class IterationCap : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(IterationCap, KeepsTrajectoriesClose) {
+  const config::SceneSpec capped = paperScene(GetParam());
+  const config::SceneSpec fine = paperScene(GetParam(), {"simulation.cg_max_iterations=100"});
+  ASSERT_LT(capped.simulation.cg_max_iterations, 100);
   SoftBodyPlant a(capped), b(fine);
   double worst = 0.0;
   for (int t = 0; t < 500; ++t) {
@@ -237,9 +240,11 @@ TEST(SoftBodyPlant, IterationCapKeepsTrajectoriesClose) {
     b.step(x);
     worst = std::max(worst, (a.markerPositions() - b.markerPositions()).cwiseAbs().maxCoeff());
   }
-  std::printf("[ CG CAP   ] largest marker difference %.2e m\n", worst);
+  std::printf("[ CG CAP   ] %s: largest marker difference %.2e m\n", GetParam(), worst);
   EXPECT_LT(worst, 5e-4);
 }
+
+INSTANTIATE_TEST_SUITE_P(Scenes, IterationCap, ::testing::Values("beam", "foam"));
 
 }  // namespace
 }  // namespace deformservo::plant
