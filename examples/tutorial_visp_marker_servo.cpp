@@ -25,7 +25,7 @@ int main() {
   FilteredDifferentiator sdot(2, 30.0);         // optical flow with the filter of eq 70
   LowPassFilter xdot(3, 30.0);                  // the same lag on the end-effector velocity
   VelocityLimiter limit(Vec3::Constant(0.05));  // eq 2: |v_i| <= 5 cm/s
-  const ExplorationMotion explore(Vec3::Constant(0.02), 2.0, dt);  // Algorithm 1 step 1
+  const ExplorationMotion explore(Vec3::Constant(0.01), 2.0, dt);  // Algorithm 1 step 1
 
   visp::FeatureMarkerPoint p(0), p_star(0);
   p_star.buildFrom(scene.plant.pixels(scene.x_target));

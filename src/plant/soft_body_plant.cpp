@@ -231,8 +231,8 @@ bool SoftBodyPlant::applyVelocity(const Vec3& v, double dt) {
   const double ratio = dt / tick();
   const long n = std::lround(ratio);
   DS_REQUIRE(n >= 1 && std::abs(ratio - static_cast<double>(n)) <= 1e-6 * ratio,
-          "SoftBodyPlant::applyVelocity",
-          describe("dt must be a positive multiple of the tick ", tick(), " s, got ", dt));
+             "SoftBodyPlant::applyVelocity",
+             describe("dt must be a positive multiple of the tick ", tick(), " s, got ", dt));
   DS_REQUIRE(v.allFinite(), "SoftBodyPlant::applyVelocity", "non-finite velocity");
   for (long i = 0; i < n; ++i) {
     if (!step(x_ + v * tick())) return false;
@@ -250,7 +250,7 @@ Vec3 SoftBodyPlant::marker(int i) const {
 
 void SoftBodyPlant::markerPositions(Eigen::Ref<MarkerPoints> out) const {
   DS_REQUIRE(out.rows() == markerCount(), "SoftBodyPlant::markerPositions",
-          describe("expected ", markerCount(), " rows, got ", out.rows()));
+             describe("expected ", markerCount(), " rows, got ", out.rows()));
   for (int i = 0; i < markerCount(); ++i) out.row(i) = marker(i).transpose();
 }
 
@@ -301,8 +301,8 @@ PlantState SoftBodyPlant::saveState() const {
 void SoftBodyPlant::restoreState(const PlantState& s) {
   btSoftBody& sb = *bt_->body;
   DS_REQUIRE(s.positions.size() == 3 * static_cast<std::size_t>(sb.m_nodes.size()) &&
-              s.velocities.size() == s.positions.size(),
-          "SoftBodyPlant::restoreState", "the state belongs to a different mesh");
+                 s.velocities.size() == s.positions.size(),
+             "SoftBodyPlant::restoreState", "the state belongs to a different mesh");
   for (int i = 0; i < sb.m_nodes.size(); ++i) {
     btSoftBody::Node& n = sb.m_nodes[i];
     const std::size_t o = 3 * static_cast<std::size_t>(i);
@@ -319,7 +319,7 @@ void SoftBodyPlant::restoreState(const PlantState& s) {
 
 PointJacobian3D SoftBodyPlant::oracleMarkerJacobian(const OracleConfig& c) {
   DS_REQUIRE(c.step > 0 && c.ramp_ticks >= 1 && c.settle_ticks >= 0, "oracleMarkerJacobian",
-          "need step > 0, ramp_ticks >= 1, settle_ticks >= 0");
+             "need step > 0, ramp_ticks >= 1, settle_ticks >= 0");
   const PlantState saved = saveState();
   const int k = markerCount();
   PointJacobian3D J(3 * k, kDof);

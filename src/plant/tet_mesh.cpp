@@ -98,7 +98,7 @@ Embedding embedPoint(const TetMesh& mesh, const Vec3& p) {
     }
   }
   DS_REQUIRE(best_min > -1e-9, "embedPoint",
-          describe("point (", p.transpose(), ") lies outside the mesh"));
+             describe("point (", p.transpose(), ") lies outside the mesh"));
   return best;
 }
 

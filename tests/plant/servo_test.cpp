@@ -94,12 +94,11 @@ TEST(SoftBodyServoPlant, FlowLoopServoesTheBeamToAReachableTarget) {
   EXPECT_TRUE(o.healthy);
   EXPECT_FALSE(o.result.non_finite_command);
   EXPECT_GT(o.initial, 0.05);
-  EXPECT_LT(o.result.final_error_norm, 0.2 * o.initial);
+  EXPECT_TRUE(o.result.converged) << "|dy| = " << o.result.final_error_norm;
 }
 
-// The three-angle task of Fig 6b: its third direction is weak (the rod moving in depth), so the
-// loop is only required to remove most of the error in 30 s.
-TEST(SoftBodyServoPlant, FlowLoopReducesTheFoamSheetsThreeAngleError) {
+// The three-angle task of Fig 6b; its third direction is the weakest (the rod moving in depth).
+TEST(SoftBodyServoPlant, FlowLoopServoesTheFoamSheetsThreeAngles) {
   FeatureStack f(6);
   f.emplace<LineAngleFeature>(0, 1, AngleReference::kVertical);
   f.emplace<LineAngleFeature>(2, 3, AngleReference::kVertical);
@@ -108,7 +107,7 @@ TEST(SoftBodyServoPlant, FlowLoopReducesTheFoamSheetsThreeAngleError) {
   EXPECT_TRUE(o.healthy);
   EXPECT_FALSE(o.result.non_finite_command);
   EXPECT_GT(o.initial, 0.1);
-  EXPECT_LT(o.result.final_error_norm, 0.2 * o.initial);
+  EXPECT_TRUE(o.result.converged) << "|dy| = " << o.result.final_error_norm;
 }
 
 }  // namespace

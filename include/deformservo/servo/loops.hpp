@@ -86,8 +86,10 @@ struct FlowServoConfig {
   double duration = 60.0;   ///< s, longest servo phase
   double small_val = 1e-3;  ///< stop threshold on ||dy|| (Algorithm 1 step 10)
   /// Algorithm 1 step 1 (ExplorationMotion): amplitudes (m/s) and period (s, 0 skips it).
-  Vec3 v_slow = Vec3::Constant(0.02);
-  double init_period = 2.0;                     // with v_slow: a 6 mm excursion per axis
+  // 3 mm excursions: larger ones made the estimate worse on the Bullet foam sheet (it stalled at
+  // |dy| = 0.03 with 6 mm), smaller ones slow the start.
+  Vec3 v_slow = Vec3::Constant(0.01);
+  double init_period = 2.0;
   double flow_gamma = 30.0;                     ///< eq 70 smoothing of s-dot and y-dot (1/s)
   Vec3 velocity_limits = Vec3::Constant(0.05);  ///< c_i of eq 2 (m/s)
   SaturationMode saturation = SaturationMode::kScale;
