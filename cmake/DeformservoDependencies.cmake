@@ -12,7 +12,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
-find_package(OpenCV REQUIRED COMPONENTS core imgproc video calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc video videoio calib3d)
 
 # Bullet's Debian config gives include and library dirs relative to BULLET_ROOT_DIR.
 find_package(Bullet REQUIRED CONFIG)
@@ -61,4 +61,14 @@ execute_process(COMMAND ${DEFORMSERVO_PYTHON} -c "import lcm"
 if(NOT _deformservo_py_lcm EQUAL 0)
   message(WARNING "deformservo: ${DEFORMSERVO_PYTHON} cannot import lcm; run "
                   "tools/install-deps.sh (the Python log test will fail until then)")
+endif()
+
+# tools/plot_*.py need matplotlib: Debian's python3 has it (python3-matplotlib), the lcm venv
+# above does not see system packages.
+find_program(DEFORMSERVO_PLOT_PYTHON python3 HINTS /usr/bin DOC "Python 3 with matplotlib")
+execute_process(COMMAND ${DEFORMSERVO_PLOT_PYTHON} -c "import matplotlib, numpy"
+                RESULT_VARIABLE _deformservo_py_mpl OUTPUT_QUIET ERROR_QUIET)
+if(NOT _deformservo_py_mpl EQUAL 0)
+  message(WARNING "deformservo: ${DEFORMSERVO_PLOT_PYTHON} cannot import matplotlib and numpy; "
+                  "run tools/install-deps.sh (the plot tests will fail until then)")
 endif()

@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev
   libopencv-dev libvisp-dev libbullet-dev
   liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
-  clang-format python3 python3-venv
+  clang-format python3 python3-venv python3-matplotlib python3-numpy
   xvfb x11-apps imagemagick xdotool
 )
 # Python's lcm module: Debian has no python3-lcm, so PyPI's wheel goes into a venv of its own

@@ -1,4 +1,5 @@
-# Run outputs: summaries and tables against hand-computed values, and traces.
+# Run outputs: summaries and tables against hand-computed values, traces, and the plots drawn
+# from real closed-loop traces.
 deformservo_add_gtest(test_experiment SOURCES summary_test.cpp trace_test.cpp
                       LIBS deformservo::experiment)
 
@@ -17,3 +18,21 @@ add_test(NAME experiment_summary_json
 set_tests_properties(experiment_summary_json PROPERTIES
   FIXTURES_REQUIRED sample_runs LABELS test_experiment)
 
+# Plots of the closed-loop traces (Debian's python3 with matplotlib, Agg backend).
+set(_plot ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_plots.py)
+add_test(NAME experiment_plot_run_point
+  COMMAND ${_plot} 6 ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${_runs}/compare/adaptive
+          --out ${_runs}/plots/adaptive)
+add_test(NAME experiment_plot_run_beam
+  COMMAND ${_plot} 6 ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${_runs}/beam/trace.csv
+          --phase all --out ${_runs}/plots/beam)
+add_test(NAME experiment_plot_compare
+  COMMAND ${_plot} 3 ${PROJECT_SOURCE_DIR}/tools/plot_compare.py --out ${_runs}/plots/compare
+          ${_runs}/compare/adaptive ${_runs}/compare/dynamic ${_runs}/compare/static)
+set_tests_properties(experiment_plot_run_point experiment_plot_run_beam experiment_plot_compare
+  PROPERTIES FIXTURES_REQUIRED sample_runs LABELS test_experiment)
+# The checks themselves: a blank PNG and a file that is not a trace are rejected.
+add_test(NAME experiment_plot_checks_fail_on_bad_input
+  COMMAND ${_plot} --self-test ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${_runs}/self-test)
+set_tests_properties(experiment_plot_checks_fail_on_bad_input PROPERTIES
+  FIXTURES_REQUIRED sample_runs LABELS test_experiment)
