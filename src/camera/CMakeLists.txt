@@ -1,7 +1,9 @@
-# Pinhole camera with distortion and the synthetic image renderer: core + OpenCV (no OpenGL).
-add_library(deformservo_camera pinhole_camera.cpp renderer.cpp overlay.cpp)
+# Pinhole camera with distortion, the synthetic image renderer, overlays and the experiment
+# video: core + OpenCV (no OpenGL).
+add_library(deformservo_camera pinhole_camera.cpp renderer.cpp overlay.cpp video_recorder.cpp)
 add_library(deformservo::camera ALIAS deformservo_camera)
 set_target_properties(deformservo_camera PROPERTIES EXPORT_NAME camera POSITION_INDEPENDENT_CODE ON)
 target_include_directories(deformservo_camera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(deformservo_camera PUBLIC deformservo::core opencv_core opencv_imgproc)
+target_link_libraries(deformservo_camera PUBLIC deformservo::core opencv_core opencv_imgproc
+                      opencv_videoio)
 deformservo_strict(deformservo_camera)

@@ -1,0 +1,58 @@
+#pragma once
+// The experiment video: camera frames with the tracked features (red) and targets (green)
+// drawn over them, as in Figs 8 and 17, written with cv::VideoWriter.
+
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <deformservo/camera/overlay.hpp>
+#include <deformservo/core/types.hpp>
+
+namespace deformservo {
+
+struct VideoConfig {
+  double frame_rate = 30.0;  ///< frames per second of the file (> 0)
+  /// Four-character codec code; empty picks by extension: ".avi" -> "MJPG" (OpenCV's own
+  /// Motion-JPEG writer, always present), ".mp4" -> "mp4v" (needs the FFmpeg backend, which
+  /// Debian's OpenCV 4.6 has). Other extensions need an explicit fourcc.
+  std::string fourcc;
+  OverlayStyle style;
+};
+
+/// Writes frames of one size to a video file. The colour frame buffer is allocated once.
+class VideoRecorder {
+ public:
+  /// frame_size: width x height (px) of every frame. Throws std::invalid_argument on a bad
+  /// size, rate or codec, std::runtime_error naming the path when OpenCV cannot open it.
+  VideoRecorder(const std::string& path, cv::Size frame_size, VideoConfig config = {});
+
+  /// Draws targets s_star (2k' px, may be empty) and features s (2k px; valid: k flags or
+  /// null) over a colour copy of `image` (CV_8UC1 or CV_8UC3, frame_size) and writes it.
+  void write(const cv::Mat& image, const VecX& s, const MarkerMask* valid, const VecX& s_star);
+  /// Writes `image` as it is (CV_8UC1 or CV_8UC3, frame_size).
+  void write(const cv::Mat& image);
+  /// Finishes the file (also done by the destructor).
+  void close();
+
+  long frames() const { return frames_; }
+  const std::string& path() const { return path_; }
+  const std::string& fourcc() const { return fourcc_; }
+  /// The last frame written (CV_8UC3, with its overlay).
+  const cv::Mat& lastFrame() const { return bgr_; }
+  /// The codec VideoConfig's empty fourcc picks for `path` ("" when none).
+  static std::string defaultFourcc(const std::string& path);
+
+ private:
+  void put();
+
+  std::string path_, fourcc_;
+  cv::Size size_;
+  VideoConfig config_;
+  cv::VideoWriter writer_;
+  cv::Mat bgr_;
+  long frames_ = 0;
+};
+
+}  // namespace deformservo

@@ -1,0 +1,66 @@
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+
+#include <deformservo/camera/video_recorder.hpp>
+#include <deformservo/core/check.hpp>
+
+namespace deformservo {
+
+std::string VideoRecorder::defaultFourcc(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos) return "";
+  std::string ext = path.substr(dot);
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".avi") return "MJPG";
+  if (ext == ".mp4") return "mp4v";
+  return "";
+}
+
+VideoRecorder::VideoRecorder(const std::string& path, cv::Size frame_size, VideoConfig config)
+    : path_(path), size_(frame_size), config_(std::move(config)) {
+  DS_REQUIRE(
+      size_.width > 0 && size_.height > 0, "VideoRecorder",
+      describe(path, ": frame size must be positive, got ", size_.width, " x ", size_.height));
+  DS_REQUIRE(config_.frame_rate > 0 && std::isfinite(config_.frame_rate), "VideoConfig.frame_rate",
+             describe("must be positive, got ", config_.frame_rate));
+  fourcc_ = config_.fourcc.empty() ? defaultFourcc(path) : config_.fourcc;
+  DS_REQUIRE(fourcc_.size() == 4, "VideoConfig.fourcc",
+             describe(path, ": expected a four-character codec (or a .avi / .mp4 file), got '",
+                      fourcc_, "'"));
+  const int code = cv::VideoWriter::fourcc(fourcc_[0], fourcc_[1], fourcc_[2], fourcc_[3]);
+  if (!writer_.open(path, code, config_.frame_rate, size_, true)) {
+    throw std::runtime_error(describe(path, ": OpenCV cannot write ", fourcc_, " video here"));
+  }
+  bgr_.create(size_, CV_8UC3);
+}
+
+void VideoRecorder::write(const cv::Mat& image, const VecX& s, const MarkerMask* valid,
+                          const VecX& s_star) {
+  DS_REQUIRE(image.size() == size_, "VideoRecorder::write",
+             describe(path_, ": frame is ", image.cols, " x ", image.rows, ", expected ",
+                      size_.width, " x ", size_.height));
+  toColor(image, bgr_);
+  drawFeatureOverlay(bgr_, s, valid, s_star, config_.style);
+  put();
+}
+
+void VideoRecorder::write(const cv::Mat& image) {
+  DS_REQUIRE(image.size() == size_, "VideoRecorder::write",
+             describe(path_, ": frame is ", image.cols, " x ", image.rows, ", expected ",
+                      size_.width, " x ", size_.height));
+  toColor(image, bgr_);
+  put();
+}
+
+void VideoRecorder::put() {
+  DS_REQUIRE(writer_.isOpened(), "VideoRecorder::write", describe(path_, " is closed"));
+  writer_.write(bgr_);
+  ++frames_;
+}
+
+void VideoRecorder::close() { writer_.release(); }
+
+}  // namespace deformservo
