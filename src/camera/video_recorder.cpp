@@ -15,7 +15,7 @@ std::string VideoRecorder::defaultFourcc(const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".avi") return "MJPG";
-  if (ext == ".mp4") return "mp4v";
+  if (ext == ".mp4") return "avc1";
   return "";
 }
 

@@ -1,5 +1,6 @@
 // The experiment video: frames written with their overlay read back with cv::VideoCapture,
-// counted, and the overlay's colours found where they were drawn.
+// counted, and the overlay's colours found where they were drawn (MJPG .avi, H.264 and
+// MPEG-4 Part 2 .mp4).
 
 #include <cstdio>
 #include <string>
@@ -20,9 +21,10 @@ bool isGreen(const cv::Vec3b& p) { return p[1] > 150 && p[1] > p[2] + 80 && p[1]
 
 /// Writes 30 grey 320 x 240 frames with one feature (moving right by 2 px a frame) and one
 /// target, reads them back and checks count, size and the colours on the circles.
-void roundTrip(const std::string& path) {
+void roundTrip(const std::string& path, const std::string& fourcc = "") {
   const int n = 30;
   VideoConfig cfg;
+  cfg.fourcc = fourcc;
   cfg.frame_rate = 15.0;
   cfg.style.circle_radius = 12;
   cfg.style.thickness = 6;
@@ -36,6 +38,7 @@ void roundTrip(const std::string& path) {
       rec.write(grey, s, nullptr, s_star);
     }
     EXPECT_EQ(rec.frames(), n);
+    ::testing::Test::RecordProperty("backend", rec.backend());
     EXPECT_TRUE(isRed(rec.lastFrame().at<cv::Vec3b>(160, 60 + 2 * (n - 1) + 12)));
   }
   cv::VideoCapture cap(path);
@@ -61,11 +64,13 @@ void roundTrip(const std::string& path) {
 
 TEST(VideoRecorder, MjpegAviRoundTrip) { roundTrip(tempPath("overlay.avi")); }
 
-TEST(VideoRecorder, Mp4vRoundTrip) { roundTrip(tempPath("overlay.mp4")); }
+TEST(VideoRecorder, H264Mp4RoundTrip) { roundTrip(tempPath("overlay.mp4")); }
+
+TEST(VideoRecorder, Mpeg4Part2Mp4RoundTrip) { roundTrip(tempPath("overlay_mp4v.mp4"), "mp4v"); }
 
 TEST(VideoRecorder, PicksTheCodecByExtension) {
   EXPECT_EQ(VideoRecorder::defaultFourcc("run/video.avi"), "MJPG");
-  EXPECT_EQ(VideoRecorder::defaultFourcc("VIDEO.MP4"), "mp4v");
+  EXPECT_EQ(VideoRecorder::defaultFourcc("VIDEO.MP4"), "avc1");
   EXPECT_EQ(VideoRecorder::defaultFourcc("video.mkv"), "");
   EXPECT_EQ(VideoRecorder::defaultFourcc("video"), "");
 }

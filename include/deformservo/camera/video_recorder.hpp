@@ -14,9 +14,10 @@ namespace deformservo {
 
 struct VideoConfig {
   double frame_rate = 30.0;  ///< frames per second of the file (> 0)
-  /// Four-character codec code; empty picks by extension: ".avi" -> "MJPG" (OpenCV's own
-  /// Motion-JPEG writer, always present), ".mp4" -> "mp4v" (needs the FFmpeg backend, which
-  /// Debian's OpenCV 4.6 has). Other extensions need an explicit fourcc.
+  /// Four-character codec code; empty picks by extension: ".avi" -> "MJPG" (Motion-JPEG:
+  /// FFmpeg, or OpenCV's built-in writer where FFmpeg is missing), ".mp4" -> "avc1" (H.264,
+  /// FFmpeg with libx264, both in Debian's OpenCV 4.6). "mp4v" (MPEG-4 Part 2) also works for
+  /// .mp4. Other extensions need an explicit fourcc.
   std::string fourcc;
   OverlayStyle style;
 };
@@ -39,6 +40,8 @@ class VideoRecorder {
   long frames() const { return frames_; }
   const std::string& path() const { return path_; }
   const std::string& fourcc() const { return fourcc_; }
+  /// The OpenCV backend that writes the file (e.g. "FFMPEG", "CV_MJPEG").
+  std::string backend() const { return writer_.getBackendName(); }
   /// The last frame written (CV_8UC3, with its overlay).
   const cv::Mat& lastFrame() const { return bgr_; }
   /// The codec VideoConfig's empty fourcc picks for `path` ("" when none).
