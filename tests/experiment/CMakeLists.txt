@@ -36,3 +36,11 @@ add_test(NAME experiment_plot_checks_fail_on_bad_input
   COMMAND ${_plot} --self-test ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${_runs}/self-test)
 set_tests_properties(experiment_plot_checks_fail_on_bad_input PROPERTIES
   FIXTURES_REQUIRED sample_runs LABELS test_experiment)
+# plot_run.py reading an LCM log of the run's channels (the generated Python types and the
+# venv's lcm, found as plot_run.py finds them).
+add_test(NAME experiment_plot_run_lcm_log
+  COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_lcm_input.py
+          ${PROJECT_SOURCE_DIR}/tools ${_runs}/compare/dynamic/trace.csv
+          ${DEFORMSERVO_LCMTYPES_PYTHONPATH} ${_runs}/plots/lcm)
+set_tests_properties(experiment_plot_run_lcm_log PROPERTIES
+  FIXTURES_REQUIRED sample_runs LABELS test_experiment)
