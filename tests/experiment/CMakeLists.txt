@@ -44,3 +44,7 @@ add_test(NAME experiment_plot_run_lcm_log
           ${DEFORMSERVO_LCMTYPES_PYTHONPATH} ${_runs}/plots/lcm)
 set_tests_properties(experiment_plot_run_lcm_log PROPERTIES
   FIXTURES_REQUIRED sample_runs LABELS test_experiment)
+
+# A whole run recorded on video (camera layer + core; the experiment library is not needed).
+deformservo_add_gtest(test_experiment_video SOURCES video_run_test.cpp
+                      LIBS deformservo::camera opencv_videoio)
