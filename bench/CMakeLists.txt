@@ -30,3 +30,8 @@ deformservo_strict(bench_tracking)
 add_executable(bench_robot bench_robot.cpp)
 target_link_libraries(bench_robot PRIVATE deformservo::robot benchmark::benchmark)
 deformservo_strict(bench_robot)
+
+# Run outputs: per-tick cost of the summary accumulator and the CSV trace row.
+add_executable(bench_outputs bench_outputs.cpp)
+target_link_libraries(bench_outputs PRIVATE deformservo::experiment benchmark::benchmark)
+deformservo_strict(bench_outputs)
