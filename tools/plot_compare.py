@@ -103,6 +103,10 @@ def main(argv=None):
     ap.add_argument("--lcmtypes", help="directory of the generated Python LCM types")
     a = ap.parse_args(argv)
     runs = [load(spec, a.by, a.phase, a.lcmtypes) for spec in a.runs]
+    labels = [label for label, _, _ in runs]
+    if len(set(labels)) < len(labels):  # e.g. an estimator comparison labelled by controller
+        runs = [(f"{label} ({Path(spec.rpartition('=')[2]).resolve().name})", run, summary)
+                for spec, (label, run, summary) in zip(a.runs, runs)]
     os.makedirs(a.out, exist_ok=True)
     for p in (plot_error_norms(runs, a.out, a.title), plot_velocities(runs, a.out, a.title),
               plot_flows(runs, a.out, a.title)):
