@@ -34,3 +34,8 @@ add_executable(bench_plant plant_bench.cpp)
 target_link_libraries(bench_plant PRIVATE deformservo::plant benchmark::benchmark)
 target_compile_definitions(bench_plant PRIVATE DEFORMSERVO_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
 deformservo_strict(bench_plant)
+
+# Run outputs: per-tick cost of the summary accumulator and the CSV trace row.
+add_executable(bench_outputs bench_outputs.cpp)
+target_link_libraries(bench_outputs PRIVATE deformservo::experiment benchmark::benchmark)
+deformservo_strict(bench_outputs)
