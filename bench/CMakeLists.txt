@@ -14,3 +14,14 @@ add_executable(bench_image_codec bench_image_codec.cpp)
 target_link_libraries(bench_image_codec PRIVATE opencv_core opencv_imgproc opencv_imgcodecs
                       benchmark::benchmark)
 deformservo_strict(bench_image_codec)
+
+# Camera: rendering time per 640 x 480 frame.
+add_executable(bench_camera bench_camera.cpp)
+target_link_libraries(bench_camera PRIVATE deformservo::camera benchmark::benchmark)
+deformservo_strict(bench_camera)
+
+# Tracking: time per 640 x 480 frame (frames rendered by the camera layer before timing).
+add_executable(bench_tracking bench_tracking.cpp)
+target_link_libraries(bench_tracking PRIVATE deformservo::tracking deformservo::camera
+                      benchmark::benchmark)
+deformservo_strict(bench_tracking)
