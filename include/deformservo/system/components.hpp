@@ -1,0 +1,231 @@
+#pragma once
+// The four components of the loop (ARCHITECTURE.md, "Data flow"): sim, track, estimate and
+// command. Each is a class with an explicit step over the plain values of
+// transport/messages.hpp; none touches a bus. The embedded runner calls them in one process,
+// the process mains wire each to LCM. Per tick, in this order (src/core/loops.cpp's order):
+//
+//   sim.state()/truth()/image() -> track.step -> estimate.step -> command.step -> sim.step
+//
+// With the kinematic arm and the ideal tracker this is FlowServoLoop tick for tick.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include <deformservo/camera/renderer.hpp>
+#include <deformservo/control/controllers.hpp>
+#include <deformservo/estimation/estimator.hpp>
+#include <deformservo/estimation/filter.hpp>
+#include <deformservo/model/analytic_plant.hpp>
+#include <deformservo/robot/arm.hpp>
+#include <deformservo/servo/loops.hpp>
+#include <deformservo/system/config.hpp>
+#include <deformservo/tracking/factory.hpp>
+#include <deformservo/transport/messages.hpp>
+
+namespace deformservo {
+
+/// The deformable object as the sim needs it: marker world positions r_i for the end
+/// effector's x. The analytic affine model is one; the Bullet plant will be another.
+class DeformableObject {
+ public:
+  virtual ~DeformableObject() = default;
+  virtual int markerCount() const = 0;
+  /// Advances the object by dt (s) with the end effector at x (m, scene frame) and tool pose
+  /// (base frame); then fills r (3 x k, m, world frame). No allocation once r has k columns.
+  virtual void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) = 0;
+};
+
+/// r_i = C_i x + o_i (eq 3): the analytic model of core, quasi-static.
+class AffineObject final : public DeformableObject {
+ public:
+  explicit AffineObject(AffineDeformation model);
+  int markerCount() const override { return model_.markerCount(); }
+  void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) override;
+
+ private:
+  AffineDeformation model_;
+};
+
+struct SimConfig {
+  double period = 0.004;  ///< s
+  ArmMode arm = ArmMode::kTx60;
+  /// Base frame = scene frame + offset (m): brings the scenes' workspace before the TX-60.
+  Vec3 scene_offset = Vec3(-0.10, -0.05, 0.45);
+  int hold_ticks = 5;  ///< commands older than this many ticks are not applied
+  bool render_images = false;
+  double camera_fps = 0.0;  ///< 0 = a frame every tick
+  RenderConfig render;
+  void validate() const;
+};
+
+/// What Sim::step did with the command.
+enum class SimCommandUse {
+  kFresh,    ///< the command of this tick
+  kHeld,     ///< an older command, within hold_ticks (zero-order hold)
+  kStopped,  ///< no usable command: the arm is held still
+};
+
+/// Arm (TX-60 or kinematic) + deformable object + camera. x is the scene-frame position of
+/// the tool (eq 3's x); truth pixels use the scene's perspective camera (eq 6), images the
+/// pinhole renderer with the same intrinsics and pose.
+class Sim {
+ public:
+  /// x0: start position (m, scene frame). Throws std::invalid_argument (or runtime_error
+  /// when the TX-60 cannot reach x0).
+  Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& camera, const Vec3& x0,
+      SimConfig config);
+
+  /// Outputs of the current tick (valid until the next step).
+  std::int64_t tick() const { return tick_; }
+  const RobotState& state() const { return state_; }
+  const MarkersTruth& truth() const { return truth_; }
+  /// The image of this tick, or nullptr when no frame is due (or images are off).
+  const CameraImage* image() const { return image_due_ ? &image_ : nullptr; }
+
+  /// Applies `command` (nullptr: none arrived) for one period and moves to the next tick.
+  SimCommandUse step(const Command* command);
+  /// Ticks in a row without a fresh command.
+  std::int64_t missedCommands() const { return missed_; }
+  const SimConfig& config() const { return config_; }
+
+ private:
+  void observe();
+
+  std::unique_ptr<DeformableObject> object_;
+  PerspectiveCamera camera_;
+  SimConfig config_;
+  std::optional<SimulatedArm> arm_;
+  Vec3 x_, xdot_;
+  std::int64_t tick_ = 0;
+  std::int64_t last_command_tick_ = -1;
+  std::int64_t missed_ = 0;
+  Vec3 v_hold_ = Vec3::Zero();
+  JointVector omega_hold_ = JointVector::Zero();
+  RobotState state_;
+  MarkersTruth truth_;
+  CameraImage image_;
+  bool image_due_ = false;
+  std::optional<MarkerRenderer> renderer_;
+  std::optional<FrameClock> clock_;
+  std::vector<Vec3> points_;
+  cv::Mat frame_;
+};
+
+/// Marker tracker (ideal or KLT) as a component. Publishes every tick: on a tick without a
+/// new frame it repeats the last measurement (its capture_utime tells how old it is). An
+/// invalid marker keeps its last valid pixel (FEATURE_POINTS carries no NaN) with valid = 0.
+class Track {
+ public:
+  explicit Track(TrackerSettings settings);
+  int markerCount() const { return k_; }
+  /// truth: needed by the ideal tracker every tick; image: the frame of this tick or nullptr.
+  /// Returns false (out untouched) when the tracker has no measurement yet.
+  bool step(std::int64_t tick, const MarkersTruth* truth, const CameraImage* image,
+            FeaturePoints& out);
+
+ private:
+  TrackerKind kind_;
+  int k_;
+  std::unique_ptr<MarkerTracker> tracker_;
+  MarkerMeasurement meas_;
+  std::vector<Vec2> truth_px_;
+  VecX s_last_;
+  bool have_ = false;
+  std::int64_t capture_utime_ = 0;
+};
+
+struct EstimateConfig {
+  std::string estimator = "perspective";  ///< makePaperEstimator's names
+  double period = 0.004;                  ///< s
+  double flow_gamma = 30.0;               ///< eq 70 (1/s)
+};
+
+/// Algorithm 1 steps 4-5: filtered flows s-dot and x-dot, then one estimator update. J-hat
+/// (h x 3) is J_s-hat through dy/ds of the features.
+class Estimate {
+ public:
+  Estimate(FeatureStack features, EstimateConfig config);
+  /// Inputs of the same tick. Throws std::invalid_argument on size mismatches.
+  void step(const FeaturePoints& points, const RobotState& state, JacobianEstimate& out);
+  const PointJacobianEstimator& estimator() const { return *estimator_; }
+
+ private:
+  FeatureStack features_;
+  EstimateConfig config_;
+  std::unique_ptr<PointJacobianEstimator> estimator_;
+  FilteredDifferentiator sdiff_;
+  LowPassFilter xdot_filter_;
+  VecX y_;
+};
+
+struct CommandConfig {
+  FlowServoConfig flow;  ///< law, gains, exploration, eq 2 limits on v, small_val
+  int stale_ticks = 5;   ///< inputs older than this: zero velocity
+  ArmMode arm = ArmMode::kTx60;
+  ArmKinematics kinematics{};  ///< used with kTx60: resolves v into omega
+  ResolverConfig resolver;
+};
+
+/// Algorithm 1 steps 1-3 and 6-9: the exploration, y(s), dy, the law, eq 2 on v, and (TX-60)
+/// the resolver v -> omega with eq 2 on omega. Every output is finite.
+class CommandLaw {
+ public:
+  CommandLaw(FeatureStack features, VecX y_star, CommandConfig config);
+  /// Computes the command of `tick` from the newest inputs (nullptr: none yet). An input
+  /// older than stale_ticks, or inputs that do not decode to finite values, give zero
+  /// velocity with status kStaleInput / kInvalidInput. Returns out.status.
+  CommandStatus step(std::int64_t tick, const RobotState* state, const FeaturePoints* points,
+                     const JacobianEstimate* jacobian, Command& out, DeformationState& deformation);
+  /// Zero velocity for `tick`, status kStaleInput (the inputs stopped arriving).
+  void stale(std::int64_t tick, Command& out);
+
+  long explorationTicks() const { return explore_.ticks(); }
+  /// ||dy|| < small_val was reached in the servo phase.
+  bool converged() const { return converged_; }
+  /// Servo ticks commanded before convergence (FlowServoLoop's ServoResult::ticks).
+  long servoTicksToConvergence() const { return converged_ticks_; }
+  double errorNorm() const { return error_norm_; }
+  const VecX& error() const { return dy_; }
+  bool nonFinite() const { return non_finite_; }
+
+ private:
+  void zero(std::int64_t tick, CommandStatus status, Command& out);
+
+  FeatureStack features_;
+  VecX y_star_;
+  CommandConfig config_;
+  ExplorationMotion explore_;
+  VelocityLimiter limiter_;
+  std::optional<VelocityResolver> resolver_;
+  std::optional<DynamicStateController> dynamic_;
+  std::optional<StaticStateController> static_;
+  FilteredDifferentiator sdiff_;
+  LowPassFilter xdot_filter_;
+  VecX y_, dy_, ydot_, m_;
+  DeformationJacobian J_;
+  Mat3 R_hold_ = Mat3::Identity();
+  bool have_hold_ = false;
+  bool converged_ = false;
+  bool non_finite_ = false;
+  long converged_ticks_ = -1;
+  double error_norm_ = 0.0;
+  JointVector omega_ = JointVector::Zero();
+};
+
+/// The four components of one experiment, built from a SystemConfig (analytic scene).
+std::unique_ptr<Sim> makeSim(const SystemConfig& config);
+std::unique_ptr<Track> makeTrack(const SystemConfig& config);
+std::unique_ptr<Estimate> makeEstimate(const SystemConfig& config);
+std::unique_ptr<CommandLaw> makeCommandLaw(const SystemConfig& config);
+/// The Algorithm 1 configuration the command law uses (paperFlowConfig with config's law,
+/// period and duration).
+FlowServoConfig flowConfigFor(const SystemConfig& config);
+/// Ticks of a whole run: the exploratory motion, then duration / period + 1 servo ticks
+/// (FlowServoLoop's count).
+long runTicks(const SystemConfig& config);
+
+}  // namespace deformservo

@@ -1,0 +1,62 @@
+#pragma once
+// Configuration of one experiment run by the system (embedded runner or the four processes):
+// a plain value with defaults from the analytic scenes, so a YAML loader can fill it later.
+// Until then the process mains fill it from command-line flags (parseSystemFlags).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <deformservo/transport/messages.hpp>
+
+namespace deformservo {
+
+/// How the sim moves the end effector.
+enum class ArmMode {
+  kTx60,       ///< the TX-60: COMMAND's omega is integrated by the simulated arm
+  kKinematic,  ///< x integrates COMMAND's v exactly (the analytic plant of core, no arm)
+};
+
+struct SystemConfig {
+  std::string scene = "foam";             ///< analytic scene: beam | foam | point
+  std::string law = "dynamic";            ///< dynamic (eqs 34-36) | static (eq 73)
+  std::string estimator = "perspective";  ///< perspective | broyden | affine
+  std::string tracker = "ideal";          ///< ideal (truth pixels) | klt (rendered images)
+  ArmMode arm = ArmMode::kTx60;
+  TimingMode mode = TimingMode::kLockstep;
+  double period = 0.004;   ///< s, control tick (section 6.1)
+  double duration = 20.0;  ///< s, longest servo phase after the exploratory motion
+  /// Camera frames per second; 0 = one frame per tick. Images are rendered only for klt.
+  double camera_fps = 0.0;
+  double pixel_noise = 0.0;  ///< px, ideal tracker noise (standard deviation)
+  std::uint64_t seed = 1;    ///< of the ideal tracker's noise
+  /// Command sends zero velocity when its newest input is older than this many ticks.
+  int stale_ticks = 5;
+  /// Sim holds the arm still when no command arrived for this many ticks.
+  int hold_ticks = 5;
+  /// Lockstep: how long (ms) the sim waits for the command of a tick before it steps without.
+  int command_timeout_ms = 1000;
+  /// Embedded runner: stop at ||dy|| < small_val (Algorithm 1 step 10); else run the duration.
+  bool stop_on_convergence = true;
+  std::string lcm_url;   ///< empty = defaultUdpmUrl()
+  std::string log_path;  ///< LCM log of every channel; empty = none
+  /// Throws std::invalid_argument naming the field and what was expected.
+  void validate() const;
+};
+
+/// Parses "--name value" flags into *config (names as the fields, '-' for '_': --scene,
+/// --law, --estimator, --tracker, --arm tx60|kinematic, --mode lockstep|realtime, --period,
+/// --duration, --camera-fps, --pixel-noise, --seed, --stale-ticks, --hold-ticks,
+/// --command-timeout-ms, --stop-on-convergence 0|1, --lcm-url, --log). Flags in `extra`
+/// (without their value) are left in *rest with their values, in order. Throws
+/// std::invalid_argument naming the flag on an unknown flag, a missing or malformed value.
+void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* config,
+                      std::vector<std::string>* rest = nullptr,
+                      const std::vector<std::string>& extra = {});
+/// The flags that reproduce config (for the launcher to hand to each process).
+std::vector<std::string> toFlags(const SystemConfig& config);
+
+const char* toString(ArmMode mode);
+const char* toString(TimingMode mode);
+
+}  // namespace deformservo

@@ -1,0 +1,461 @@
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+#include <deformservo/system/components.hpp>
+
+namespace deformservo {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::int64_t utimeOf(std::int64_t tick, double period) {
+  return static_cast<std::int64_t>(std::llround(static_cast<double>(tick) * period * 1e6));
+}
+
+/// The TX-60 with a 10 cm gripper on the flange.
+ArmKinematics gripperArm() {
+  ArmModel m = ArmModel::tx60();
+  m.flange_T_tool.translation() = Vec3(0, 0, 0.10);
+  return ArmKinematics(m);
+}
+
+/// Joint posture with the tool at x_arm (base frame), pointing down.
+JointVector startPosture(const ArmKinematics& kin, const Vec3& x_arm) {
+  Pose target = Pose::Identity();
+  target.linear() = Eigen::AngleAxisd(kPi, Vec3::UnitX()).matrix();
+  target.translation() = x_arm;
+  JointVector seed;
+  seed << 0.2, 0.3, 1.6, 0.0, 1.2, 0.0;
+  const IkResult r = solveInverseKinematics(kin, target, seed);
+  if (!r.converged) {
+    throw std::runtime_error(describe("Sim: the TX-60 cannot reach the start position (",
+                                      x_arm.transpose(), ") m, error ", r.position_error, " m"));
+  }
+  return r.q;
+}
+
+/// The renderer's camera from the scene's projection M = K [R t] with the scenes' intrinsics.
+PinholeCamera pinholeFrom(const PerspectiveCamera& cam, const CameraIntrinsics& K) {
+  Mat3 Kmat;
+  Kmat << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
+  const Mat34 Rt = Kmat.inverse() * cam.M();
+  Eigen::JacobiSVD<Mat3> svd(Rt.leftCols<3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  CameraPose pose;
+  pose.R_cw = svd.matrixU() * svd.matrixV().transpose();
+  pose.t_cw = Rt.col(3);
+  return PinholeCamera(K, {}, pose);
+}
+
+bool finiteAll(const Eigen::Ref<const MatX>& m) { return m.allFinite(); }
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+AffineObject::AffineObject(AffineDeformation model) : model_(std::move(model)) {
+  model_.validate();
+}
+
+void AffineObject::step(const Vec3& x, const Pose&, double, Eigen::Matrix3Xd& r) {
+  if (r.cols() != markerCount()) r.resize(3, markerCount());
+  for (int i = 0; i < markerCount(); ++i) r.col(i) = model_.point(i, x);
+}
+
+// ---------------------------------------------------------------------------------------------
+void SimConfig::validate() const {
+  DS_REQUIRE(std::isfinite(period) && period > 0, "SimConfig.period",
+             describe("must be positive, got ", period));
+  DS_REQUIRE(scene_offset.allFinite(), "SimConfig.scene_offset", "must be finite");
+  DS_REQUIRE(hold_ticks >= 1, "SimConfig.hold_ticks", describe("must be >= 1, got ", hold_ticks));
+  DS_REQUIRE(std::isfinite(camera_fps) && camera_fps >= 0, "SimConfig.camera_fps",
+             describe("must be >= 0, got ", camera_fps));
+  render.validate();
+}
+
+Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& camera, const Vec3& x0,
+         SimConfig config)
+    : object_(std::move(object)), camera_(camera), config_(std::move(config)), x_(x0) {
+  DS_REQUIRE(object_ != nullptr, "Sim", "needs a deformable object");
+  DS_REQUIRE(x0.allFinite(), "Sim", "x0 must be finite");
+  config_.validate();
+  xdot_.setZero();
+  if (config_.arm == ArmMode::kTx60) {
+    const ArmKinematics kin = gripperArm();
+    arm_.emplace(kin, startPosture(kin, x0 + config_.scene_offset));
+    x_ = arm_->x() - config_.scene_offset;
+  }
+  const int k = object_->markerCount();
+  truth_.r.resize(3, k);
+  truth_.s.resize(2 * k);
+  truth_.visible.assign(static_cast<std::size_t>(k), 1);
+  points_.resize(static_cast<std::size_t>(k));
+  if (config_.render_images) {
+    const CameraIntrinsics K{600, 600, 320, 240, 640, 480};
+    renderer_.emplace(pinholeFrom(camera_, K), config_.render);
+    clock_.emplace(config_.camera_fps > 0 ? config_.camera_fps : 1.0 / config_.period);
+    image_.width = K.width;
+    image_.height = K.height;
+    image_.data.resize(static_cast<std::size_t>(K.width * K.height));
+  }
+  observe();
+}
+
+void Sim::observe() {
+  const std::int64_t utime = utimeOf(tick_, config_.period);
+  state_.header.utime = utime;
+  state_.tick = tick_;
+  state_.x = x_;
+  state_.xdot = xdot_;
+  Pose tool = Pose::Identity();
+  if (arm_) {
+    state_.q = arm_->q();
+    state_.qdot = arm_->qdot();
+    tool = arm_->toolPose();
+  } else {
+    tool.translation() = x_ + config_.scene_offset;
+  }
+  state_.ee_position = tool.translation();
+  state_.ee_orientation = Eigen::Quaterniond(tool.linear());
+
+  object_->step(x_, tool, tick_ == 0 ? 0.0 : config_.period, truth_.r);
+  truth_.header.utime = utime;
+  truth_.tick = tick_;
+  for (int i = 0; i < truth_.r.cols(); ++i) {
+    const Vec3 r = truth_.r.col(i);
+    const bool in_front = camera_.depth(r) > 1e-6;
+    truth_.visible[static_cast<std::size_t>(i)] = in_front ? 1 : 0;
+    // A point behind the camera has no pixel; keep the message finite.
+    truth_.s.segment<2>(2 * i) = in_front ? camera_.project(r) : Vec2::Zero();
+    points_[static_cast<std::size_t>(i)] = r;
+  }
+
+  image_due_ = false;
+  if (renderer_ && clock_->due(static_cast<double>(tick_) * config_.period + 1e-9)) {
+    renderer_->render(points_, frame_);
+    image_.header.utime = utime;
+    image_.tick = tick_;
+    image_.capture_utime = utime;
+    for (int row = 0; row < frame_.rows; ++row) {
+      const std::uint8_t* p = frame_.ptr<std::uint8_t>(row);
+      std::copy(p, p + frame_.cols,
+                image_.data.begin() + static_cast<std::ptrdiff_t>(row) * frame_.cols);
+    }
+    image_due_ = true;
+  }
+}
+
+SimCommandUse Sim::step(const Command* command) {
+  SimCommandUse use = SimCommandUse::kStopped;
+  const bool usable = command != nullptr && command->v.allFinite() && command->omega.allFinite() &&
+                      (!arm_ || command->omega.size() == kArmJoints);
+  if (usable && command->tick > last_command_tick_ && command->tick <= tick_) {
+    v_hold_ = command->v;
+    if (arm_) omega_hold_ = command->omega;
+    last_command_tick_ = command->tick;
+  }
+  if (last_command_tick_ == tick_) {
+    use = SimCommandUse::kFresh;
+    missed_ = 0;
+  } else {
+    ++missed_;
+    use = last_command_tick_ >= 0 && tick_ - last_command_tick_ <= config_.hold_ticks
+              ? SimCommandUse::kHeld
+              : SimCommandUse::kStopped;
+  }
+  const double dt = config_.period;
+  if (arm_) {
+    const JointVector omega =
+        use == SimCommandUse::kStopped ? JointVector::Zero().eval() : omega_hold_;
+    arm_->step(omega, dt);
+    x_ = arm_->x() - config_.scene_offset;
+    xdot_ = arm_->xdot();
+  } else {
+    const Vec3 v = use == SimCommandUse::kStopped ? Vec3::Zero().eval() : v_hold_;
+    x_ += v * dt;  // a kinematically controlled arm tracks v exactly (AnalyticServoPlant)
+    xdot_ = v;
+  }
+  ++tick_;
+  observe();
+  return use;
+}
+
+// ---------------------------------------------------------------------------------------------
+Track::Track(TrackerSettings settings)
+    : kind_(settings.kind),
+      k_(settings.kind == TrackerKind::kKlt ? static_cast<int>(settings.klt.initial_pixels.size())
+                                            : settings.markers),
+      tracker_(makeTracker(settings)) {
+  truth_px_.resize(static_cast<std::size_t>(k_));
+  s_last_ = VecX::Zero(2 * k_);
+}
+
+bool Track::step(std::int64_t tick, const MarkersTruth* truth, const CameraImage* image,
+                 FeaturePoints& out) {
+  bool fresh = false;
+  if (kind_ == TrackerKind::kIdeal) {
+    DS_REQUIRE(truth != nullptr && truth->s.size() == 2 * k_, "Track::step",
+               describe("the ideal tracker needs the truth of ", k_, " markers every tick"));
+    for (int i = 0; i < k_; ++i)
+      truth_px_[static_cast<std::size_t>(i)] = truth->s.segment<2>(2 * i);
+    TrackerFrame f;
+    f.time = static_cast<double>(truth->header.utime) * 1e-6;
+    f.truth = &truth_px_;
+    f.truth_visible = &truth->visible;
+    fresh = tracker_->track(f, meas_);
+  } else if (image != nullptr) {
+    DS_REQUIRE(image->encoding == ImageEncoding::kGray8, "Track::step",
+               "the KLT tracker takes GRAY8 images");
+    const cv::Mat view(image->height, image->width, CV_8UC1,
+                       const_cast<std::uint8_t*>(image->data.data()));
+    TrackerFrame f;
+    f.time = static_cast<double>(image->capture_utime) * 1e-6;
+    f.image = &view;
+    fresh = tracker_->track(f, meas_);
+  }
+  if (fresh) {
+    for (int i = 0; i < k_; ++i)
+      if (meas_.valid[static_cast<std::size_t>(i)])
+        s_last_.segment<2>(2 * i) = meas_.s.segment<2>(2 * i);
+    capture_utime_ = static_cast<std::int64_t>(std::llround(meas_.time * 1e6));
+    have_ = true;
+  }
+  if (!have_) return false;
+  out.tick = tick;
+  out.capture_utime = capture_utime_;
+  out.s = s_last_;
+  out.valid = meas_.valid;
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+Estimate::Estimate(FeatureStack features, EstimateConfig config)
+    : features_(std::move(features)),
+      config_(std::move(config)),
+      estimator_(makePaperEstimator(config_.estimator, features_.markerCount())),
+      sdiff_(2 * features_.markerCount(), config_.flow_gamma),
+      xdot_filter_(kDof, config_.flow_gamma),
+      y_(features_.dimension()) {
+  DS_REQUIRE(config_.period > 0, "EstimateConfig.period", "must be positive");
+}
+
+void Estimate::step(const FeaturePoints& points, const RobotState& state, JacobianEstimate& out) {
+  const int k = features_.markerCount();
+  DS_REQUIRE(points.s.size() == 2 * k && points.valid.size() == static_cast<std::size_t>(k),
+             "Estimate::step", describe("expected the pixels of ", k, " markers"));
+  const double dt = config_.period;
+  const VecX& sdot = sdiff_.update(points.s, dt);
+  const Vec3 xdot = xdot_filter_.update(state.xdot, dt);
+  estimator_->update({dt, state.x, xdot, points.s, sdot, &points.valid});
+  out.tick = points.tick;
+  out.capture_utime = points.capture_utime;
+  out.estimator = config_.estimator;
+  out.point = estimator_->pointJacobian();
+  if (out.deformation.rows() != features_.dimension()) {
+    out.deformation.resize(features_.dimension(), kDof);
+  }
+  features_.evaluate(points.s, out.point, y_, out.deformation);
+}
+
+// ---------------------------------------------------------------------------------------------
+CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
+    : features_(std::move(features)),
+      y_star_(std::move(y_star)),
+      config_(std::move(config)),
+      explore_(config_.flow.v_slow, config_.flow.init_period, config_.flow.dt),
+      limiter_(config_.flow.velocity_limits, config_.flow.saturation),
+      sdiff_(2 * features_.markerCount(), config_.flow.flow_gamma),
+      xdot_filter_(kDof, config_.flow.flow_gamma) {
+  const int h = features_.dimension();
+  DS_REQUIRE(y_star_.size() == h, "CommandLaw",
+             describe("y* has ", y_star_.size(), " entries, the features have h = ", h));
+  DS_REQUIRE(config_.stale_ticks >= 1, "CommandConfig.stale_ticks", "must be >= 1");
+  config_.flow.validate(h);
+  if (config_.flow.law == FlowLaw::kDynamic) {
+    dynamic_.emplace(h, config_.flow.dynamic);
+  } else {
+    static_.emplace(h, config_.flow.stat);
+  }
+  if (config_.arm == ArmMode::kTx60) resolver_.emplace(config_.kinematics, config_.resolver);
+  y_ = VecX::Zero(h);
+  dy_ = VecX::Zero(h);
+  ydot_ = VecX::Zero(h);
+  m_ = VecX::Zero(h);
+  J_ = DeformationJacobian::Zero(h, kDof);
+}
+
+void CommandLaw::zero(std::int64_t tick, CommandStatus status, Command& out) {
+  out.tick = tick;
+  out.v.setZero();
+  out.v_saturated.fill(false);
+  const Eigen::Index g = resolver_ ? kArmJoints : 0;
+  if (out.omega.size() != g) out.omega.resize(g);
+  out.omega.setZero();
+  out.omega_saturated.assign(static_cast<std::size_t>(g), 0);
+  out.status = status;
+}
+
+void CommandLaw::stale(std::int64_t tick, Command& out) {
+  zero(tick, CommandStatus::kStaleInput, out);
+}
+
+CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
+                               const FeaturePoints* points, const JacobianEstimate* jacobian,
+                               Command& out, DeformationState& deformation) {
+  if (state == nullptr || points == nullptr || jacobian == nullptr) {
+    stale(tick, out);
+    return out.status;
+  }
+  const std::int64_t oldest = std::min({state->tick, points->tick, jacobian->tick});
+  if (tick - oldest > config_.stale_ticks) {
+    stale(tick, out);
+    return out.status;
+  }
+  const int k = features_.markerCount();
+  const bool sizes = points->s.size() == 2 * k && jacobian->point.rows() == 2 * k &&
+                     jacobian->point.cols() == kDof &&
+                     (!resolver_ || state->q.size() == kArmJoints);
+  if (!sizes || !points->s.allFinite() || !finiteAll(jacobian->point) || !state->x.allFinite() ||
+      !state->xdot.allFinite()) {
+    zero(tick, CommandStatus::kInvalidInput, out);
+    return out.status;
+  }
+  const double dt = config_.flow.dt;
+  const VecX& sdot = sdiff_.update(points->s, dt);
+  const Vec3 xdot = xdot_filter_.update(state->xdot, dt);
+  features_.evaluate(points->s, jacobian->point, y_, J_);
+  features_.error(y_, y_star_, dy_);
+  features_.flow(points->s, sdot, ydot_);
+  m_.noalias() = J_.lazyProduct(xdot);  // eq 71
+  deformation.tick = tick;
+  deformation.y = y_;
+  deformation.y_desired = y_star_;
+  deformation.dy = dy_;
+  deformation.m = m_;
+  deformation.ydot = ydot_;
+  if (!have_hold_) {
+    R_hold_ = state->ee_orientation.toRotationMatrix();
+    have_hold_ = true;
+  }
+
+  Vec3 v = Vec3::Zero();
+  if (tick < explore_.ticks()) {
+    v = explore_.velocity(tick);  // Algorithm 1 step 1
+  } else {
+    error_norm_ = dy_.norm();
+    if (!converged_ && error_norm_ < config_.flow.small_val) {
+      converged_ = true;
+      converged_ticks_ = static_cast<long>(tick - explore_.ticks());
+    }
+    const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt) : static_->step(dy_, J_);
+    v = o.v;
+  }
+  const VelocityLimiter::Result lim = limiter_.apply(v);  // eq 2 on v
+  if (lim.non_finite) {
+    non_finite_ = true;
+    zero(tick, CommandStatus::kInvalidInput, out);
+    return out.status;
+  }
+  out.tick = tick;
+  out.v = v;
+  for (int i = 0; i < kDof; ++i) {
+    const double c = config_.flow.velocity_limits(i);
+    out.v_saturated[static_cast<std::size_t>(i)] =
+        lim.saturated && std::abs(v(i)) >= c * (1.0 - 1e-12);
+  }
+  if (resolver_) {
+    const JointVector q = state->q;
+    const ResolveReport rep = resolver_->resolveTranslation(q, v, R_hold_, omega_);
+    if (rep.non_finite || !omega_.allFinite()) {
+      non_finite_ = true;
+      zero(tick, CommandStatus::kInvalidInput, out);
+      return out.status;
+    }
+    if (out.omega.size() != kArmJoints) out.omega.resize(kArmJoints);
+    out.omega = omega_;
+    out.omega_saturated.resize(kArmJoints);
+    const JointVector& c = resolver_->config().joint_velocity_limits;
+    for (int j = 0; j < kArmJoints; ++j) {
+      out.omega_saturated[static_cast<std::size_t>(j)] =
+          rep.saturated && std::abs(omega_(j)) >= c(j) * (1.0 - 1e-9) ? 1 : 0;
+    }
+  } else {
+    if (out.omega.size() != 0) out.omega.resize(0);
+    out.omega_saturated.clear();
+  }
+  out.status = CommandStatus::kOk;
+  return out.status;
+}
+
+// ---------------------------------------------------------------------------------------------
+FlowServoConfig flowConfigFor(const SystemConfig& config) {
+  const AnalyticScene scene = makeAnalyticScene(config.scene);
+  FlowServoConfig f = paperFlowConfig(
+      scene.features, config.law == "static" ? FlowLaw::kStatic : FlowLaw::kDynamic);
+  f.dt = config.period;
+  f.duration = config.duration;
+  return f;
+}
+
+long runTicks(const SystemConfig& config) {
+  const FlowServoConfig f = flowConfigFor(config);
+  const ExplorationMotion explore(f.v_slow, f.init_period, f.dt);
+  return explore.ticks() + static_cast<long>(std::llround(f.duration / f.dt)) + 1;
+}
+
+std::unique_ptr<Sim> makeSim(const SystemConfig& config) {
+  config.validate();
+  const AnalyticScene scene = makeAnalyticScene(config.scene);
+  SimConfig sc;
+  sc.period = config.period;
+  sc.arm = config.arm;
+  sc.hold_ticks = config.hold_ticks;
+  sc.render_images = config.tracker == "klt";
+  sc.camera_fps = config.camera_fps;
+  sc.render.background_level = 190;  // markers on the object, which fills the view
+  sc.render.noise_std = 2.0;
+  sc.render.noise_seed = config.seed;
+  return std::make_unique<Sim>(std::make_unique<AffineObject>(scene.plant.model()),
+                               scene.plant.camera(), scene.x0, sc);
+}
+
+std::unique_ptr<Track> makeTrack(const SystemConfig& config) {
+  config.validate();
+  const AnalyticScene scene = makeAnalyticScene(config.scene);
+  TrackerSettings ts;
+  ts.kind = trackerKindFromString(config.tracker);
+  ts.markers = scene.plant.markerCount();
+  ts.ideal.noise_std = config.pixel_noise;
+  ts.ideal.seed = config.seed;
+  const VecX s0 = scene.plant.pixels(scene.x0);
+  for (int i = 0; i < scene.plant.markerCount(); ++i)
+    ts.klt.initial_pixels.emplace_back(s0(2 * i), s0(2 * i + 1));
+  return std::make_unique<Track>(ts);
+}
+
+std::unique_ptr<Estimate> makeEstimate(const SystemConfig& config) {
+  config.validate();
+  const AnalyticScene scene = makeAnalyticScene(config.scene);
+  const FlowServoConfig f = flowConfigFor(config);
+  EstimateConfig ec;
+  ec.estimator = config.estimator;
+  ec.period = config.period;
+  ec.flow_gamma = f.flow_gamma;
+  return std::make_unique<Estimate>(scene.features, ec);
+}
+
+std::unique_ptr<CommandLaw> makeCommandLaw(const SystemConfig& config) {
+  config.validate();
+  const AnalyticScene scene = makeAnalyticScene(config.scene);
+  CommandConfig cc;
+  cc.flow = flowConfigFor(config);
+  cc.stale_ticks = config.stale_ticks;
+  cc.arm = config.arm;
+  cc.kinematics = gripperArm();
+  return std::make_unique<CommandLaw>(scene.features, scene.y_star, cc);
+}
+
+}  // namespace deformservo

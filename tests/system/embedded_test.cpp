@@ -1,0 +1,149 @@
+// The embedded runner against core's FlowServoLoop on the analytic plant (independent truth:
+// the same Algorithm 1 in one loop), through the TX-60 arm, and its components' safety rules.
+
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/servo/analytic_servo_plant.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+#include <deformservo/system/embedded.hpp>
+
+namespace deformservo {
+namespace {
+
+SystemConfig kinematicConfig(const std::string& scene) {
+  SystemConfig c;
+  c.scene = scene;
+  c.arm = ArmMode::kKinematic;
+  c.tracker = "ideal";
+  c.duration = 60.0;
+  return c;
+}
+
+class EmbeddedVsCore : public ::testing::TestWithParam<const char*> {};
+
+// Kinematic arm + noise-free ideal tracker = the analytic plant: the split components must
+// reproduce FlowServoLoop's run exactly (same order of operations, same arithmetic).
+TEST_P(EmbeddedVsCore, KinematicRunIsFlowServoLoop) {
+  const SystemConfig cfg = kinematicConfig(GetParam());
+  const EmbeddedResult e = runEmbedded(cfg);
+
+  const AnalyticScene scene = makeAnalyticScene(cfg.scene);
+  AnalyticServoPlant plant(scene.plant, scene.x0);
+  auto estimator = makePaperEstimator(cfg.estimator, scene.plant.markerCount());
+  FlowServoLoop loop(scene.features, scene.y_star, *estimator, flowConfigFor(cfg));
+  const ServoResult r = loop.run(plant);
+
+  std::printf(
+      "[  STATS   ] %s: embedded converged %d in %ld servo ticks, |dy| %.6g; "
+      "core %d in %ld, |dy| %.6g\n",
+      cfg.scene.c_str(), e.converged, e.servo_ticks, e.final_error_norm, r.converged, r.ticks,
+      r.final_error_norm);
+  ASSERT_TRUE(r.converged);
+  EXPECT_TRUE(e.converged);
+  EXPECT_EQ(e.init_ticks, r.init_ticks);
+  EXPECT_EQ(e.servo_ticks, r.ticks);
+  EXPECT_EQ(e.final_error_norm, r.final_error_norm);
+  EXPECT_EQ((e.final_x - plant.x()).norm(), 0.0);
+  EXPECT_FALSE(e.non_finite_command);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, EmbeddedVsCore, ::testing::Values("beam", "foam", "point"));
+
+// Through the TX-60 (resolver, eq 2 on the joints): x no longer integrates v exactly, so the
+// run differs from core's, but it must converge to the same target within 10 % of the ticks.
+TEST(Embedded, Tx60RunConvergesLikeCore) {
+  SystemConfig cfg = kinematicConfig("foam");
+  const EmbeddedResult kin = runEmbedded(cfg);
+  cfg.arm = ArmMode::kTx60;
+  double worst_ratio = 0.0;
+  bool nan = false;
+  const EmbeddedResult arm = runEmbedded(cfg, [&](const EmbeddedTick& t) {
+    nan = nan || !t.command.omega.allFinite() || !t.command.v.allFinite();
+    worst_ratio = std::max(worst_ratio, t.command.omega.cwiseAbs().maxCoeff() / 1.0);
+  });
+  std::printf(
+      "[  STATS   ] foam through the TX-60: converged %d in %ld servo ticks (kinematic "
+      "%ld), |dy| %.6g, max |omega_i|/c_i %.3f\n",
+      arm.converged, arm.servo_ticks, kin.servo_ticks, arm.final_error_norm, worst_ratio);
+  EXPECT_TRUE(arm.converged);
+  EXPECT_FALSE(nan);
+  EXPECT_LE(worst_ratio, 1.0 + 1e-12);  // ResolverConfig's default c_i = 1 rad/s
+  EXPECT_NEAR(static_cast<double>(arm.servo_ticks), static_cast<double>(kin.servo_ticks),
+              0.1 * static_cast<double>(kin.servo_ticks));
+}
+
+// Safety: commands older than hold_ticks are not applied, the arm stops.
+TEST(Sim, HoldsStillWhenCommandsStop) {
+  SystemConfig cfg = kinematicConfig("point");
+  cfg.hold_ticks = 3;
+  std::unique_ptr<Sim> sim = makeSim(cfg);
+  Command c;
+  c.v = Vec3(0.01, 0.0, 0.0);
+  c.tick = 0;
+  EXPECT_EQ(sim->step(&c), SimCommandUse::kFresh);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(sim->step(&c), SimCommandUse::kHeld);
+  const Vec3 x = sim->state().x;
+  EXPECT_EQ(sim->step(&c), SimCommandUse::kStopped);
+  EXPECT_EQ(sim->step(nullptr), SimCommandUse::kStopped);
+  EXPECT_EQ((sim->state().x - x).norm(), 0.0);
+  c.tick = sim->tick();
+  EXPECT_EQ(sim->step(&c), SimCommandUse::kFresh);
+  EXPECT_GT((sim->state().x - x).norm(), 0.0);
+}
+
+// Safety: inputs older than stale_ticks give zero velocity, flagged stale.
+TEST(CommandLaw, ZeroVelocityOnStaleInputs) {
+  SystemConfig cfg = kinematicConfig("point");
+  cfg.stale_ticks = 2;
+  std::unique_ptr<Sim> sim = makeSim(cfg);
+  std::unique_ptr<Track> track = makeTrack(cfg);
+  std::unique_ptr<Estimate> est = makeEstimate(cfg);
+  std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
+  FeaturePoints p;
+  JacobianEstimate J;
+  Command c;
+  DeformationState d;
+  ASSERT_TRUE(track->step(0, &sim->truth(), nullptr, p));
+  est->step(p, sim->state(), J);
+  EXPECT_EQ(law->step(1, &sim->state(), &p, &J, c, d), CommandStatus::kOk);  // exploration
+  EXPECT_GT(c.v.norm(), 0.0);
+  EXPECT_EQ(law->step(2, &sim->state(), &p, &J, c, d), CommandStatus::kOk);
+  EXPECT_EQ(law->step(3, &sim->state(), &p, &J, c, d), CommandStatus::kStaleInput);
+  EXPECT_EQ(c.v.norm(), 0.0);
+  EXPECT_EQ(law->step(3, nullptr, &p, &J, c, d), CommandStatus::kStaleInput);
+  p.s(0) = std::nan("");
+  EXPECT_EQ(law->step(1, &sim->state(), &p, &J, c, d), CommandStatus::kInvalidInput);
+  EXPECT_TRUE(c.v.allFinite());
+  EXPECT_EQ(c.v.norm(), 0.0);
+}
+
+TEST(SystemConfig, BadFlagsNameTheFlag) {
+  SystemConfig c;
+  try {
+    parseSystemFlags({"--scene", "cube"}, &c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SystemConfig.scene"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parseSystemFlags({"--bogus", "1"}, &c), std::invalid_argument);
+  EXPECT_THROW(parseSystemFlags({"--period"}, &c), std::invalid_argument);
+  EXPECT_THROW(parseSystemFlags({"--period", "4ms"}, &c), std::invalid_argument);
+  SystemConfig d;
+  d.scene = "beam";
+  d.arm = ArmMode::kKinematic;
+  d.period = 0.002;
+  d.lcm_url = "memq://";
+  SystemConfig back;
+  parseSystemFlags(toFlags(d), &back);
+  EXPECT_EQ(back.scene, "beam");
+  EXPECT_EQ(back.arm, ArmMode::kKinematic);
+  EXPECT_EQ(back.period, 0.002);
+  EXPECT_EQ(back.lcm_url, "memq://");
+}
+
+}  // namespace
+}  // namespace deformservo
