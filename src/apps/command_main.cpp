@@ -1,0 +1,78 @@
+// deformservo-command: the control law and the resolver (CommandLaw) on LCM.
+//   deformservo-command [system flags]
+// For each tick with ROBOT_STATE, FEATURE_POINTS and JACOBIAN it publishes COMMAND and
+// DEFORMATION. Safety: when no inputs arrived for --stale-ticks periods of wall time it
+// publishes zero velocity (status STALE_INPUT) once per period, answering the newest tick seen.
+
+#include <deformservo/system/components.hpp>
+
+#include "process_common.hpp"
+
+int main(int argc, char** argv) {
+  using namespace deformservo;
+  using apps::Clock;
+  return apps::guarded("deformservo-command", [&]() {
+    SystemConfig cfg;
+    parseSystemFlags(apps::arguments(argc, argv), &cfg);
+    std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
+    apps::Process proc("command", cfg);
+    Bus& bus = proc.bus();
+    Publisher<Command> cmd_pub(bus, std::string(channels::kCommand));
+    Publisher<DeformationState> def_pub(bus, std::string(channels::kDeformation));
+    Command cmd;
+    DeformationState def;
+    std::int64_t done = -1, stale_sent = 0;
+    std::string error;
+    auto last_input = Clock::now();
+    bool started = false;
+    std::unique_ptr<Subscriber<RobotState>> states;
+    std::unique_ptr<Subscriber<FeaturePoints>> points;
+    std::unique_ptr<Subscriber<JacobianEstimate>> jacobians;
+    auto tryStep = [&]() {
+      last_input = Clock::now();
+      started = true;
+      const RobotState* s = states->latest();
+      const FeaturePoints* p = points->latest();
+      const JacobianEstimate* J = jacobians->latest();
+      if (s == nullptr || p == nullptr || J == nullptr) return;
+      if (s->tick != p->tick || J->tick != s->tick || s->tick <= done) return;
+      const CommandStatus st = law->step(s->tick, s, p, J, cmd, def);
+      cmd.header.utime = s->header.utime;
+      if (!cmd_pub.publish(cmd, &error)) proc.status().detail = error;
+      if (st == CommandStatus::kOk) {
+        def.header.utime = s->header.utime;
+        def_pub.publish(def, &error);
+      }
+      done = s->tick;
+      proc.status().tick = done;
+    };
+    states = std::make_unique<Subscriber<RobotState>>(bus, std::string(channels::kRobotState),
+                                                      [&](const RobotState&) { tryStep(); });
+    points = std::make_unique<Subscriber<FeaturePoints>>(bus, std::string(channels::kFeaturePoints),
+                                                         [&](const FeaturePoints&) { tryStep(); });
+    jacobians = std::make_unique<Subscriber<JacobianEstimate>>(
+        bus, std::string(channels::kJacobian), [&](const JacobianEstimate&) { tryStep(); });
+    proc.setState(ProcessState::kRunning, std::string("law ") + cfg.law);
+    const auto period = std::chrono::microseconds(std::llround(cfg.period * 1e6));
+    auto next_stale = Clock::now();
+    while (!apps::g_stop) {
+      if (bus.handle(std::chrono::milliseconds(std::max<long>(1, period.count() / 1000))) < 0 &&
+          !apps::g_stop)
+        throw std::runtime_error("LCM failed");
+      const auto now = Clock::now();
+      if (started && now - last_input > period * cfg.stale_ticks && now >= next_stale) {
+        // The inputs stopped: zero velocity, so a sim that is still alive holds the arm.
+        const std::int64_t t = states->latest() ? states->latest()->tick : done + 1;
+        law->stale(t, cmd);
+        cmd.header.utime = wallClockUtime();
+        cmd_pub.publish(cmd, &error);
+        ++stale_sent;
+        next_stale = now + period;
+        proc.status().detail = "stale inputs: " + std::to_string(stale_sent) + " zero commands";
+      }
+      proc.heartbeat();
+    }
+    proc.setState(ProcessState::kStopping, "stopped");
+    return 0;
+  });
+}

@@ -1,0 +1,47 @@
+// deformservo-estimate: filtered flows and the Jacobian estimator (Estimate) on LCM.
+//   deformservo-estimate [system flags]
+// For each tick with both FEATURE_POINTS and ROBOT_STATE it updates the estimator once and
+// publishes JACOBIAN.
+
+#include <deformservo/system/components.hpp>
+
+#include "process_common.hpp"
+
+int main(int argc, char** argv) {
+  using namespace deformservo;
+  return apps::guarded("deformservo-estimate", [&]() {
+    SystemConfig cfg;
+    parseSystemFlags(apps::arguments(argc, argv), &cfg);
+    std::unique_ptr<Estimate> estimate = makeEstimate(cfg);
+    apps::Process proc("estimate", cfg);
+    Bus& bus = proc.bus();
+    Publisher<JacobianEstimate> jac_pub(bus, std::string(channels::kJacobian));
+    JacobianEstimate J;
+    std::int64_t done = -1;
+    std::string error;
+    std::unique_ptr<Subscriber<RobotState>> states;
+    std::unique_ptr<Subscriber<FeaturePoints>> points;
+    auto tryStep = [&]() {
+      const RobotState* s = states->latest();
+      const FeaturePoints* p = points->latest();
+      if (s == nullptr || p == nullptr || s->tick != p->tick || p->tick <= done) return;
+      estimate->step(*p, *s, J);
+      J.header.utime = p->header.utime;
+      if (!jac_pub.publish(J, &error)) proc.status().detail = error;
+      done = p->tick;
+      proc.status().tick = done;
+    };
+    states = std::make_unique<Subscriber<RobotState>>(bus, std::string(channels::kRobotState),
+                                                      [&](const RobotState&) { tryStep(); });
+    points = std::make_unique<Subscriber<FeaturePoints>>(bus, std::string(channels::kFeaturePoints),
+                                                         [&](const FeaturePoints&) { tryStep(); });
+    proc.setState(ProcessState::kRunning, std::string("estimator ") + cfg.estimator);
+    while (!apps::g_stop) {
+      if (bus.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
+        throw std::runtime_error("LCM failed");
+      proc.heartbeat();
+    }
+    proc.setState(ProcessState::kStopping, "stopped");
+    return 0;
+  });
+}

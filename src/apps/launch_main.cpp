@@ -1,0 +1,159 @@
+// deformservo-launch: starts lcm-logger (with --log) and the four processes for one
+// experiment, waits until each is alive (a STATUS heartbeat), and stops them all cleanly on
+// Ctrl-C / SIGTERM, when the sim finishes, or when one dies (reporting which one).
+//   deformservo-launch [system flags] [--bin-dir DIR] [--start-timeout-s S]
+// Exit status: 0 when the sim finished its run, 1 when a process failed, 2 on bad flags,
+// 130 on Ctrl-C / SIGTERM.
+
+#include <cerrno>
+#include <climits>
+#include <cstring>
+#include <map>
+#include <set>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include "process_common.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace deformservo;
+
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
+  return pid;
+}
+
+std::string describeExit(int status) {
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
+  return "stopped";
+}
+
+std::string selfDir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  std::string p(buf, static_cast<std::size_t>(n));
+  return p.substr(0, p.find_last_of('/'));
+}
+
+/// SIGTERM (SIGINT for the logger, which flushes on it), then SIGKILL after 3 s.
+void stopAll(std::vector<Child>& children) {
+  for (auto it = children.rbegin(); it != children.rend(); ++it)
+    if (!it->exited) kill(it->pid, it->name == "lcm-logger" ? SIGINT : SIGTERM);
+  const auto give_up = apps::Clock::now() + std::chrono::seconds(3);
+  for (Child& c : children) {
+    while (!c.exited) {
+      const pid_t r = waitpid(c.pid, &c.status, WNOHANG);
+      if (r == c.pid || r < 0) {
+        c.exited = true;
+        break;
+      }
+      if (apps::Clock::now() > give_up) {
+        std::fprintf(stderr, "deformservo-launch: %s did not stop, killing it\n", c.name.c_str());
+        kill(c.pid, SIGKILL);
+        waitpid(c.pid, &c.status, 0);
+        c.exited = true;
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return apps::guarded("deformservo-launch", [&]() {
+    SystemConfig cfg;
+    std::vector<std::string> rest;
+    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--bin-dir", "--start-timeout-s"});
+    std::string bin = selfDir();
+    double start_timeout = 10.0;
+    for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
+      if (rest[i] == "--bin-dir") bin = rest[i + 1];
+      if (rest[i] == "--start-timeout-s") start_timeout = std::stod(rest[i + 1]);
+    }
+    if (cfg.lcm_url.empty()) cfg.lcm_url = defaultUdpmUrl();
+    apps::installSignalHandlers();
+    LcmBus bus(cfg.lcm_url);
+    std::map<std::string, ProcessStatus> seen;
+    Subscriber<ProcessStatus> status(bus, std::string(channels::kStatus),
+                                     [&](const ProcessStatus& s) { seen[s.process] = s; });
+
+    std::vector<Child> children;
+    if (!cfg.log_path.empty()) {
+      children.push_back({"lcm-logger", spawn("/usr/bin/lcm-logger",
+                                              {"--lcm-url=" + cfg.lcm_url, "-f", cfg.log_path})});
+    }
+    SystemConfig child_cfg = cfg;
+    child_cfg.log_path.clear();
+    const std::vector<std::string> flags = toFlags(child_cfg);
+    for (const char* name : {"track", "estimate", "command", "sim"})
+      children.push_back({name, spawn(bin + "/deformservo-" + name, flags)});
+    std::fprintf(stderr, "deformservo-launch: started");
+    for (const Child& c : children) std::fprintf(stderr, " %s (%d)", c.name.c_str(), c.pid);
+    std::fprintf(stderr, " on %s\n", cfg.lcm_url.c_str());
+
+    const auto start = apps::Clock::now();
+    bool alive_reported = false;
+    int code = 0;
+    while (true) {
+      bus.handle(std::chrono::milliseconds(50));
+      if (apps::g_stop) {
+        std::fprintf(stderr, "deformservo-launch: interrupted, stopping all\n");
+        code = 130;
+        break;
+      }
+      bool ended = false;
+      for (Child& c : children) {
+        if (c.exited || waitpid(c.pid, &c.status, WNOHANG) != c.pid) continue;
+        c.exited = true;
+        if (c.name == "sim" && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) {
+          std::fprintf(stderr, "deformservo-launch: the run finished (%s)\n",
+                       seen.count("sim") ? seen["sim"].detail.c_str() : "");
+        } else {
+          std::fprintf(stderr, "deformservo-launch: FAILED: %s %s\n", c.name.c_str(),
+                       describeExit(c.status).c_str());
+          code = 1;
+        }
+        ended = true;
+      }
+      if (ended) break;
+      if (!alive_reported) {
+        std::vector<std::string> missing;
+        for (const char* n : {"sim", "track", "estimate", "command"})
+          if (!seen.count(n)) missing.push_back(n);
+        if (missing.empty()) {
+          std::fprintf(stderr, "deformservo-launch: all four processes alive\n");
+          alive_reported = true;
+        } else if (apps::Clock::now() - start > std::chrono::duration<double>(start_timeout)) {
+          std::string m;
+          for (const std::string& n : missing) m += " " + n;
+          std::fprintf(stderr, "deformservo-launch: FAILED: no heartbeat within %.1f s from:%s\n",
+                       start_timeout, m.c_str());
+          code = 1;
+          break;
+        }
+      }
+    }
+    stopAll(children);
+    return code;
+  });
+}

@@ -1,0 +1,101 @@
+// deformservo-sim: the arm, the deformable object and the camera (Sim) on LCM.
+//   deformservo-sim [system flags] [--wait-peers 0|1]
+// Publishes CAMERA_IMAGE (when due), MARKERS_TRUTH, ROBOT_STATE and TICK for each tick, then
+// applies the COMMAND of that tick. Lockstep: waits for it up to --command-timeout-ms;
+// real-time: ticks on the wall clock every --period, a command arriving after its tick's
+// deadline is a deadline miss (STATUS.deadline_misses). Commands missing for --hold-ticks
+// ticks: the arm is held still.
+
+#include <set>
+#include <thread>
+
+#include <deformservo/system/components.hpp>
+
+#include "process_common.hpp"
+
+int main(int argc, char** argv) {
+  using namespace deformservo;
+  using apps::Clock;
+  return apps::guarded("deformservo-sim", [&]() {
+    SystemConfig cfg;
+    std::vector<std::string> rest;
+    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--wait-peers"});
+    bool wait_peers = true;
+    for (std::size_t i = 0; i + 1 < rest.size(); i += 2)
+      if (rest[i] == "--wait-peers") wait_peers = rest[i + 1] != "0";
+
+    std::unique_ptr<Sim> sim = makeSim(cfg);
+    apps::Process proc("sim", cfg);
+    Bus& bus = proc.bus();
+    Publisher<Tick> tick_pub(bus, std::string(channels::kTick));
+    Publisher<RobotState> state_pub(bus, std::string(channels::kRobotState));
+    Publisher<CameraImage> image_pub(bus, std::string(channels::kCameraImage));
+    Publisher<MarkersTruth> truth_pub(bus, std::string(channels::kMarkersTruth));
+    Subscriber<Command> commands(bus, std::string(channels::kCommand));
+    std::set<std::string> running;
+    Subscriber<ProcessStatus> peers(bus, std::string(channels::kStatus),
+                                    [&](const ProcessStatus& s) {
+                                      if (s.state == ProcessState::kRunning)
+                                        running.insert(s.process);
+                                    });
+
+    // Lockstep needs every peer subscribed before tick 0, or its first messages are lost.
+    proc.setState(ProcessState::kStarting, "waiting for track, estimate, command");
+    while (wait_peers && !apps::g_stop &&
+           !(running.count("track") && running.count("estimate") && running.count("command"))) {
+      bus.handle(std::chrono::milliseconds(20));
+      proc.heartbeat();
+    }
+    proc.setState(ProcessState::kRunning, std::string("ticking, ") + toString(cfg.mode));
+
+    const long ticks = runTicks(cfg);
+    const auto period = std::chrono::microseconds(std::llround(cfg.period * 1e6));
+    Tick tick;
+    tick.period_us = static_cast<std::int32_t>(period.count());
+    tick.mode = cfg.mode;
+    std::int64_t misses = 0, holds = 0;
+    std::string error;
+    const auto start = Clock::now();
+    for (long i = 0; i < ticks && !apps::g_stop; ++i) {
+      const std::int64_t t = sim->tick();
+      const std::int64_t utime = sim->state().header.utime;
+      if (sim->image() != nullptr && !image_pub.publish(*sim->image(), &error))
+        throw std::runtime_error(error);
+      if (!truth_pub.publish(sim->truth(), &error) || !state_pub.publish(sim->state(), &error))
+        throw std::runtime_error(error);
+      tick.header.utime = utime;
+      tick.tick = t;
+      tick.sim_utime = utime;
+      if (!tick_pub.publish(tick, &error)) throw std::runtime_error(error);
+
+      const auto deadline = cfg.mode == TimingMode::kLockstep
+                                ? Clock::now() + std::chrono::milliseconds(cfg.command_timeout_ms)
+                                : start + period * (i + 1);
+      auto fresh = [&]() { return commands.latest() != nullptr && commands.latest()->tick == t; };
+      while (!fresh() && !apps::g_stop) {
+        const auto left =
+            std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now());
+        if (left.count() <= 0) break;
+        bus.handle(std::chrono::milliseconds(left.count() >= 1000 ? left.count() / 1000 : 0));
+      }
+      if (!fresh()) ++misses;
+      if (cfg.mode == TimingMode::kRealtime) {
+        // Wait out the period: the tick starts on the clock, not when the command came.
+        std::this_thread::sleep_until(deadline);
+      }
+      if (sim->step(commands.latest()) == SimCommandUse::kStopped) ++holds;
+      proc.status().tick = t;
+      proc.status().deadline_misses = misses;
+      proc.status().detail = "held still " + std::to_string(holds) + " ticks";
+      proc.heartbeat();
+    }
+    proc.setState(ProcessState::kStopping, "done: " + std::to_string(misses) +
+                                               " deadline misses, " + "held still " +
+                                               std::to_string(holds) + " ticks");
+    std::fprintf(stderr,
+                 "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks\n",
+                 static_cast<long>(sim->tick()), static_cast<long long>(misses),
+                 static_cast<long long>(holds));
+    return 0;
+  });
+}

@@ -1,0 +1,47 @@
+// deformservo-track: the marker tracker (Track) on LCM.
+//   deformservo-track [system flags]
+// On each ROBOT_STATE (the sim publishes it after the tick's image and truth) it tracks the
+// tick's CAMERA_IMAGE (klt) or MARKERS_TRUTH (ideal) and publishes FEATURE_POINTS.
+
+#include <deformservo/system/components.hpp>
+
+#include "process_common.hpp"
+
+int main(int argc, char** argv) {
+  using namespace deformservo;
+  return apps::guarded("deformservo-track", [&]() {
+    SystemConfig cfg;
+    parseSystemFlags(apps::arguments(argc, argv), &cfg);
+    std::unique_ptr<Track> track = makeTrack(cfg);
+    apps::Process proc("track", cfg);
+    Bus& bus = proc.bus();
+    Publisher<FeaturePoints> points_pub(bus, std::string(channels::kFeaturePoints));
+    Subscriber<MarkersTruth> truth(bus, std::string(channels::kMarkersTruth));
+    Subscriber<CameraImage> images(bus, std::string(channels::kCameraImage));
+    FeaturePoints points;
+    std::string error;
+    Subscriber<RobotState> states(
+        bus, std::string(channels::kRobotState), [&](const RobotState& s) {
+          const MarkersTruth* tr =
+              truth.latest() && truth.latest()->tick == s.tick ? truth.latest() : nullptr;
+          const CameraImage* im =
+              images.latest() && images.latest()->tick == s.tick ? images.latest() : nullptr;
+          if (cfg.tracker == "ideal" && tr == nullptr) {
+            proc.status().detail = "no truth for tick " + std::to_string(s.tick);
+            return;
+          }
+          if (!track->step(s.tick, tr, im, points)) return;
+          points.header.utime = s.header.utime;
+          if (!points_pub.publish(points, &error)) proc.status().detail = error;
+          proc.status().tick = s.tick;
+        });
+    proc.setState(ProcessState::kRunning, std::string("tracker ") + cfg.tracker);
+    while (!apps::g_stop) {
+      if (bus.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
+        throw std::runtime_error("LCM failed");
+      proc.heartbeat();
+    }
+    proc.setState(ProcessState::kStopping, "stopped");
+    return 0;
+  });
+}
