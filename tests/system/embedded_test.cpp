@@ -10,6 +10,7 @@
 #include <deformservo/servo/analytic_servo_plant.hpp>
 #include <deformservo/servo/paper_setups.hpp>
 #include <deformservo/system/embedded.hpp>
+#include <deformservo/system/replay.hpp>
 
 namespace deformservo {
 namespace {
@@ -143,6 +144,46 @@ TEST(SystemConfig, BadFlagsNameTheFlag) {
   EXPECT_EQ(back.arm, ArmMode::kKinematic);
   EXPECT_EQ(back.period, 0.002);
   EXPECT_EQ(back.lcm_url, "memq://");
+}
+
+}  // namespace
+}  // namespace deformservo
+
+namespace deformservo {
+namespace {
+
+// Replay: the estimator run offline over a run's log gives the online estimates exactly.
+TEST(Replay, OfflineEstimatesEqualOnline) {
+  SystemConfig cfg;
+  cfg.scene = "foam";
+  cfg.duration = 4.0;
+  cfg.stop_on_convergence = false;
+  cfg.log_path = ::testing::TempDir() + "replay_test.lcmlog";
+  std::vector<PointJacobian> online;
+  std::vector<std::int64_t> ticks;
+  runEmbedded(cfg, [&](const EmbeddedTick& t) {
+    online.push_back(t.jacobian.point);
+    ticks.push_back(t.jacobian.tick);
+  });
+  std::size_t n = 0;
+  bool same = true;
+  const ReplayResult r = replayEstimates(cfg.log_path, cfg, [&](const JacobianEstimate& J) {
+    same = same && n < online.size() && J.tick == ticks[n] && J.point == online[n];
+    ++n;
+  });
+  EXPECT_EQ(static_cast<std::size_t>(r.updates), online.size());
+  EXPECT_EQ(r.unpaired, 0);
+  EXPECT_EQ(r.dropped, 0);
+  EXPECT_TRUE(same);
+  // Another estimator on the same data gives other estimates: the replay is not a copy.
+  cfg.estimator = "broyden";
+  double diff = 0.0;
+  n = 0;
+  replayEstimates(cfg.log_path, cfg, [&](const JacobianEstimate& J) {
+    diff = std::max(diff, (J.point - online[n++]).norm());
+  });
+  EXPECT_GT(diff, 1.0);
+  std::remove(cfg.log_path.c_str());
 }
 
 }  // namespace
