@@ -25,3 +25,11 @@ add_executable(bench_tracking bench_tracking.cpp)
 target_link_libraries(bench_tracking PRIVATE deformservo::tracking deformservo::camera
                       benchmark::benchmark)
 deformservo_strict(bench_tracking)
+
+# System: the multi-process loop at 250 Hz beside a raw LCM ring of the same 4 hops.
+add_executable(bench_system bench_system.cpp)
+target_link_libraries(bench_system PRIVATE deformservo::system benchmark::benchmark Threads::Threads)
+target_compile_definitions(bench_system PRIVATE
+  DEFORMSERVO_BIN_DIR="$<TARGET_FILE_DIR:deformservo-sim>")
+add_dependencies(bench_system deformservo-track deformservo-estimate deformservo-command)
+deformservo_strict(bench_system)
