@@ -6,6 +6,8 @@
                                                      and COMMAND, tick for tick
   multiprocess_test.py BIN_DIR PORT kill-command     the sim holds the arm when commands stop
   multiprocess_test.py BIN_DIR PORT kill-sim         the command process sends zero velocity
+  multiprocess_test.py BIN_DIR PORT launcher-failure  the launcher names a process that died
+                                                     and stops the others
   multiprocess_test.py BIN_DIR PORT decode LOG       every event of a run's log decodes
 
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
@@ -189,6 +191,40 @@ def kill_sim(bin_dir, port):
         p.stop()
 
 
+def launcher_reports_failure(bin_dir, port):
+    lcm_or_skip(port)
+    launch = subprocess.Popen([f"{bin_dir}/deformservo-launch", "--scene", "point", "--duration",
+                               "60", "--lcm-url", url(port)], stderr=subprocess.PIPE, text=True)
+    pids, lines = {}, []
+    try:
+        for line in launch.stderr:
+            lines.append(line)
+            if "started" in line:
+                for word, pid in zip(line.split(), line.split()[1:]):
+                    if pid.startswith("(") and pid.endswith(")"):
+                        pids[word] = int(pid[1:-1])
+            if "all four processes alive" in line:
+                break
+        if set(pids) != {"sim", "track", "estimate", "command"}:
+            fail(f"launcher did not report the four processes alive: {lines}")
+        time.sleep(0.5)
+        os.kill(pids["estimate"], signal.SIGKILL)
+        rest = launch.stderr.read()
+        code = launch.wait(timeout=20)
+    finally:
+        if launch.poll() is None:
+            launch.kill()
+    if code != 1 or "FAILED: estimate killed by signal" not in rest:
+        fail(f"launcher exit {code}, said: {rest}")
+    for name, pid in pids.items():
+        try:
+            os.kill(pid, 0)
+            fail(f"{name} ({pid}) still running after the launcher stopped")
+        except ProcessLookupError:
+            pass
+    print("launcher: named the dead process and stopped the others")
+
+
 def main():
     bin_dir, port, what = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     if what == "same-trajectory":
@@ -197,6 +233,8 @@ def main():
         kill_command(bin_dir, port)
     elif what == "kill-sim":
         kill_sim(bin_dir, port)
+    elif what == "launcher-failure":
+        launcher_reports_failure(bin_dir, port)
     elif what == "decode":
         decode(sys.argv[4])
     else:
