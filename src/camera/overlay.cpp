@@ -11,7 +11,7 @@ void toColor(const cv::Mat& image, cv::Mat& bgr) {
   if (image.type() == CV_8UC1) {
     cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
   } else {
-    require(image.type() == CV_8UC3, "toColor", "expected a CV_8UC1 or CV_8UC3 image");
+    DS_REQUIRE(image.type() == CV_8UC3, "toColor", "expected a CV_8UC1 or CV_8UC3 image");
     image.copyTo(bgr);
   }
 }
@@ -34,8 +34,8 @@ void drawSet(cv::Mat& bgr, const VecX& s, const MarkerMask* valid, const cv::Sca
              const OverlayStyle& style) {
   const int k = static_cast<int>(s.size() / 2);
   for (const auto& [a, b] : style.lines) {
-    require(a >= 0 && b >= 0 && a < k && b < k, "drawFeatureOverlay",
-            describe("line (", a, ", ", b, ") names a marker outside 0..", k - 1));
+    DS_REQUIRE(a >= 0 && b >= 0 && a < k && b < k, "drawFeatureOverlay",
+               describe("line (", a, ", ", b, ") names a marker outside 0..", k - 1));
     cv::Point pa, pb;
     if (pixelOf(s, valid, a, pa) && pixelOf(s, valid, b, pb))
       cv::line(bgr, pa, pb, color, style.thickness, cv::LINE_AA, kShift);
@@ -52,14 +52,14 @@ void drawSet(cv::Mat& bgr, const VecX& s, const MarkerMask* valid, const cv::Sca
 
 void drawFeatureOverlay(cv::Mat& bgr, const VecX& s, const MarkerMask* valid, const VecX& s_star,
                         const OverlayStyle& style) {
-  require(bgr.type() == CV_8UC3, "drawFeatureOverlay", "expected a CV_8UC3 image");
-  require(s.size() % 2 == 0 && s_star.size() % 2 == 0, "drawFeatureOverlay",
-          "s and s_star hold 2 entries per marker");
-  require(valid == nullptr || valid->empty() ||
-              static_cast<Eigen::Index>(valid->size()) * 2 == s.size(),
-          "drawFeatureOverlay", "the mask needs one flag per marker of s");
-  require(style.circle_radius > 0 && style.thickness > 0, "OverlayStyle",
-          "circle_radius and thickness must be positive");
+  DS_REQUIRE(bgr.type() == CV_8UC3, "drawFeatureOverlay", "expected a CV_8UC3 image");
+  DS_REQUIRE(s.size() % 2 == 0 && s_star.size() % 2 == 0, "drawFeatureOverlay",
+             "s and s_star hold 2 entries per marker");
+  DS_REQUIRE(valid == nullptr || valid->empty() ||
+                 static_cast<Eigen::Index>(valid->size()) * 2 == s.size(),
+             "drawFeatureOverlay", "the mask needs one flag per marker of s");
+  DS_REQUIRE(style.circle_radius > 0 && style.thickness > 0, "OverlayStyle",
+             "circle_radius and thickness must be positive");
   if (s_star.size() > 0) drawSet(bgr, s_star, nullptr, style.target_color, style);
   if (s.size() > 0) drawSet(bgr, s, valid, style.feature_color, style);
 }

@@ -9,26 +9,26 @@
 namespace deformservo {
 
 void CameraIntrinsics::validate() const {
-  require(std::isfinite(fx) && fx > 0, "CameraIntrinsics.fx", describe("must be > 0, got ", fx));
-  require(std::isfinite(fy) && fy > 0, "CameraIntrinsics.fy", describe("must be > 0, got ", fy));
-  require(std::isfinite(cx), "CameraIntrinsics.cx", "must be finite");
-  require(std::isfinite(cy), "CameraIntrinsics.cy", "must be finite");
-  require(width > 0 && width <= 16384, "CameraIntrinsics.width",
-          describe("must be in 1..16384, got ", width));
-  require(height > 0 && height <= 16384, "CameraIntrinsics.height",
-          describe("must be in 1..16384, got ", height));
+  DS_REQUIRE(std::isfinite(fx) && fx > 0, "CameraIntrinsics.fx", describe("must be > 0, got ", fx));
+  DS_REQUIRE(std::isfinite(fy) && fy > 0, "CameraIntrinsics.fy", describe("must be > 0, got ", fy));
+  DS_REQUIRE(std::isfinite(cx), "CameraIntrinsics.cx", "must be finite");
+  DS_REQUIRE(std::isfinite(cy), "CameraIntrinsics.cy", "must be finite");
+  DS_REQUIRE(width > 0 && width <= 16384, "CameraIntrinsics.width",
+             describe("must be in 1..16384, got ", width));
+  DS_REQUIRE(height > 0 && height <= 16384, "CameraIntrinsics.height",
+             describe("must be in 1..16384, got ", height));
 }
 
 void Distortion::validate() const {
-  require(std::isfinite(k1) && std::isfinite(k2) && std::isfinite(p1) && std::isfinite(p2) &&
-              std::isfinite(k3),
-          "Distortion", "k1, k2, p1, p2, k3 must be finite");
+  DS_REQUIRE(std::isfinite(k1) && std::isfinite(k2) && std::isfinite(p1) && std::isfinite(p2) &&
+                 std::isfinite(k3),
+             "Distortion", "k1, k2, p1, p2, k3 must be finite");
 }
 
 CameraPose CameraPose::lookAt(const Vec3& eye, const Vec3& target, const Vec3& up) {
   const Vec3 zc = (target - eye).normalized();
   Vec3 xc = zc.cross(up);
-  require(xc.norm() > 1e-9, "CameraPose::lookAt", "up is parallel to the viewing direction");
+  DS_REQUIRE(xc.norm() > 1e-9, "CameraPose::lookAt", "up is parallel to the viewing direction");
   xc.normalize();
   const Vec3 yc = zc.cross(xc);
   CameraPose p;
@@ -40,9 +40,9 @@ CameraPose CameraPose::lookAt(const Vec3& eye, const Vec3& target, const Vec3& u
 }
 
 void CameraPose::validate() const {
-  require(R_cw.allFinite() && t_cw.allFinite(), "CameraPose", "R_cw and t_cw must be finite");
-  require((R_cw * R_cw.transpose() - Mat3::Identity()).norm() < 1e-6 && R_cw.determinant() > 0,
-          "CameraPose.R_cw", "must be a rotation matrix");
+  DS_REQUIRE(R_cw.allFinite() && t_cw.allFinite(), "CameraPose", "R_cw and t_cw must be finite");
+  DS_REQUIRE((R_cw * R_cw.transpose() - Mat3::Identity()).norm() < 1e-6 && R_cw.determinant() > 0,
+             "CameraPose.R_cw", "must be a rotation matrix");
 }
 
 namespace {

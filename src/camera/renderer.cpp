@@ -9,16 +9,16 @@
 namespace deformservo {
 
 void RenderConfig::validate() const {
-  require(std::isfinite(marker_radius) && marker_radius > 0, "RenderConfig.marker_radius",
-          describe("must be > 0 (m), got ", marker_radius));
+  DS_REQUIRE(std::isfinite(marker_radius) && marker_radius > 0, "RenderConfig.marker_radius",
+             describe("must be > 0 (m), got ", marker_radius));
   for (double l : {background_level, object_level, marker_level})
-    require(std::isfinite(l) && l >= 0 && l <= 255, "RenderConfig.*_level",
-            describe("grey levels must lie in [0, 255], got ", l));
-  require(std::isfinite(noise_mean), "RenderConfig.noise_mean", "must be finite");
-  require(std::isfinite(noise_std) && noise_std >= 0, "RenderConfig.noise_std",
-          describe("must be >= 0, got ", noise_std));
-  require(supersampling >= 1 && supersampling <= 128, "RenderConfig.supersampling",
-          describe("must be in 1..128, got ", supersampling));
+    DS_REQUIRE(std::isfinite(l) && l >= 0 && l <= 255, "RenderConfig.*_level",
+               describe("grey levels must lie in [0, 255], got ", l));
+  DS_REQUIRE(std::isfinite(noise_mean), "RenderConfig.noise_mean", "must be finite");
+  DS_REQUIRE(std::isfinite(noise_std) && noise_std >= 0, "RenderConfig.noise_std",
+             describe("must be >= 0, got ", noise_std));
+  DS_REQUIRE(supersampling >= 1 && supersampling <= 128, "RenderConfig.supersampling",
+             describe("must be in 1..128, got ", supersampling));
 }
 
 namespace {
@@ -164,16 +164,16 @@ bool MarkerRenderer::drawDisc(cv::Mat& image, const Vec2& c, double r, double le
 }
 
 void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view, cv::Mat& image) {
-  require(view.markers != nullptr, "MarkerRenderer::render", "SceneView.markers is null");
+  DS_REQUIRE(view.markers != nullptr, "MarkerRenderer::render", "SceneView.markers is null");
   const std::size_t k = view.markers->size();
-  require(view.visible == nullptr || view.visible->empty() || view.visible->size() == k,
-          "MarkerRenderer::render", "SceneView.visible must have one flag per marker");
-  require(view.radii == nullptr || view.radii->size() == k, "MarkerRenderer::render",
-          "SceneView.radii must have one radius per marker");
+  DS_REQUIRE(view.visible == nullptr || view.visible->empty() || view.visible->size() == k,
+             "MarkerRenderer::render", "SceneView.visible must have one flag per marker");
+  DS_REQUIRE(view.radii == nullptr || view.radii->size() == k, "MarkerRenderer::render",
+             "SceneView.radii must have one radius per marker");
   if (view.radii != nullptr)
     for (double r : *view.radii)
-      require(std::isfinite(r) && r > 0, "MarkerRenderer::render",
-              describe("SceneView.radii must be positive (m), got ", r));
+      DS_REQUIRE(std::isfinite(r) && r > 0, "MarkerRenderer::render",
+                 describe("SceneView.radii must be positive (m), got ", r));
   const CameraIntrinsics& K = cam.intrinsics();
   image.create(K.height, K.width, CV_8UC1);
   image.setTo(cv::Scalar(config_.background_level));
@@ -236,9 +236,9 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
 }
 
 FrameClock::FrameClock(double rate, double t0) : rate_(rate), t0_(t0) {
-  require(std::isfinite(rate) && rate > 0, "FrameClock.rate",
-          describe("frames per second must be > 0, got ", rate));
-  require(std::isfinite(t0), "FrameClock.t0", "must be finite");
+  DS_REQUIRE(std::isfinite(rate) && rate > 0, "FrameClock.rate",
+             describe("frames per second must be > 0, got ", rate));
+  DS_REQUIRE(std::isfinite(t0), "FrameClock.t0", "must be finite");
 }
 
 bool FrameClock::due(double t) {
@@ -250,7 +250,7 @@ bool FrameClock::due(double t) {
 }
 
 void FrameClock::reset(double t0) {
-  require(std::isfinite(t0), "FrameClock.t0", "must be finite");
+  DS_REQUIRE(std::isfinite(t0), "FrameClock.t0", "must be finite");
   t0_ = t0;
   last_ = -1;
 }

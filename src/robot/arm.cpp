@@ -15,8 +15,8 @@ SimulatedArm::SimulatedArm(ArmKinematics kinematics, const JointVector& q0)
 }
 
 void SimulatedArm::reset(const JointVector& q) {
-  require(kin_.withinLimits(q), "SimulatedArm::reset",
-          "the joint positions must be finite and within the joint limits");
+  DS_REQUIRE(kin_.withinLimits(q), "SimulatedArm::reset",
+             "the joint positions must be finite and within the joint limits");
   q_ = q;
   qdot_.setZero();
   pose_ = kin_.toolPose(q_);
@@ -26,7 +26,7 @@ void SimulatedArm::reset(const JointVector& q) {
 
 SimulatedArm::StepReport SimulatedArm::step(const JointVector& omega_in, double dt) {
   if (!(std::isfinite(dt) && dt > 0))  // the message is built only on failure: no allocation
-    require(false, "SimulatedArm::step", describe("dt must be positive, got ", dt));
+    DS_REQUIRE(false, "SimulatedArm::step", describe("dt must be positive, got ", dt));
   StepReport rep;
   JointVector omega = omega_in;
   if (!omega.allFinite()) {
@@ -85,15 +85,15 @@ ResolveReport CartesianArm::commandJoints(const JointVector& omega, double dt) {
 }
 
 void IkConfig::validate() const {
-  require(max_iterations > 0, "IkConfig.max_iterations",
-          describe("must be positive, got ", max_iterations));
-  require(position_tolerance > 0 && orientation_tolerance > 0, "IkConfig.tolerance",
-          "tolerances must be positive");
-  require(std::isfinite(damping) && damping > 0, "IkConfig.damping",
-          describe("must be positive, got ", damping));
-  require(std::isfinite(max_step) && max_step > 0, "IkConfig.max_step",
-          describe("must be positive, got ", max_step));
-  require(restarts >= 0, "IkConfig.restarts", describe("must be >= 0, got ", restarts));
+  DS_REQUIRE(max_iterations > 0, "IkConfig.max_iterations",
+             describe("must be positive, got ", max_iterations));
+  DS_REQUIRE(position_tolerance > 0 && orientation_tolerance > 0, "IkConfig.tolerance",
+             "tolerances must be positive");
+  DS_REQUIRE(std::isfinite(damping) && damping > 0, "IkConfig.damping",
+             describe("must be positive, got ", damping));
+  DS_REQUIRE(std::isfinite(max_step) && max_step > 0, "IkConfig.max_step",
+             describe("must be positive, got ", max_step));
+  DS_REQUIRE(restarts >= 0, "IkConfig.restarts", describe("must be >= 0, got ", restarts));
 }
 
 namespace {
@@ -133,8 +133,9 @@ IkResult solveFrom(const ArmKinematics& kin, const Pose& target, const JointVect
 IkResult solveInverseKinematics(const ArmKinematics& kin, const Pose& target,
                                 const JointVector& q_seed, const IkConfig& cfg) {
   cfg.validate();
-  require(target.matrix().allFinite(), "solveInverseKinematics", "the target pose is not finite");
-  require(q_seed.allFinite(), "solveInverseKinematics", "the seed is not finite");
+  DS_REQUIRE(target.matrix().allFinite(), "solveInverseKinematics",
+             "the target pose is not finite");
+  DS_REQUIRE(q_seed.allFinite(), "solveInverseKinematics", "the seed is not finite");
   IkResult best = solveFrom(kin, target, q_seed, cfg);
   if (best.converged) return best;
   std::mt19937_64 rng(cfg.seed);

@@ -39,20 +39,20 @@ ArmModel ArmModel::tx60() {
 void ArmModel::validate() const {
   for (int i = 0; i < kArmJoints; ++i) {
     const DhLink& l = dh[static_cast<std::size_t>(i)];
-    require(std::isfinite(l.d) && std::isfinite(l.a) && std::isfinite(l.alpha) &&
-                std::isfinite(l.theta_offset),
-            "ArmModel.dh", describe("link ", i + 1, " has a non-finite parameter"));
-    require(std::isfinite(q_min(i)) && std::isfinite(q_max(i)) && q_min(i) < q_max(i),
-            "ArmModel.q_min/q_max",
-            describe("joint ", i + 1, " needs finite q_min < q_max, got [", q_min(i), ", ",
-                     q_max(i), "]"));
-    require(std::isfinite(qdot_max(i)) && qdot_max(i) > 0, "ArmModel.qdot_max",
-            describe("joint ", i + 1, " needs a positive finite speed, got ", qdot_max(i)));
+    DS_REQUIRE(std::isfinite(l.d) && std::isfinite(l.a) && std::isfinite(l.alpha) &&
+                   std::isfinite(l.theta_offset),
+               "ArmModel.dh", describe("link ", i + 1, " has a non-finite parameter"));
+    DS_REQUIRE(std::isfinite(q_min(i)) && std::isfinite(q_max(i)) && q_min(i) < q_max(i),
+               "ArmModel.q_min/q_max",
+               describe("joint ", i + 1, " needs finite q_min < q_max, got [", q_min(i), ", ",
+                        q_max(i), "]"));
+    DS_REQUIRE(std::isfinite(qdot_max(i)) && qdot_max(i) > 0, "ArmModel.qdot_max",
+               describe("joint ", i + 1, " needs a positive finite speed, got ", qdot_max(i)));
   }
-  require(flange_T_tool.matrix().allFinite(), "ArmModel.flange_T_tool", "non-finite entries");
+  DS_REQUIRE(flange_T_tool.matrix().allFinite(), "ArmModel.flange_T_tool", "non-finite entries");
   const Mat3 R = flange_T_tool.linear();
-  require((R.transpose() * R - Mat3::Identity()).norm() < 1e-9 && R.determinant() > 0,
-          "ArmModel.flange_T_tool", "rotation part is not a proper rotation");
+  DS_REQUIRE((R.transpose() * R - Mat3::Identity()).norm() < 1e-9 && R.determinant() > 0,
+             "ArmModel.flange_T_tool", "rotation part is not a proper rotation");
 }
 
 ArmKinematics::ArmKinematics(ArmModel model) : model_(std::move(model)) { model_.validate(); }

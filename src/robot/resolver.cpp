@@ -9,19 +9,19 @@ namespace deformservo {
 
 void ResolverConfig::validate() const {
   for (int i = 0; i < kArmJoints; ++i)
-    require(
+    DS_REQUIRE(
         std::isfinite(joint_velocity_limits(i)) && joint_velocity_limits(i) > 0,
         "ResolverConfig.joint_velocity_limits",
         describe("joint ", i + 1, " needs a positive finite c_i, got ", joint_velocity_limits(i)));
-  require(std::isfinite(singular_threshold) && singular_threshold > 0,
-          "ResolverConfig.singular_threshold",
-          describe("must be positive, got ", singular_threshold));
-  require(std::isfinite(max_damping) && max_damping > 0, "ResolverConfig.max_damping",
-          describe("must be positive, got ", max_damping));
-  require(std::isfinite(orientation_gain) && orientation_gain >= 0,
-          "ResolverConfig.orientation_gain", describe("must be >= 0, got ", orientation_gain));
-  require(std::isfinite(limit_margin) && limit_margin >= 0, "ResolverConfig.limit_margin",
-          describe("must be >= 0, got ", limit_margin));
+  DS_REQUIRE(std::isfinite(singular_threshold) && singular_threshold > 0,
+             "ResolverConfig.singular_threshold",
+             describe("must be positive, got ", singular_threshold));
+  DS_REQUIRE(std::isfinite(max_damping) && max_damping > 0, "ResolverConfig.max_damping",
+             describe("must be positive, got ", max_damping));
+  DS_REQUIRE(std::isfinite(orientation_gain) && orientation_gain >= 0,
+             "ResolverConfig.orientation_gain", describe("must be >= 0, got ", orientation_gain));
+  DS_REQUIRE(std::isfinite(limit_margin) && limit_margin >= 0, "ResolverConfig.limit_margin",
+             describe("must be >= 0, got ", limit_margin));
 }
 
 VelocityResolver::VelocityResolver(ArmKinematics kinematics, ResolverConfig config)

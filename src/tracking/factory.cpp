@@ -13,9 +13,9 @@ const char* toString(TrackerKind kind) { return kind == TrackerKind::kIdeal ? "i
 
 std::unique_ptr<MarkerTracker> makeTracker(const TrackerSettings& s) {
   if (s.kind == TrackerKind::kIdeal) return std::make_unique<IdealTracker>(s.markers, s.ideal);
-  require(s.markers == 0 || s.markers == static_cast<int>(s.klt.initial_pixels.size()),
-          "TrackerSettings.klt.initial_pixels",
-          describe("has ", s.klt.initial_pixels.size(), " pixels for ", s.markers, " markers"));
+  DS_REQUIRE(s.markers == 0 || s.markers == static_cast<int>(s.klt.initial_pixels.size()),
+             "TrackerSettings.klt.initial_pixels",
+             describe("has ", s.klt.initial_pixels.size(), " pixels for ", s.markers, " markers"));
   return std::make_unique<KltTracker>(s.klt);
 }
 

@@ -7,18 +7,18 @@
 namespace deformservo {
 
 void IdealTrackerConfig::validate() const {
-  require(std::isfinite(noise_std) && noise_std >= 0, "IdealTrackerConfig.noise_std",
-          describe("must be >= 0 px, got ", noise_std));
-  require(std::isfinite(dropout_rate) && dropout_rate >= 0 && dropout_rate < 1,
-          "IdealTrackerConfig.dropout_rate", describe("must lie in [0, 1), got ", dropout_rate));
-  require(delay_frames >= 0 && delay_frames <= 1000, "IdealTrackerConfig.delay_frames",
-          describe("must lie in 0..1000, got ", delay_frames));
-  require(width >= 0 && height >= 0, "IdealTrackerConfig.width/height", "must be >= 0");
+  DS_REQUIRE(std::isfinite(noise_std) && noise_std >= 0, "IdealTrackerConfig.noise_std",
+             describe("must be >= 0 px, got ", noise_std));
+  DS_REQUIRE(std::isfinite(dropout_rate) && dropout_rate >= 0 && dropout_rate < 1,
+             "IdealTrackerConfig.dropout_rate", describe("must lie in [0, 1), got ", dropout_rate));
+  DS_REQUIRE(delay_frames >= 0 && delay_frames <= 1000, "IdealTrackerConfig.delay_frames",
+             describe("must lie in 0..1000, got ", delay_frames));
+  DS_REQUIRE(width >= 0 && height >= 0, "IdealTrackerConfig.width/height", "must be >= 0");
 }
 
 IdealTracker::IdealTracker(int markers, IdealTrackerConfig config)
     : k_(markers), config_(config), rng_(config.seed), normal_(0.0, 1.0), uniform_(0.0, 1.0) {
-  require(markers > 0, "IdealTracker", describe("needs at least one marker, got ", markers));
+  DS_REQUIRE(markers > 0, "IdealTracker", describe("needs at least one marker, got ", markers));
   config_.validate();
   ring_.resize(static_cast<std::size_t>(config_.delay_frames) + 1);
   for (MarkerMeasurement& m : ring_) {
@@ -40,8 +40,8 @@ void IdealTracker::reset() {
 }
 
 bool IdealTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
-  require(frame.truth != nullptr && static_cast<int>(frame.truth->size()) == k_,
-          "IdealTracker::track", describe("needs the analytic pixels of all ", k_, " markers"));
+  DS_REQUIRE(frame.truth != nullptr && static_cast<int>(frame.truth->size()) == k_,
+             "IdealTracker::track", describe("needs the analytic pixels of all ", k_, " markers"));
   MarkerMeasurement& slot = ring_[static_cast<std::size_t>(frames_) % ring_.size()];
   slot.time = frame.time;
   slot.frame = frames_;

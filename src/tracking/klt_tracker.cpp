@@ -15,34 +15,35 @@ constexpr double kPi = 3.14159265358979323846;
 }
 
 void KltTrackerConfig::validate() const {
-  require(!initial_pixels.empty(), "KltTrackerConfig.initial_pixels",
-          "needs one approximate pixel per marker");
+  DS_REQUIRE(!initial_pixels.empty(), "KltTrackerConfig.initial_pixels",
+             "needs one approximate pixel per marker");
   for (std::size_t i = 0; i < initial_pixels.size(); ++i)
-    require(initial_pixels[i].allFinite(), "KltTrackerConfig.initial_pixels",
-            describe("marker ", i, " has a non-finite pixel"));
-  require(std::isfinite(search_radius) && search_radius > 0, "KltTrackerConfig.search_radius",
-          describe("must be > 0 px, got ", search_radius));
-  require(std::isfinite(min_blob_radius) && min_blob_radius > 0 && std::isfinite(max_blob_radius) &&
-              max_blob_radius > min_blob_radius,
-          "KltTrackerConfig.min_blob_radius/max_blob_radius",
-          "need 0 < min_blob_radius < max_blob_radius");
-  require(std::isfinite(min_contrast) && min_contrast > 0, "KltTrackerConfig.min_contrast",
-          describe("must be > 0, got ", min_contrast));
-  require(window >= 5 && window % 2 == 1 && window <= 101, "KltTrackerConfig.window",
-          describe("must be odd in 5..101, got ", window));
-  require(pyramid_levels >= 0 && pyramid_levels <= 5, "KltTrackerConfig.pyramid_levels",
-          describe("must lie in 0..5, got ", pyramid_levels));
-  require(max_iterations > 0, "KltTrackerConfig.max_iterations", "must be > 0");
-  require(std::isfinite(epsilon) && epsilon > 0, "KltTrackerConfig.epsilon", "must be > 0");
-  require(std::isfinite(max_jump) && max_jump > 0, "KltTrackerConfig.max_jump", "must be > 0");
-  require(std::isfinite(max_klt_error) && max_klt_error > 0, "KltTrackerConfig.max_klt_error",
-          "must be > 0");
-  require(std::isfinite(min_mass_ratio) && min_mass_ratio > 0 && min_mass_ratio < 1,
-          "KltTrackerConfig.min_mass_ratio", describe("must lie in (0, 1), got ", min_mass_ratio));
-  require(refine_iterations >= 1 && refine_iterations <= 20, "KltTrackerConfig.refine_iterations",
-          "must lie in 1..20");
-  require(std::isfinite(border_margin) && border_margin >= 0, "KltTrackerConfig.border_margin",
-          "must be >= 0");
+    DS_REQUIRE(initial_pixels[i].allFinite(), "KltTrackerConfig.initial_pixels",
+               describe("marker ", i, " has a non-finite pixel"));
+  DS_REQUIRE(std::isfinite(search_radius) && search_radius > 0, "KltTrackerConfig.search_radius",
+             describe("must be > 0 px, got ", search_radius));
+  DS_REQUIRE(std::isfinite(min_blob_radius) && min_blob_radius > 0 &&
+                 std::isfinite(max_blob_radius) && max_blob_radius > min_blob_radius,
+             "KltTrackerConfig.min_blob_radius/max_blob_radius",
+             "need 0 < min_blob_radius < max_blob_radius");
+  DS_REQUIRE(std::isfinite(min_contrast) && min_contrast > 0, "KltTrackerConfig.min_contrast",
+             describe("must be > 0, got ", min_contrast));
+  DS_REQUIRE(window >= 5 && window % 2 == 1 && window <= 101, "KltTrackerConfig.window",
+             describe("must be odd in 5..101, got ", window));
+  DS_REQUIRE(pyramid_levels >= 0 && pyramid_levels <= 5, "KltTrackerConfig.pyramid_levels",
+             describe("must lie in 0..5, got ", pyramid_levels));
+  DS_REQUIRE(max_iterations > 0, "KltTrackerConfig.max_iterations", "must be > 0");
+  DS_REQUIRE(std::isfinite(epsilon) && epsilon > 0, "KltTrackerConfig.epsilon", "must be > 0");
+  DS_REQUIRE(std::isfinite(max_jump) && max_jump > 0, "KltTrackerConfig.max_jump", "must be > 0");
+  DS_REQUIRE(std::isfinite(max_klt_error) && max_klt_error > 0, "KltTrackerConfig.max_klt_error",
+             "must be > 0");
+  DS_REQUIRE(std::isfinite(min_mass_ratio) && min_mass_ratio > 0 && min_mass_ratio < 1,
+             "KltTrackerConfig.min_mass_ratio",
+             describe("must lie in (0, 1), got ", min_mass_ratio));
+  DS_REQUIRE(refine_iterations >= 1 && refine_iterations <= 20,
+             "KltTrackerConfig.refine_iterations", "must lie in 1..20");
+  DS_REQUIRE(std::isfinite(border_margin) && border_margin >= 0, "KltTrackerConfig.border_margin",
+             "must be >= 0");
 }
 
 KltTracker::KltTracker(KltTrackerConfig config)
@@ -249,16 +250,16 @@ bool KltTracker::reacquire(const cv::Mat& image, int i) {
 }
 
 bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
-  require(frame.image != nullptr && frame.image->type() == CV_8UC1 && !frame.image->empty(),
-          "KltTracker::track", "needs an 8-bit grey image");
+  DS_REQUIRE(frame.image != nullptr && frame.image->type() == CV_8UC1 && !frame.image->empty(),
+             "KltTracker::track", "needs an 8-bit grey image");
   const cv::Mat& image = *frame.image;
   const cv::Size win(config_.window, config_.window);
   if (!initialised_) {
     initialise(image);
     initialised_ = true;
   } else {
-    require(image.size() == prev_image_.size(), "KltTracker::track",
-            "the image size changed between frames");
+    DS_REQUIRE(image.size() == prev_image_.size(), "KltTracker::track",
+               "the image size changed between frames");
     // KLT runs on the region that holds every valid marker and all that its window can see
     // at the top pyramid level: the cost follows the markers' spread, not the image size.
     prev_pts_.clear();

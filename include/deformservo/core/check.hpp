@@ -13,12 +13,6 @@ namespace deformservo {
   throw std::invalid_argument(where + ": " + what);
 }
 
-/// Eager form for code outside the control tick (robot, camera, tracking): the message is
-/// built before the check, so keep it out of per-tick paths (use DS_REQUIRE there).
-inline void require(bool cond, const std::string& where, const std::string& what) {
-  if (!cond) throwInvalid(where, what);
-}
-
 /// Builds a message from streamable parts: describe("expected ", 3, " got ", n).
 template <typename... Args>
 std::string describe(const Args&... args) {
