@@ -2,7 +2,8 @@
 //   deformservo-command [system flags]
 // For each tick with ROBOT_STATE, FEATURE_POINTS and JACOBIAN it publishes COMMAND and
 // DEFORMATION. Safety: when no inputs arrived for --stale-ticks periods of wall time it
-// publishes zero velocity (status STALE_INPUT) once per period, answering the newest tick seen.
+// publishes zero velocity (status STALE_INPUT) once per period, answering the newest tick seen
+// (lockstep: after --command-timeout-ms if that is longer).
 
 #include <deformservo/system/components.hpp>
 
@@ -54,13 +55,21 @@ int main(int argc, char** argv) {
         bus, std::string(channels::kJacobian), [&](const JacobianEstimate&) { tryStep(); });
     proc.setState(ProcessState::kRunning, std::string("law ") + cfg.law);
     const auto period = std::chrono::microseconds(std::llround(cfg.period * 1e6));
+    // Lockstep ticks advance only when the sim steps, so a slow tick is not a stale one: there
+    // the watchdog waits as long as the sim waits for a command (else a zero command could
+    // pre-empt the real one and the run would depend on the machine's load).
+    const auto stale_after =
+        cfg.mode == TimingMode::kLockstep
+            ? std::max<std::chrono::microseconds>(period * cfg.stale_ticks,
+                                                  std::chrono::milliseconds(cfg.command_timeout_ms))
+            : period * cfg.stale_ticks;
     auto next_stale = Clock::now();
     while (!apps::g_stop) {
       if (bus.handle(std::chrono::milliseconds(std::max<long>(1, period.count() / 1000))) < 0 &&
           !apps::g_stop)
         throw std::runtime_error("LCM failed");
       const auto now = Clock::now();
-      if (started && now - last_input > period * cfg.stale_ticks && now >= next_stale) {
+      if (started && now - last_input > stale_after && now >= next_stale) {
         // The inputs stopped: zero velocity, so a sim that is still alive holds the arm.
         const std::int64_t t = states->latest() ? states->latest()->tick : done + 1;
         law->stale(t, cmd);

@@ -1,7 +1,9 @@
 // deformservo-launch: starts lcm-logger (with --log) and the four processes for one
 // experiment, waits until each is alive (a STATUS heartbeat), and stops them all cleanly on
 // Ctrl-C / SIGTERM, when the sim finishes, or when one dies (reporting which one).
-//   deformservo-launch [system flags] [--bin-dir DIR] [--start-timeout-s S]
+//   deformservo-launch [system flags] [--bin-dir DIR] [--start-timeout-s S] [--sim-log PATH]
+// --log PATH: lcm-logger records the run; --sim-log PATH: the sim records it (deformservo-sim
+// --record: complete in lockstep even when lcm-logger falls behind on a loaded machine).
 // Exit status: 0 when the sim finished its run, 1 when a process failed, 2 on bad flags,
 // 130 on Ctrl-C / SIGTERM.
 
@@ -83,12 +85,15 @@ int main(int argc, char** argv) {
   return apps::guarded("deformservo-launch", [&]() {
     SystemConfig cfg;
     std::vector<std::string> rest;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--bin-dir", "--start-timeout-s"});
+    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest,
+                     {"--bin-dir", "--start-timeout-s", "--sim-log"});
     std::string bin = selfDir();
     double start_timeout = 10.0;
+    std::string sim_log;
     for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
       if (rest[i] == "--bin-dir") bin = rest[i + 1];
       if (rest[i] == "--start-timeout-s") start_timeout = std::stod(rest[i + 1]);
+      if (rest[i] == "--sim-log") sim_log = rest[i + 1];
     }
     if (cfg.lcm_url.empty()) cfg.lcm_url = defaultUdpmUrl();
     apps::installSignalHandlers();
@@ -105,8 +110,14 @@ int main(int argc, char** argv) {
     SystemConfig child_cfg = cfg;
     child_cfg.log_path.clear();
     const std::vector<std::string> flags = toFlags(child_cfg);
-    for (const char* name : {"track", "estimate", "command", "sim"})
+    std::vector<std::string> sim_flags = flags;
+    if (!sim_log.empty()) {
+      sim_flags.push_back("--record");
+      sim_flags.push_back(sim_log);
+    }
+    for (const char* name : {"track", "estimate", "command"})
       children.push_back({name, spawn(bin + "/deformservo-" + name, flags)});
+    children.push_back({"sim", spawn(bin + "/deformservo-sim", sim_flags)});
     std::fprintf(stderr, "deformservo-launch: started");
     for (const Child& c : children) std::fprintf(stderr, " %s (%d)", c.name.c_str(), c.pid);
     std::fprintf(stderr, " on %s\n", cfg.lcm_url.c_str());

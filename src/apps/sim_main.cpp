@@ -1,10 +1,12 @@
 // deformservo-sim: the arm, the deformable object and the camera (Sim) on LCM.
-//   deformservo-sim [system flags] [--wait-peers 0|1]
+//   deformservo-sim [system flags] [--wait-peers 0|1] [--record PATH]
 // Publishes CAMERA_IMAGE (when due), MARKERS_TRUTH, ROBOT_STATE and TICK for each tick, then
 // applies the COMMAND of that tick. Lockstep: waits for it up to --command-timeout-ms;
 // real-time: ticks on the wall clock every --period, a command arriving after its tick's
 // deadline is a deadline miss (STATUS.deadline_misses). Commands missing for --hold-ticks
-// ticks: the arm is held still.
+// ticks: the arm is held still. --record writes every message on the network, as this
+// process receives it, to an LCM log: in lockstep nothing is produced while the sim is not
+// reading, so that log is complete even when lcm-logger falls behind on a loaded machine.
 
 #include <set>
 #include <thread>
@@ -19,10 +21,13 @@ int main(int argc, char** argv) {
   return apps::guarded("deformservo-sim", [&]() {
     SystemConfig cfg;
     std::vector<std::string> rest;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--wait-peers"});
+    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--wait-peers", "--record"});
     bool wait_peers = true;
-    for (std::size_t i = 0; i + 1 < rest.size(); i += 2)
+    std::string record;
+    for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
       if (rest[i] == "--wait-peers") wait_peers = rest[i + 1] != "0";
+      if (rest[i] == "--record") record = rest[i + 1];
+    }
 
     std::unique_ptr<Sim> sim = makeSim(cfg);
     apps::Process proc("sim", cfg);
@@ -32,6 +37,14 @@ int main(int argc, char** argv) {
     Publisher<CameraImage> image_pub(bus, std::string(channels::kCameraImage));
     Publisher<MarkersTruth> truth_pub(bus, std::string(channels::kMarkersTruth));
     Subscriber<Command> commands(bus, std::string(channels::kCommand));
+    std::unique_ptr<LogWriter> log;
+    if (!record.empty()) {
+      log = std::make_unique<LogWriter>(record);
+      bus.subscribe(".*", [&](const ReceivedMessage& m) {
+        if (m.channel != "LCM_SELF_TEST") log->write(m.recv_utime, m.channel, m.data, m.size);
+      });
+    }
+    proc.bus().setQueueCapacity(1000);  // one handle() may come after a whole tick's messages
     std::set<std::string> running;
     Subscriber<ProcessStatus> peers(bus, std::string(channels::kStatus),
                                     [&](const ProcessStatus& s) {
@@ -89,6 +102,10 @@ int main(int argc, char** argv) {
       proc.status().detail = "held still " + std::to_string(holds) + " ticks";
       proc.heartbeat();
     }
+    // The last tick's answers (COMMAND, DEFORMATION, JACOBIAN) for the record.
+    const auto drain = Clock::now() + std::chrono::milliseconds(100);
+    while (log && Clock::now() < drain) bus.handle(std::chrono::milliseconds(10));
+    if (log) log->flush();
     proc.setState(ProcessState::kStopping, "done: " + std::to_string(misses) +
                                                " deadline misses, " + "held still " +
                                                std::to_string(holds) + " ticks");

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <support/alloc_counter.hpp>
 
 #include <gtest/gtest.h>
 
@@ -184,6 +185,96 @@ TEST(Replay, OfflineEstimatesEqualOnline) {
   });
   EXPECT_GT(diff, 1.0);
   std::remove(cfg.log_path.c_str());
+}
+
+}  // namespace
+}  // namespace deformservo
+
+namespace deformservo {
+namespace {
+
+// No allocation inside a control tick: the four components' steps, after the first ticks.
+TEST(Components, TickAllocatesNothing) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
+  for (const ArmMode arm : {ArmMode::kKinematic, ArmMode::kTx60}) {
+    SystemConfig cfg;
+    cfg.scene = "foam";
+    cfg.arm = arm;
+    std::unique_ptr<Sim> sim = makeSim(cfg);
+    std::unique_ptr<Track> track = makeTrack(cfg);
+    std::unique_ptr<Estimate> est = makeEstimate(cfg);
+    std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
+    FeaturePoints p;
+    JacobianEstimate J;
+    Command c;
+    DeformationState d;
+    auto tick = [&]() {
+      const std::int64_t t = sim->tick();
+      track->step(t, &sim->truth(), sim->image(), p);
+      est->step(p, sim->state(), J);
+      law->step(t, &sim->state(), &p, &J, c, d);
+      sim->step(&c);
+    };
+    for (int i = 0; i < 3; ++i) tick();
+    long n = 0;
+    {
+      testing::AllocationCounter count;
+      for (int i = 0; i < 50; ++i) tick();
+      n = count.count();
+    }
+    EXPECT_EQ(n, 0) << toString(arm);
+    long parts[4] = {0, 0, 0, 0};
+    for (int i = 0; i < 10; ++i) {
+      const std::int64_t t = sim->tick();
+      {
+        testing::AllocationCounter a;
+        track->step(t, &sim->truth(), sim->image(), p);
+        parts[0] += a.count();
+      }
+      {
+        testing::AllocationCounter a;
+        est->step(p, sim->state(), J);
+        parts[1] += a.count();
+      }
+      {
+        testing::AllocationCounter a;
+        law->step(t, &sim->state(), &p, &J, c, d);
+        parts[2] += a.count();
+      }
+      {
+        testing::AllocationCounter a;
+        sim->step(&c);
+        parts[3] += a.count();
+      }
+    }
+    EXPECT_EQ(parts[0], 0) << "track";
+    EXPECT_EQ(parts[1], 0) << "estimate";
+    EXPECT_EQ(parts[2], 0) << "command";
+    EXPECT_EQ(parts[3], 0) << "sim";
+  }
+  // ... and in the servo phase (the law runs instead of the exploration).
+  SystemConfig cfg;
+  cfg.scene = "point";
+  cfg.arm = ArmMode::kKinematic;
+  std::unique_ptr<Sim> sim = makeSim(cfg);
+  std::unique_ptr<Track> track = makeTrack(cfg);
+  std::unique_ptr<Estimate> est = makeEstimate(cfg);
+  std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
+  FeaturePoints p;
+  JacobianEstimate J;
+  Command c;
+  DeformationState d;
+  long n = 0;
+  for (long i = 0; i < law->explorationTicks() + 60; ++i) {
+    testing::AllocationCounter count;
+    const std::int64_t t = sim->tick();
+    track->step(t, &sim->truth(), sim->image(), p);
+    est->step(p, sim->state(), J);
+    law->step(t, &sim->state(), &p, &J, c, d);
+    sim->step(&c);
+    if (i > law->explorationTicks() + 3) n += count.count();
+  }
+  EXPECT_EQ(n, 0);
 }
 
 }  // namespace

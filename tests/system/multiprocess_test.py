@@ -93,13 +93,19 @@ def same_trajectory(bin_dir, port):
     lcm_or_skip(port)
     with tempfile.TemporaryDirectory() as d:
         emb, mp = os.path.join(d, "embedded.lcmlog"), os.path.join(d, "multi.lcmlog")
+        logger = os.path.join(d, "logger.lcmlog")
         subprocess.run([f"{bin_dir}/deformservo-embedded", *EXPERIMENT, "--log", emb], check=False,
                        timeout=120)
         r = subprocess.run([f"{bin_dir}/deformservo-launch", *EXPERIMENT, "--lcm-url", url(port),
-                            "--log", mp], timeout=300)
+                            "--sim-log", mp, "--log", logger], timeout=300)
         if r.returncode != 0:
             fail(f"launcher exited with {r.returncode}")
         a, b = decode(emb), decode(mp)
+        # lcm-logger's log must decode too; on a loaded machine it may miss events (counted).
+        got = sum(1 for ev in lcm.EventLog(logger, "r") if ev.channel == "ROBOT_STATE")
+        print(f"lcm-logger: {got} of {len(b['ROBOT_STATE'])} ROBOT_STATE events")
+        if got == 0:
+            fail("lcm-logger recorded nothing")
         for ch, fields in [("ROBOT_STATE", ["x", "q", "xdot"]), ("COMMAND", ["v", "omega"]),
                            ("JACOBIAN", ["point_jacobian", "deformation_jacobian"])]:
             ea, eb = by_tick(a[ch]), by_tick(b[ch])
@@ -172,7 +178,7 @@ def kill_command(bin_dir, port):
 
 def kill_sim(bin_dir, port):
     lc = lcm_or_skip(port)
-    p = Processes(bin_dir, port, ["--stale-ticks", "5"])
+    p = Processes(bin_dir, port, ["--stale-ticks", "5", "--command-timeout-ms", "200"])
     try:
         cmds = []
         listen(lc, ["COMMAND"], 2.0, lambda c, m: cmds.append(m))
