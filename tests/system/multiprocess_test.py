@@ -6,6 +6,7 @@
                                                      and COMMAND, tick for tick
   multiprocess_test.py BIN_DIR PORT kill-command     the sim holds the arm when commands stop
   multiprocess_test.py BIN_DIR PORT kill-sim         the command process sends zero velocity
+  multiprocess_test.py BIN_DIR PORT realtime         wall-clock ticks, misses in STATUS
   multiprocess_test.py BIN_DIR PORT launcher-failure  the launcher names a process that died
                                                      and stops the others
   multiprocess_test.py BIN_DIR PORT decode LOG       every event of a run's log decodes
@@ -231,6 +232,27 @@ def launcher_reports_failure(bin_dir, port):
     print("launcher: named the dead process and stopped the others")
 
 
+def realtime(bin_dir, port):
+    """Real-time mode: ticks paced by the wall clock; the misses are reported."""
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        log = os.path.join(d, "rt.lcmlog")
+        t0 = time.time()
+        r = subprocess.run([f"{bin_dir}/deformservo-launch", "--scene", "point", "--mode",
+                            "realtime", "--duration", "1", "--lcm-url", url(port),
+                            "--sim-log", log], stderr=subprocess.PIPE, text=True, timeout=120)
+        wall = time.time() - t0
+        if r.returncode != 0 or "deadline misses" not in r.stderr:
+            fail(f"launcher exit {r.returncode}: {r.stderr}")
+        states = read_log(log)["ROBOT_STATE"]
+        ticks = len(states)
+        if wall < 0.9 * ticks * 0.004:
+            fail(f"{ticks} ticks in {wall:.2f} s: faster than the 4 ms clock")
+        status = [m for m in read_log(log)["STATUS"] if m.process == "sim"]
+        misses = status[-1].deadline_misses
+        print(f"realtime: {ticks} ticks in {wall:.2f} s, {misses} deadline misses reported")
+
+
 def main():
     bin_dir, port, what = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     if what == "same-trajectory":
@@ -239,6 +261,8 @@ def main():
         kill_command(bin_dir, port)
     elif what == "kill-sim":
         kill_sim(bin_dir, port)
+    elif what == "realtime":
+        realtime(bin_dir, port)
     elif what == "launcher-failure":
         launcher_reports_failure(bin_dir, port)
     elif what == "decode":
