@@ -157,9 +157,14 @@ def kill_command(bin_dir, port):
     p = Processes(bin_dir, port, ["--hold-ticks", "5", "--command-timeout-ms", "20"])
     try:
         states = []
-        listen(lc, ["ROBOT_STATE"], 3.0, lambda c, m: states.append(m))
-        if len(states) < 100:
-            fail(f"only {len(states)} ticks in 3 s before the kill")
+        # Kill during the exploratory motion (1500 ticks), when the arm surely moves.
+        sub = lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
+        end = time.time() + 20.0
+        while len(states) < 300 and time.time() < end:
+            lc.handle_timeout(20)
+        lc.unsubscribe(sub)
+        if len(states) < 300:
+            fail(f"only {len(states)} ticks in 20 s before the kill")
         moving = [s.x for s in states[-50:]]
         if len(set(tuple(x) for x in moving)) < 2:
             fail("the arm was not moving before the kill")
