@@ -39,3 +39,10 @@ deformservo_strict(bench_plant)
 add_executable(bench_outputs bench_outputs.cpp)
 target_link_libraries(bench_outputs PRIVATE deformservo::experiment benchmark::benchmark)
 deformservo_strict(bench_outputs)
+# System: the multi-process loop at 250 Hz beside a raw LCM ring of the same 4 hops.
+add_executable(bench_system bench_system.cpp)
+target_link_libraries(bench_system PRIVATE deformservo::system benchmark::benchmark Threads::Threads)
+target_compile_definitions(bench_system PRIVATE
+  DEFORMSERVO_BIN_DIR="$<TARGET_FILE_DIR:deformservo-sim>")
+add_dependencies(bench_system deformservo-track deformservo-estimate deformservo-command)
+deformservo_strict(bench_system)
