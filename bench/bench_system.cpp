@@ -26,6 +26,8 @@
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
 
+#include "ring_relay.hpp"
+
 extern char** environ;
 
 namespace {
@@ -117,40 +119,17 @@ void BM_SystemLoop(benchmark::State& state) {
 }
 BENCHMARK(BM_SystemLoop)->Iterations(5000)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
-// One stage of the raw ring on its own thread and LCM instance (bench_transport's Relay).
-class Relay {
- public:
-  Relay(const std::string& url, std::string in, std::string out)
-      : bus_(url), in_(std::move(in)), out_(std::move(out)), bytes_(64, 0) {
-    bus_.subscribe(in_, [this](const ReceivedMessage& m) {
-      std::memcpy(bytes_.data(), m.data, 8);  // carry the sequence number on
-      bus_.publish(out_, bytes_.data(), bytes_.size());
-    });
-    thread_ = std::thread([this] {
-      while (!stop_) bus_.handle(10ms);
-    });
-  }
-  ~Relay() {
-    stop_ = true;
-    thread_.join();
-  }
-
- private:
-  LcmBus bus_;
-  std::string in_, out_;
-  std::vector<std::uint8_t> bytes_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
 void BM_RawRing(benchmark::State& state) {
   const std::string url = benchUrl(7902);
   auto name = [](int i) { return "SYSBENCH_RING" + std::to_string(i); };
-  std::vector<std::unique_ptr<Relay>> relays;
-  for (int i = 0; i < 3; ++i) relays.push_back(std::make_unique<Relay>(url, name(i), name(i + 1)));
+  std::vector<std::unique_ptr<bench::RingRelay>> relays;
+  for (int i = 0; i < 3; ++i)
+    relays.push_back(std::make_unique<bench::RingRelay>(url, name(i), name(i + 1),
+                                                        std::vector<std::uint8_t>(64, 0)));
   LcmBus bus(url);
   std::int64_t seq = 0, got = -1;
-  bus.subscribe(name(3), [&](const ReceivedMessage& m) { std::memcpy(&got, m.data, 8); });
+  bus.subscribe(name(3),
+                [&](const ReceivedMessage& m) { std::memcpy(&got, m.data + m.size - 8, 8); });
   std::this_thread::sleep_for(100ms);
   std::vector<std::uint8_t> bytes(64, 0);
   std::vector<double> us;
@@ -159,7 +138,7 @@ void BM_RawRing(benchmark::State& state) {
   auto next = Clock::now();
   for (auto _ : state) {
     ++seq;
-    std::memcpy(bytes.data(), &seq, 8);
+    std::memcpy(bytes.data() + bytes.size() - 8, &seq, 8);  // tag the tail
     const auto t0 = Clock::now();
     bus.publish(name(0), bytes.data(), bytes.size());
     while (got != seq) {

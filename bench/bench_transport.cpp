@@ -24,6 +24,8 @@
 
 #include <deformservo/transport/bus.hpp>
 
+#include "ring_relay.hpp"
+
 namespace {
 
 using namespace std::chrono_literals;
@@ -147,33 +149,6 @@ void BM_PingPong(benchmark::State& state) {
 }
 BENCHMARK(BM_PingPong)->Arg(0)->Arg(1)->ArgName("image")->UseRealTime()->MinTime(2.0);
 
-// Passes a small message on from its own thread and LCM instance: one stage of a ring.
-class Relay {
- public:
-  Relay(const std::string& url, std::string in, std::string out, std::vector<std::uint8_t> bytes)
-      : bus_(url), in_(std::move(in)), out_(std::move(out)), bytes_(std::move(bytes)) {
-    bus_.subscribe(in_, [this](const deformservo::ReceivedMessage& m) {
-      // Carry the sequence tag of the tail over to this stage's own (small) message.
-      std::memcpy(bytes_.data() + bytes_.size() - 8, m.data + m.size - 8, 8);
-      bus_.publish(out_, bytes_.data(), bytes_.size());
-    });
-    thread_ = std::thread([this] {
-      while (!stop_) bus_.handle(10ms);
-    });
-  }
-  ~Relay() {
-    stop_ = true;
-    thread_.join();
-  }
-
- private:
-  LcmBus bus_;
-  std::string in_, out_;
-  std::vector<std::uint8_t> bytes_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
 // The control loop's shape with raw LCM: hops-1 relay threads (track, estimate, command), the
 // first hop carrying an image when image = 1 (sim -> track), the others a command-sized
 // message. The baseline for the full-loop benchmark of the processes (same number of hops).
@@ -182,9 +157,10 @@ void BM_Ring(benchmark::State& state) {
   const bool image = state.range(1) != 0;
   const std::string url = withBuffer(baseUrl(), 4 << 20);
   auto name = [](int i) { return channel(("RING" + std::to_string(i)).c_str()); };
-  std::vector<std::unique_ptr<Relay>> relays;
+  std::vector<std::unique_ptr<deformservo::bench::RingRelay>> relays;
   for (int i = 0; i + 1 < hops; ++i) {
-    relays.push_back(std::make_unique<Relay>(url, name(i), name(i + 1), payload(false)));
+    relays.push_back(
+        std::make_unique<deformservo::bench::RingRelay>(url, name(i), name(i + 1), payload(false)));
   }
   std::vector<std::uint8_t> bytes = payload(image);
   LcmBus bus(url);
