@@ -1,5 +1,11 @@
-add_executable(deformservo deformservo_main.cpp)
-target_link_libraries(deformservo PRIVATE deformservo::core)
+add_executable(deformservo deformservo_main.cpp multiprocess.cpp)
+target_link_libraries(deformservo PRIVATE deformservo::runner)
+# Where the experiment files and the plot tools are in the source tree (an installed copy
+# looks in ../share/deformservo first).
+target_compile_definitions(deformservo PRIVATE
+  DEFORMSERVO_SOURCE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  DEFORMSERVO_SOURCE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools"
+  DEFORMSERVO_DEFAULT_PYTHON="${DEFORMSERVO_PLOT_PYTHON}")
 deformservo_strict(deformservo)
 
 # The system: the four process mains, the launcher and the embedded runner (thin: flags,
@@ -9,3 +15,12 @@ foreach(_proc sim track estimate command launch embedded replay)
   target_link_libraries(deformservo-${_proc} PRIVATE deformservo::system)
   deformservo_strict(deformservo-${_proc})
 endforeach()
+
+# `deformservo run` from an install: the binary, the experiment files with the scenes they
+# name (same relative layout), and the plot tools.
+include(GNUInstallDirs)
+install(TARGETS deformservo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/scenes
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/deformservo)
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${PROJECT_SOURCE_DIR}/tools/plot_compare.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/deformservo/tools)

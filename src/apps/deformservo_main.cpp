@@ -1,125 +1,261 @@
-// deformservo: command-line entry point.
-//   deformservo run [--scene beam|foam|point] [--law dynamic|static|adaptive]
-//                   [--estimator perspective|broyden|affine] [--noise PX] [--seed N]
-// Runs a closed loop on the analytic plant (eqs 3, 6) and prints the error as it decreases.
+// deformservo: runs servo experiments.
+//   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess] [--quiet]
+//   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
+// Without a file, `run` runs config/default.yaml. Exit status: 0 when every run converged (or
+// ran its course, for a feed-forward run), 1 when a run failed, 2 on bad input.
 
+#include <climits>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <string>
+#include <unistd.h>
+#include <vector>
 
-#include <deformservo/core/check.hpp>
-#include <deformservo/model/analytic_scenes.hpp>
-#include <deformservo/servo/analytic_servo_plant.hpp>
-#include <deformservo/servo/paper_setups.hpp>
+#include <deformservo/config/yaml.hpp>
+#include <deformservo/runner/runner.hpp>
+
+#include "multiprocess.hpp"
 
 namespace {
 
+namespace fs = std::filesystem;
+using namespace deformservo;
+using namespace deformservo::runner;
+
+constexpr int kExitFailed = 1;
 constexpr int kExitBadInput = 2;
 
 struct Options {
-  std::string scene = "foam";
-  std::string law = "dynamic";
-  std::string estimator = "perspective";
-  double noise = 0.0;
-  unsigned long seed = 1;
+  std::string command;
+  std::string file;
+  std::string out;
+  std::vector<std::string> overrides;
+  bool multiprocess = false;
+  bool quiet = false;
 };
 
 void usage(std::FILE* out) {
   std::fprintf(out,
-               "usage: deformservo run [--scene beam|foam|point] [--law dynamic|static|adaptive]\n"
-               "                       [--estimator perspective|broyden|affine] [--noise PX]"
-               " [--seed N]\n");
+               "usage: deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]..."
+               " [--multiprocess] [--quiet]\n"
+               "       deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...\n"
+               "  run      runs the experiment (default: config/default.yaml) and writes its\n"
+               "           results to DIR (default: results/<experiment>)\n"
+               "  check    validates the experiment file and prints what it would run\n"
+               "  --set    overrides a key by its dotted path, e.g. --set controller.Ky=5\n"
+               "  --multiprocess  runs the four LCM processes (udpm) instead of one process\n");
+}
+
+std::string selfDir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  return fs::path(std::string(buf, static_cast<std::size_t>(n))).parent_path().string();
+}
+
+/// ../share/deformservo/<what> of an installed binary, else the source tree's.
+std::string dataDir(const char* what, const char* source_dir) {
+  const fs::path installed = fs::path(selfDir()) / ".." / "share" / "deformservo" / what;
+  if (fs::exists(installed)) return fs::weakly_canonical(installed).string();
+  return source_dir;
 }
 
 Options parse(int argc, char** argv) {
   Options o;
+  o.command = argv[1];
+  if (o.command != "run" && o.command != "check") {
+    throw std::invalid_argument("unknown command '" + o.command + "' (expected run or check)");
+  }
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--scene") {
-      o.scene = value();
-    } else if (a == "--law") {
-      o.law = value();
-    } else if (a == "--estimator") {
-      o.estimator = value();
-    } else if (a == "--noise") {
-      o.noise = std::stod(value());
-    } else if (a == "--seed") {
-      o.seed = std::stoul(value());
-    } else {
+    if (a == "--out") {
+      o.out = value();
+    } else if (a == "--set") {
+      o.overrides.push_back(value());
+    } else if (a.rfind("--set=", 0) == 0) {
+      o.overrides.push_back(a.substr(6));
+    } else if (a == "--multiprocess") {
+      o.multiprocess = true;
+    } else if (a == "--quiet") {
+      o.quiet = true;
+    } else if (!a.empty() && a[0] == '-') {
       throw std::invalid_argument("unknown option '" + a + "'");
+    } else if (o.file.empty()) {
+      o.file = a;
+    } else {
+      throw std::invalid_argument("one experiment file at a time, got '" + o.file + "' and '" + a +
+                                  "'");
     }
   }
-  if (o.law != "dynamic" && o.law != "static" && o.law != "adaptive") {
-    throw std::invalid_argument("--law must be dynamic, static or adaptive, got '" + o.law + "'");
+  if (o.file.empty()) {
+    if (o.command == "check") throw std::invalid_argument("check needs an experiment file");
+    o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
   }
   return o;
 }
 
-void printRow(const char* phase, double t, const deformservo::VecX& dy,
-              const deformservo::Vec3& v) {
-  std::printf("%-6s t=%7.3f s  |dy|=%10.5f  dy=[", phase, t, dy.norm());
-  for (Eigen::Index i = 0; i < dy.size(); ++i) std::printf(i ? " %9.4f" : "%9.4f", dy(i));
-  std::printf("]  |v|=%.4f m/s\n", v.norm());
+/// One line of progress: a bar on a terminal (rewritten in place), else a line per 10 %.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+  void operator()(const Progress& p) {
+    if (quiet_) return;
+    const double frac = p.total_time > 0 ? std::min(1.0, p.sim_time / p.total_time) : 1.0;
+    char err[32];
+    if (std::isfinite(p.error_norm)) {
+      std::snprintf(err, sizeof err, "%.4g", p.error_norm);
+    } else {
+      std::snprintf(err, sizeof err, "-");
+    }
+    if (p.experiment != name_) {
+      if (tty_ && !name_.empty()) std::fputc('\n', stderr);
+      name_ = p.experiment;
+      next_decile_ = 0;
+    }
+    if (tty_) {
+      constexpr int kWidth = 30;
+      const int fill = static_cast<int>(frac * kWidth);
+      std::fprintf(stderr, "\r%-28.28s [%.*s%*s] %6.1f/%.0f s  %-6s |dy| %-10s %7.0f ticks/s",
+                   p.experiment.c_str(), fill, "##############################", kWidth - fill, "",
+                   p.sim_time, p.total_time, p.phase, err, p.ticks_per_s);
+      std::fflush(stderr);
+    } else if (frac * 10 >= next_decile_) {
+      std::fprintf(stderr, "%s: %3.0f %%  t = %6.1f s  %-6s |dy| = %-10s %7.0f ticks/s\n",
+                   p.experiment.c_str(), 100 * frac, p.sim_time, p.phase, err, p.ticks_per_s);
+      next_decile_ = static_cast<int>(frac * 10) + 1;
+    }
+  }
+  void finish() {
+    if (!quiet_ && tty_ && !name_.empty()) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool quiet_, tty_;
+  std::string name_;
+  int next_decile_ = 0;
+};
+
+/// "-" for none, else %.4g (or %.2f with fixed).
+std::string fmt(const std::optional<double>& v, bool fixed = false) {
+  if (!v || !std::isfinite(*v)) return "-";
+  char b[32];
+  if (fixed) {
+    std::snprintf(b, sizeof b, "%.2f", *v);
+  } else {
+    std::snprintf(b, sizeof b, "%.4g", *v);
+  }
+  return b;
+}
+
+void printTable(const std::vector<RunOutcome>& outs) {
+  std::printf("\n%-34s %-11s %-11s %-9s %9s %10s %10s %9s %9s %9s %8s\n", "experiment",
+              "controller", "estimator", "converged", "settle s", "|dy(0)|", "|dy|", "flow rms",
+              "J rel err", "max |v|", "wall s");
+  for (const RunOutcome& o : outs) {
+    const RunSummary& s = o.summary;
+    std::printf("%-34s %-11s %-11s %-9s %9s %10.4g %10.4g %9s %9s %9.4f %8.2f\n",
+                s.experiment.c_str(), s.controller.c_str(), s.estimator.c_str(),
+                s.controller == "feedforward" ? "n/a" : (s.converged ? "yes" : "NO"),
+                fmt(s.settle_time_s, true).c_str(), s.initial_error_norm, s.final_error_norm,
+                fmt(s.flow_rms).c_str(), fmt(s.jacobian_rel_error).c_str(), s.max_ee_speed,
+                s.wall_time_s);
+  }
 }
 
 int run(const Options& o) {
-  using namespace deformservo;
-  AnalyticScene scene = makeAnalyticScene(o.scene);
-  AnalyticServoPlant plant(scene.plant, scene.x0, o.noise, o.seed);
-  std::printf("deformservo: analytic %s scene, %d markers, h = %d, law %s, estimator %s\n",
-              scene.name.c_str(), scene.plant.markerCount(), scene.features.dimension(),
-              o.law.c_str(), o.law == "adaptive" ? "(adaptive model)" : o.estimator.c_str());
-  double next_print = 0.0;
-  auto observer = [&](const TickRecord& r) {
-    if (r.phase == ServoPhase::kServo && r.t + 1e-9 >= next_print) {
-      printRow("servo", r.t, r.dy, r.v);
-      next_print += 0.5;
-    }
-  };
-  ServoResult res;
-  if (o.law == "adaptive") {
-    DS_REQUIRE(scene.features.dimension() == 2 && o.scene == "point", "--law adaptive",
-               "the adaptive controller of section 5 is a point task: use --scene point");
-    AdaptiveServoLoop loop(0, scene.y_star.head<2>(), paperAdaptiveConfig());
-    res = loop.run(plant, observer);
-  } else {
-    auto estimator = makePaperEstimator(o.estimator, scene.plant.markerCount());
-    const FlowLaw law = o.law == "static" ? FlowLaw::kStatic : FlowLaw::kDynamic;
-    FlowServoLoop loop(scene.features, scene.y_star, *estimator,
-                       paperFlowConfig(scene.features, law));
-    res = loop.run(plant, observer);
+  const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
+  if (o.command == "check") {
+    std::printf(
+        "%s: experiment %s, %s plant on scene %s, %zu feature(s) (h = %d), law %s, "
+        "estimator %s%s\n",
+        o.file.c_str(), spec.name.c_str(), toString(spec.plant), spec.scene_file.c_str(),
+        spec.features.size(), spec.featureDimension(), toString(spec.controller.law),
+        spec.estimator.type.c_str(),
+        spec.isComparison()
+            ? (", comparison of " + std::to_string(spec.members.size()) + " members").c_str()
+            : "");
+    return 0;
   }
-  printRow("final", res.settle_time, res.final_error, Vec3::Zero());
-  std::printf(
-      "%s after %.3f s (%ld servo ticks, %ld initialisation ticks); |dy(0)| = %.4f, "
-      "|dy| = %.6f, max |v| = %.4f m/s\n",
-      res.converged ? "converged" : "NOT converged", res.settle_time, res.ticks, res.init_ticks,
-      res.initial_error.norm(), res.final_error_norm, res.max_speed);
-  return res.converged ? 0 : 1;
+  RunOptions ro;
+  ro.out_dir = o.out.empty() ? "results/" + spec.name : o.out;
+  ro.python = std::getenv("DEFORMSERVO_PYTHON") ? std::getenv("DEFORMSERVO_PYTHON")
+                                                : DEFORMSERVO_DEFAULT_PYTHON;
+  ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);
+  ProgressPrinter printer(o.quiet);
+  ro.progress = [&](const Progress& p) { printer(p); };
+  if (!o.quiet) {
+    std::printf("deformservo: %s (%s)\n  %s plant, scene %s, law %s, estimator %s, %s\n",
+                spec.name.c_str(), o.file.c_str(), toString(spec.plant), spec.scene.name.c_str(),
+                toString(spec.controller.law), spec.estimator.type.c_str(),
+                o.multiprocess ? "four processes over LCM udpm" : "embedded");
+    std::fflush(stdout);
+  }
+  std::vector<RunOutcome> outs;
+  std::vector<std::string> files;
+  if (o.multiprocess) {
+    outs.push_back(runMultiprocess(spec, ro, selfDir()));
+  } else if (spec.isComparison()) {
+    outs = runComparison(spec, ro, &files);
+  } else {
+    outs.push_back(runSingle(spec, ro));
+  }
+  printer.finish();
+  if (!o.quiet) {
+    printTable(outs);
+    std::printf("\nresults in %s/:", ro.out_dir.c_str());
+    for (const std::string& f : files) std::printf(" %s", f.c_str());
+    for (const RunOutcome& r : outs) {
+      const std::string rel = r.dir == ro.out_dir ? "" : r.dir.substr(ro.out_dir.size() + 1) + "/";
+      std::printf("\n  %s{", rel.c_str());
+      for (std::size_t i = 0; i < r.files.size(); ++i) {
+        std::printf("%s%s", i ? ", " : "", r.files[i].c_str());
+      }
+      std::printf("}");
+    }
+    std::printf("\n");
+  }
+  bool ok = true;
+  for (const RunOutcome& r : outs) {
+    for (const std::string& n : r.notes)
+      std::fprintf(stderr, "deformservo: %s: %s\n", r.summary.experiment.c_str(), n.c_str());
+    ok = ok && r.ok;
+  }
+  return ok ? 0 : kExitFailed;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) != "run") {
-    usage(argc < 2 ? stderr : stdout);
-    return argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")
-               ? 0
-               : kExitBadInput;
+  if (argc < 2) {
+    usage(stderr);
+    return kExitBadInput;
+  }
+  const std::string first = argv[1];
+  if (first == "--help" || first == "-h" || first == "help") {
+    usage(stdout);
+    return 0;
   }
   try {
     return run(parse(argc, argv));
+  } catch (const config::ConfigError& e) {
+    std::fprintf(stderr, "deformservo: %s\n", e.what());
+    return kExitBadInput;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "deformservo: %s\n", e.what());
-    usage(stderr);
+    if (std::string(e.what()).find("unknown option") != std::string::npos ||
+        std::string(e.what()).find("needs") != std::string::npos) {
+      usage(stderr);
+    }
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "deformservo: run failed: %s\n", e.what());
-    return 1;
+    return kExitFailed;
   }
 }

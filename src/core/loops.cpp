@@ -164,6 +164,96 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
   return result;
 }
 
+void FeedForwardConfig::validate() const {
+  DS_REQUIRE(dt > 0 && std::isfinite(dt), "FeedForwardConfig.dt",
+             describe("must be > 0, got ", dt));
+  DS_REQUIRE(duration > 0 && std::isfinite(duration), "FeedForwardConfig.duration", "must be > 0");
+  DS_REQUIRE(flow_gamma > 0, "FeedForwardConfig.flow_gamma", "must be > 0");
+  DS_REQUIRE(amplitude.allFinite() && (amplitude.array() >= 0).all(), "FeedForwardConfig.amplitude",
+             "must be finite and >= 0");
+  DS_REQUIRE(period.allFinite() && (period.array() > 0).all(), "FeedForwardConfig.period",
+             "must be > 0");
+  VelocityLimiter check(velocity_limits, saturation);
+  (void)check;
+  ExplorationMotion explore(v_slow, init_period, dt);
+  (void)explore;
+}
+
+FeedForwardLoop::FeedForwardLoop(FeatureStack features, VecX y_star,
+                                 PointJacobianEstimator& estimator, FeedForwardConfig config)
+    : features_(std::move(features)),
+      y_star_(std::move(y_star)),
+      estimator_(estimator),
+      config_(std::move(config)) {
+  DS_REQUIRE(
+      y_star_.size() == features_.dimension(), "FeedForwardLoop",
+      describe("y_star has ", y_star_.size(), " entries, the features ", features_.dimension()));
+  config_.validate();
+}
+
+ServoResult FeedForwardLoop::run(ServoPlant& plant, const TickObserver& observer) {
+  const int k = features_.markerCount();
+  const int h = features_.dimension();
+  DS_REQUIRE(plant.markerCount() == k, "FeedForwardLoop::run",
+             describe("plant has ", plant.markerCount(), " markers, features expect ", k));
+  const double dt = config_.dt;
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero(), xdot = Vec3::Zero();
+  VecX s = VecX::Zero(2 * k), y = VecX::Zero(h), dy = VecX::Zero(h), ydot = VecX::Zero(h),
+       m = VecX::Zero(h);
+  MarkerMask valid(static_cast<std::size_t>(k), 1);
+  DeformationJacobian J = DeformationJacobian::Zero(h, kDof);
+  FilteredDifferentiator sdiff(2 * k, config_.flow_gamma);
+  LowPassFilter xdot_filter(kDof, config_.flow_gamma);
+  VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
+  VecX s_held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
+  ServoResult result;
+  // The same sensing as FlowServoLoop, so that m and ydot compare across the two.
+  auto sense = [&]() {
+    plant.measure(x, s, valid);
+    holdLostMarkers(s, valid, s_held);
+    const VecX& sdot = sdiff.update(s, dt);
+    xdot = xdot_filter.update(v_prev, dt);
+    estimator_.update({dt, x, xdot, s, sdot, &valid});
+    features_.evaluate(s, estimator_.pointJacobian(), y, J);
+    features_.error(y, y_star_, dy);
+    features_.flow(s, sdot, ydot);
+    m.noalias() = J.lazyProduct(xdot);
+  };
+  auto act = [&](ServoPhase phase, double t) {
+    const auto lim = limiter.apply(v);
+    if (lim.non_finite) result.non_finite_command = true;
+    plant.command(v, dt);
+    v_prev = v;
+    if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, false});
+  };
+  const ExplorationMotion explore(config_.v_slow, config_.init_period, dt);
+  for (long i = 0; i < explore.ticks(); ++i) {
+    sense();
+    v = explore.velocity(i);
+    act(ServoPhase::kInitialisation, static_cast<double>(i) * dt);
+    ++result.init_ticks;
+  }
+  const Vec3 w = kTwoPi * config_.period.cwiseInverse();
+  const long n = tickCount(config_.duration, dt);
+  for (long i = 0; i < n; ++i) {
+    sense();
+    const double t = static_cast<double>(i) * dt;
+    if (i == 0) result.initial_error = dy;
+    // The exact increment of the path over this tick.
+    const Vec3 a = (w * t).array().sin().matrix();
+    const Vec3 b = (w * (t + dt)).array().sin().matrix();
+    v = config_.amplitude.cwiseProduct(b - a) / dt;
+    act(ServoPhase::kServo, t);
+    result.max_speed = std::max(result.max_speed, v.norm());
+    ++result.ticks;
+  }
+  sense();
+  result.final_error = dy;
+  result.final_error_norm = dy.norm();
+  result.settle_time = static_cast<double>(n) * dt;
+  return result;
+}
+
 void AdaptiveServoConfig::validate() const {
   DS_REQUIRE(dt > 0 && std::isfinite(dt), "AdaptiveServoConfig.dt",
              describe("must be positive, got ", dt));

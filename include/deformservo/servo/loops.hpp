@@ -115,6 +115,36 @@ class FlowServoLoop {
   FlowServoConfig config_;
 };
 
+/// Section 6.6's estimator study: no feedback. After Algorithm 1 step 1 the end-effector
+/// follows x(t) = x(0) + a_j sin(2 pi t / T_j) per axis (exact increments, so x does not drift)
+/// while the estimator reconstructs the flow; dy is reported against y_star for the record.
+struct FeedForwardConfig {
+  double dt = 0.004;                            ///< s
+  double duration = 30.0;                       ///< s of the path
+  Vec3 v_slow = Vec3::Constant(0.01);           ///< Algorithm 1 step 1 (m/s)
+  double init_period = 2.0;                     ///< s (0 skips it)
+  double flow_gamma = 30.0;                     ///< eq 70 (1/s)
+  Vec3 velocity_limits = Vec3::Constant(0.05);  ///< eq 2 (m/s)
+  SaturationMode saturation = SaturationMode::kScale;
+  Vec3 amplitude = Vec3(0.02, 0.02, 0.01);  ///< a_j (m)
+  Vec3 period = Vec3(12.0, 9.0, 15.0);      ///< T_j (s, > 0)
+  void validate() const;
+};
+
+class FeedForwardLoop {
+ public:
+  FeedForwardLoop(FeatureStack features, VecX y_star, PointJacobianEstimator& estimator,
+                  FeedForwardConfig config);
+  /// ServoResult: ticks of the path, initial/final dy; converged is always false.
+  ServoResult run(ServoPlant& plant, const TickObserver& observer = {});
+
+ private:
+  FeatureStack features_;
+  VecX y_star_;
+  PointJacobianEstimator& estimator_;
+  FeedForwardConfig config_;
+};
+
 struct AdaptiveServoConfig {
   double dt = 0.004;
   double duration = 60.0;

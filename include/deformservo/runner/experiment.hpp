@@ -1,0 +1,185 @@
+#pragma once
+// Experiment files (config/*.yaml, format in docs/experiments.md): which scene and plant, the
+// camera, tracker, features, target, estimator, controller, robot, timing and outputs of one
+// servo run, or of a comparison of several runs that differ in a few keys. Loaded strictly:
+// every error names the file, the line and the dotted key path.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <deformservo/config/scene.hpp>
+#include <deformservo/config/yaml.hpp>
+#include <deformservo/control/adaptive.hpp>
+#include <deformservo/control/pseudo_inverse.hpp>
+#include <deformservo/core/types.hpp>
+#include <deformservo/features/feature.hpp>
+#include <deformservo/features/geometry.hpp>
+
+namespace deformservo::runner {
+
+/// What the end-effector acts on.
+enum class PlantKind {
+  kBullet,    ///< the Bullet soft body of the scene file (physics)
+  kAnalytic,  ///< core's analytic stand-in of the scene (eqs 3, 6), named by the scene's name
+};
+
+/// How the commanded velocity moves the end-effector.
+enum class ArmKind {
+  kIdeal,  ///< x integrates v exactly
+  kTx60,   ///< v is resolved into TX-60 joint velocities (eq 2 on the joints), then integrated
+};
+
+enum class TrackerType {
+  kIdeal,  ///< the analytic projection with noise, dropouts and delay
+  kKlt,    ///< pyramidal Lucas-Kanade on the rendered images
+};
+
+enum class LawKind {
+  kDynamic,      ///< eqs 34-36 (Algorithm 1)
+  kStatic,       ///< eq 73 (Algorithm 1)
+  kAdaptive,     ///< eqs 53, 58 (Algorithm 2); a single point feature
+  kFeedForward,  ///< no feedback: the end-effector follows a prescribed path (section 6.6)
+};
+
+enum class FeatureType { kPoint, kAngle, kCurvature };
+
+struct FeatureSpec {
+  FeatureType type = FeatureType::kPoint;
+  std::vector<int> markers;  ///< 1 (point), 2 (angle, from the first to the second), 3 (curvature)
+  AngleReference reference = AngleReference::kVertical;
+  CurvatureSign sign = CurvatureSign::kSigned;
+};
+
+/// Exactly one of the three ways of giving y*.
+struct TargetSpec {
+  /// y* itself (h values in the features' units).
+  std::optional<VecX> y_star;
+  /// An end-effector displacement (m): y* is read on a copy of the plant moved by it, so it is
+  /// reachable by construction.
+  std::optional<Vec3> displacement;
+  /// Analytic plant only: the stand-in's own target, which reproduces the paper's Delta y(0).
+  bool scene_target = false;
+  double ramp = 2.0;    ///< s over which the copy is moved (displacement)
+  double settle = 2.0;  ///< s it is held there before y* is read
+};
+
+struct CameraOverrides {
+  std::optional<int> width, height;
+  std::optional<double> fx, fy, cx, cy;
+  std::optional<Vec3> eye, target, up;
+  std::optional<double> frame_rate;  ///< Hz, frames seen by the tracker
+};
+
+struct TrackerSpec {
+  TrackerType type = TrackerType::kIdeal;
+  double noise = 0.0;        ///< px, ideal tracker: Gaussian noise per coordinate
+  double dropout = 0.0;      ///< ideal tracker: probability a marker is not reported
+  int delay_frames = 0;      ///< ideal tracker
+  double image_noise = 0.0;  ///< grey levels, rendered images (KLT and video)
+};
+
+struct EstimatorSpec {
+  std::string type = "perspective";  ///< perspective | broyden | affine | none (adaptive law)
+  /// perspective: Gamma_1's N_j diagonal (eq 68), 11 values; broyden: Gamma_B; affine: Gamma_A.
+  std::vector<double> gamma;
+};
+
+struct ControllerSpec {
+  LawKind law = LawKind::kDynamic;
+  double Ky = 3.0;            ///< eq 69 (1/s^2)
+  double D = 10.0;            ///< eq 36 damping, D = D I (1/s)
+  std::optional<VecX> alpha;  ///< eq 69 saturation per row; default sec 6.3/6.5 bounds
+  double lambda = 0.4;        ///< eq 73 (1/s)
+  double flow_gamma = 30.0;   ///< eq 70 (1/s)
+  Vec3 exploration_speed = Vec3::Constant(0.01);  ///< Algorithm 1 step 1 (m/s)
+  double exploration_period = 2.0;                ///< s; 0 skips it
+  PseudoInverseConfig pinv;
+  // Adaptive law (Algorithm 2).
+  double ks = 3e-5;
+  double K2 = 300.0;
+  Vec11 Gamma2 = Vec11::Zero();  ///< set from the paper's diagonal by the loader
+  std::vector<Vec3> samples;     ///< offline sample offsets from x(0), m (P >= 6)
+  double approach_gain = 2.0;    ///< 1/s
+  // Feed-forward path: x(t) = x0 + amplitude_j sin(2 pi t / period_j) per axis.
+  Vec3 amplitude = Vec3::Zero();            ///< m
+  Vec3 path_period = Vec3::Constant(10.0);  ///< s
+};
+
+struct RobotSpec {
+  ArmKind arm = ArmKind::kIdeal;
+  Vec3 velocity_limits = Vec3::Constant(0.05);  ///< c_i of eq 2 on v (m/s)
+  bool clip = false;                            ///< eq 2 by clipping each axis (else scaling)
+  /// TX-60 base frame = scene frame + offset (m).
+  Vec3 base_offset = Vec3(-0.10, -0.05, 0.45);
+  double joint_velocity_limit = 1.0;  ///< rad/s, c_i of eq 2 on every joint (TX-60)
+};
+
+struct OutputSpec {
+  bool summary = true;  ///< summary.json (always written; kept for symmetry with the others)
+  bool trace = true;    ///< trace.csv
+  bool log = true;      ///< run.lcmlog
+  bool plots = true;    ///< PNGs by tools/plot_run.py (and plot_compare.py)
+  bool video = true;    ///< video.avi with the overlays
+  double video_fps = 30.0;
+  /// s between two oracle Jacobians for jacobian_rel_error (Bullet: finite differences on a
+  /// copy of the state, costly); 0 = none. The analytic plant's oracle is exact and cheap.
+  double oracle_period = 1.0;
+};
+
+/// One member of a comparison: a name and overrides of the base experiment.
+struct MemberSpec {
+  std::string name;
+  std::vector<std::string> overrides;  ///< "a.b=VALUE"
+};
+
+struct ExperimentSpec {
+  std::string name;
+  std::string description;
+  std::string file;         ///< the experiment file
+  std::string scene_file;   ///< resolved path
+  config::SceneSpec scene;  ///< loaded, with the camera overrides and the period applied
+  PlantKind plant = PlantKind::kBullet;
+  TrackerSpec tracker;
+  std::vector<FeatureSpec> features;
+  TargetSpec target;
+  EstimatorSpec estimator;
+  ControllerSpec controller;
+  RobotSpec robot;
+  double period = 0.004;    ///< s
+  double duration = 30.0;   ///< s, longest servo phase
+  double small_val = 5e-3;  ///< stop threshold on ||dy||
+  double hold = 0.4;        ///< s the plant settles, arm still, before the run starts
+  bool stop_on_convergence = true;
+  std::uint64_t seed = 1;
+  OutputSpec outputs;
+  /// Comparison: members and which quantity they differ in ("controller" | "estimator").
+  std::vector<MemberSpec> members;
+  std::string compare_by;
+  /// The overrides given on the command line (applied to the base and every member).
+  std::vector<std::string> overrides;
+
+  bool isComparison() const { return !members.empty(); }
+  /// The feature stack of `features` (k = the scene's markers).
+  FeatureStack featureStack() const;
+  int featureDimension() const;
+};
+
+/// Loads and validates an experiment file after applying the "a.b.c=VALUE" overrides. Throws
+/// config::ConfigError naming the file, line and key on any invalid, missing or unknown entry.
+ExperimentSpec loadExperiment(const std::string& path,
+                              const std::vector<std::string>& overrides = {});
+/// The experiment of one comparison member: the base file with the member's overrides, then
+/// the command line's. Its name is "<experiment>/<member>".
+ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member);
+/// Validates a parsed document (e.g. from a string in a test); relative scene paths are taken
+/// from `base_dir`.
+ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& source,
+                               const std::string& base_dir);
+
+const char* toString(PlantKind v);
+const char* toString(ArmKind v);
+const char* toString(TrackerType v);
+const char* toString(LawKind v);
+
+}  // namespace deformservo::runner

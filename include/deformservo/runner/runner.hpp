@@ -1,0 +1,59 @@
+#pragma once
+// Runs an experiment (experiment.hpp) embedded, in one process and deterministically: the plant
+// (Bullet or analytic), the arm, the camera and tracker, Algorithm 1 or 2 (or a feed-forward
+// path), and every output of docs/outputs.md in the run directory.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <deformservo/experiment/run_summary.hpp>
+#include <deformservo/runner/experiment.hpp>
+
+namespace deformservo::runner {
+
+/// Progress of a run, reported a few times per simulated second.
+struct Progress {
+  const std::string& experiment;
+  const char* phase;   ///< "target", "init" or "servo"
+  double sim_time;     ///< s since the run started (all phases)
+  double total_time;   ///< s, the longest the run can take (all phases)
+  double error_norm;   ///< ||dy|| (NaN before the first servo tick)
+  double ticks_per_s;  ///< control ticks per wall-clock second so far
+};
+using ProgressCallback = std::function<void(const Progress&)>;
+
+struct RunOptions {
+  std::string out_dir;  ///< run directory (a comparison's members go in subdirectories)
+  ProgressCallback progress;
+  /// Python 3 with matplotlib, and tools/ holding plot_run.py and plot_compare.py; the plots
+  /// are skipped (with a note) when either is empty.
+  std::string python;
+  std::string tools_dir;
+};
+
+/// What one run (or member) produced.
+struct RunOutcome {
+  RunSummary summary;
+  std::string dir;
+  std::vector<std::string> files;  ///< written, relative to dir
+  std::vector<std::string> notes;  ///< e.g. a plot step that failed
+  /// For a control law: converged below small_val. For a feed-forward run: it ran its course.
+  bool ok = false;
+};
+
+/// Runs one experiment (not a comparison) into options.out_dir. Throws std::runtime_error when
+/// an output cannot be written, std::invalid_argument on a spec the components reject.
+RunOutcome runSingle(const ExperimentSpec& spec, const RunOptions& options);
+
+/// Runs a comparison: every member in out_dir/<member>, then summary.md / summary.csv and the
+/// combined plots in out_dir.
+std::vector<RunOutcome> runComparison(const ExperimentSpec& spec, const RunOptions& options,
+                                      std::vector<std::string>* files = nullptr);
+
+/// y* of the experiment's target: given, the analytic scene's, or read on a copy of the plant
+/// moved by the displacement. target_pixels: the copy's marker pixels (2k, px), empty when y*
+/// was given.
+VecX computeTarget(const ExperimentSpec& spec, VecX* target_pixels = nullptr);
+
+}  // namespace deformservo::runner

@@ -1,0 +1,436 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <regex>
+
+#include <Eigen/Geometry>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/runner/experiment.hpp>
+
+namespace deformservo::runner {
+
+using config::ConfigError;
+using config::MapReader;
+
+namespace {
+
+std::string scalarText(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a sequence";
+  if (n.IsMap()) return "a map";
+  return "nothing";
+}
+
+/// A sequence of [x, y, z] triples (m).
+std::vector<Vec3> readVec3List(const MapReader& r, const std::string& key) {
+  r.check(r.has(key), key, "missing key");
+  const YAML::Node v = r.node()[key];
+  r.check(v.IsSequence(), key, "expected a sequence of [x, y, z] triples, got " + scalarText(v));
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const YAML::Node e = v[i];
+    Vec3 p;
+    bool ok = e.IsSequence() && e.size() == 3;
+    for (int j = 0; ok && j < 3; ++j) {
+      try {
+        p(j) = e[j].as<double>();
+        ok = std::isfinite(p(j));
+      } catch (const YAML::Exception&) {
+        ok = false;
+      }
+    }
+    r.check(ok, key,
+            "element " + std::to_string(i) + ": expected [x, y, z] numbers, got " + scalarText(e));
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<std::string> readStringList(const MapReader& r, const std::string& key) {
+  r.check(r.has(key), key, "missing key");
+  const YAML::Node v = r.node()[key];
+  r.check(v.IsSequence(), key, "expected a sequence of strings, got " + scalarText(v));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    r.check(v[i].IsScalar(), key, "element " + std::to_string(i) + ": expected a string");
+    out.push_back(v[i].Scalar());
+  }
+  return out;
+}
+
+std::vector<int> readIntList(const MapReader& r, const std::string& key) {
+  const std::vector<double> d = r.required<std::vector<double>>(key);
+  std::vector<int> out;
+  for (double x : d) {
+    r.check(x == std::floor(x) && x >= 0 && x < 1e6, key,
+            "expected marker ids (integers >= 0), got " + describe(x));
+    out.push_back(static_cast<int>(x));
+  }
+  return out;
+}
+
+Vec3 positiveVec3(const MapReader& r, const std::string& key, const Vec3& fallback,
+                  bool allow_zero) {
+  const Vec3 v = r.optional<Vec3>(key, fallback);
+  const bool ok = v.allFinite() && (allow_zero ? (v.array() >= 0).all() : (v.array() > 0).all());
+  r.check(ok, key, allow_zero ? "expected three numbers >= 0" : "expected three numbers > 0");
+  return v;
+}
+
+FeatureSpec readFeature(const MapReader& r, int k) {
+  FeatureSpec f;
+  const std::string type = r.choice("type", {"point", "angle", "curvature"});
+  if (type == "point") {
+    f.type = FeatureType::kPoint;
+    f.markers = {r.integer("marker", 0, 1 << 20)};
+  } else {
+    f.type = type == "angle" ? FeatureType::kAngle : FeatureType::kCurvature;
+    f.markers = readIntList(r, "markers");
+    const std::size_t need = type == "angle" ? 2 : 3;
+    r.check(f.markers.size() == need, "markers",
+            describe("a ", type, " needs ", need, " marker ids, got ", f.markers.size()));
+    if (type == "angle") {
+      f.reference = r.choice("reference", "vertical", {"vertical", "horizontal"}) == "vertical"
+                        ? AngleReference::kVertical
+                        : AngleReference::kHorizontal;
+    } else {
+      f.sign = r.choice("sign", "signed", {"signed", "unsigned"}) == "signed"
+                   ? CurvatureSign::kSigned
+                   : CurvatureSign::kUnsigned;
+    }
+    std::vector<int> sorted = f.markers;
+    std::sort(sorted.begin(), sorted.end());
+    r.check(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), "markers",
+            "marker ids must be distinct");
+  }
+  for (int m : f.markers) {
+    r.check(
+        m < k, type == "point" ? "marker" : "markers",
+        describe("marker ", m, " does not exist: the scene has ", k, " markers (0..", k - 1, ")"));
+  }
+  r.finish();
+  return f;
+}
+
+int dimensionOf(const std::vector<FeatureSpec>& fs) {
+  int h = 0;
+  for (const FeatureSpec& f : fs) h += f.type == FeatureType::kPoint ? 2 : 1;
+  return h;
+}
+
+void readCamera(const MapReader& r, config::CameraRigSpec& c) {
+  if (r.has("width")) c.width = r.integer("width", 16, 8192);
+  if (r.has("height")) c.height = r.integer("height", 16, 8192);
+  if (r.has("fx")) c.fx = r.number("fx", 0.0, 1e5, true);
+  if (r.has("fy")) c.fy = r.number("fy", 0.0, 1e5, true);
+  if (r.has("cx")) c.cx = r.number("cx", -1e5, 1e5);
+  if (r.has("cy")) c.cy = r.number("cy", -1e5, 1e5);
+  if (r.has("eye")) c.eye = r.required<Vec3>("eye");
+  if (r.has("target")) c.target = r.required<Vec3>("target");
+  if (r.has("up")) c.up = r.required<Vec3>("up");
+  if (r.has("frame_rate")) c.frame_rate = r.number("frame_rate", 0.0, 1e4, true);
+  r.check((c.target - c.eye).norm() > 1e-6, "target", "must differ from eye");
+  const Vec3 view = c.target - c.eye;
+  r.check(view.cross(c.up).norm() > 1e-9 * view.norm(), "up",
+          "must not be parallel to the viewing direction");
+  r.finish();
+}
+
+void readController(const MapReader& r, ExperimentSpec& e) {
+  ControllerSpec& c = e.controller;
+  const std::string law = r.choice("law", {"dynamic", "static", "adaptive", "feedforward"});
+  c.law = law == "dynamic"    ? LawKind::kDynamic
+          : law == "static"   ? LawKind::kStatic
+          : law == "adaptive" ? LawKind::kAdaptive
+                              : LawKind::kFeedForward;
+  const int h = dimensionOf(e.features);
+  // Every key is read (so none is reported unknown) but only those of the law matter.
+  c.Ky = r.number("Ky", c.Ky, 0.0, 1e6, true);
+  c.D = r.number("D", c.D, 0.0, 1e6, true);
+  if (r.has("alpha")) {
+    const std::vector<double> a = r.required<std::vector<double>>("alpha");
+    r.check(static_cast<int>(a.size()) == h, "alpha",
+            describe("expected ", h, " saturation bounds (one per feature row), got ", a.size()));
+    for (double x : a) r.check(x > 0 && std::isfinite(x), "alpha", "bounds must be > 0");
+    c.alpha = Eigen::Map<const VecX>(a.data(), static_cast<Eigen::Index>(a.size()));
+  }
+  c.lambda = r.number("lambda", c.lambda, 0.0, 1e6, true);
+  c.flow_gamma = r.number("flow_gamma", c.flow_gamma, 0.0, 1e6, true);
+  if (auto ex = r.optionalMap("exploration")) {
+    c.exploration_speed = positiveVec3(*ex, "speed", c.exploration_speed, true);
+    c.exploration_period = ex->number("period", c.exploration_period, 0.0, 600.0);
+    ex->finish();
+  }
+  if (auto p = r.optionalMap("pinv")) {
+    c.pinv.singular_threshold =
+        p->number("singular_threshold", c.pinv.singular_threshold, 0.0, 1.0, true, true);
+    c.pinv.max_damping = p->number("max_damping", c.pinv.max_damping, 0.0, 1.0, true);
+    p->finish();
+  }
+  c.ks = r.number("ks", c.ks, 0.0, 1.0, true);
+  c.K2 = r.number("K2", c.K2, 0.0, 1e9, true);
+  c.Gamma2 = AdaptiveControllerConfig{}.Gamma2;
+  if (r.has("Gamma2")) {
+    const std::vector<double> g = r.required<std::vector<double>>("Gamma2");
+    r.check(g.size() == 2 || g.size() == 11, "Gamma2",
+            "expected 2 values (G C entries, the rest) or the 11 of eq 72");
+    for (double x : g) r.check(x > 0 && std::isfinite(x), "Gamma2", "gains must be > 0");
+    if (g.size() == 2) {
+      c.Gamma2.head<6>().setConstant(g[0]);
+      c.Gamma2.tail<5>().setConstant(g[1]);
+    } else {
+      for (int i = 0; i < 11; ++i) c.Gamma2(i) = g[static_cast<std::size_t>(i)];
+    }
+  }
+  if (r.has("samples")) c.samples = readVec3List(r, "samples");
+  c.approach_gain = r.number("approach_gain", c.approach_gain, 0.0, 100.0, true);
+  if (auto p = r.optionalMap("path")) {
+    c.amplitude = positiveVec3(*p, "amplitude", c.amplitude, true);
+    c.path_period = positiveVec3(*p, "period", c.path_period, false);
+    p->finish();
+  }
+  if (c.law == LawKind::kAdaptive) {
+    r.check(e.features.size() == 1 && e.features[0].type == FeatureType::kPoint, "law",
+            "the adaptive law (Algorithm 2) servoes a single point feature (eq 42)");
+    r.check(c.samples.size() >= 6, "samples",
+            describe("the adaptive law needs P >= 6 offline samples (Assumption 5.1), got ",
+                     c.samples.size()));
+  }
+  if (c.law == LawKind::kFeedForward) {
+    r.check(c.amplitude.norm() > 0, "path", "feedforward needs a path with a nonzero amplitude");
+  }
+  r.finish();
+}
+
+}  // namespace
+
+const char* toString(PlantKind v) { return v == PlantKind::kBullet ? "bullet" : "analytic"; }
+const char* toString(ArmKind v) { return v == ArmKind::kIdeal ? "ideal" : "tx60"; }
+const char* toString(TrackerType v) { return v == TrackerType::kIdeal ? "ideal" : "klt"; }
+const char* toString(LawKind v) {
+  switch (v) {
+    case LawKind::kDynamic:
+      return "dynamic";
+    case LawKind::kStatic:
+      return "static";
+    case LawKind::kAdaptive:
+      return "adaptive";
+    case LawKind::kFeedForward:
+      return "feedforward";
+  }
+  return "?";
+}
+
+int ExperimentSpec::featureDimension() const { return dimensionOf(features); }
+
+FeatureStack ExperimentSpec::featureStack() const {
+  FeatureStack f(scene.markerCount());
+  for (const FeatureSpec& s : features) {
+    switch (s.type) {
+      case FeatureType::kPoint:
+        f.emplace<PointFeature>(s.markers[0]);
+        break;
+      case FeatureType::kAngle:
+        f.emplace<LineAngleFeature>(s.markers[0], s.markers[1], s.reference);
+        break;
+      case FeatureType::kCurvature:
+        f.emplace<CurvatureFeature>(s.markers[0], s.markers[1], s.markers[2], s.sign);
+        break;
+    }
+  }
+  return f;
+}
+
+ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& source,
+                               const std::string& base_dir) {
+  const auto src = std::make_shared<const config::Source>(source);
+  const MapReader r(root, src, "");
+  ExperimentSpec e;
+  e.file = source.file;
+  e.overrides = source.overrides;
+  e.name = r.required<std::string>("name");
+  r.check(std::regex_match(e.name, std::regex("[A-Za-z0-9_.-]+")), "name",
+          "expected letters, digits, '_', '-' or '.' (it names the output directory)");
+  e.description = r.optional<std::string>("description", "");
+
+  // Scene first: the features are checked against its markers.
+  const std::string scene = r.required<std::string>("scene");
+  std::filesystem::path sp(scene);
+  if (sp.is_relative()) sp = std::filesystem::path(base_dir) / sp;
+  e.scene_file = sp.lexically_normal().string();
+  r.check(std::filesystem::exists(e.scene_file), "scene",
+          "no such scene file: " + e.scene_file + " (paths are relative to the experiment file)");
+  e.scene = config::loadScene(e.scene_file);
+  e.plant = r.choice("plant", "bullet", {"bullet", "analytic"}) == "bullet" ? PlantKind::kBullet
+                                                                            : PlantKind::kAnalytic;
+  if (e.plant == PlantKind::kAnalytic) {
+    const bool known = e.scene.name == "beam" || e.scene.name == "foam" || e.scene.name == "point";
+    r.check(known, "plant",
+            "the analytic stand-ins exist for the scenes named beam, foam and point, not '" +
+                e.scene.name + "'");
+  }
+
+  e.period = r.number("period", e.period, 1e-4, 0.1);
+  e.duration = r.number("duration", 0.0, 3600.0, true);
+  e.small_val = r.number("small_val", 0.0, 1e6, true);
+  e.hold = r.number("hold", e.hold, 0.0, 60.0);
+  e.stop_on_convergence = r.optional<bool>("stop_on_convergence", true);
+  e.seed = r.optional<std::uint64_t>("seed", 1);
+  e.scene.simulation.tick = e.period;  // the plant steps once per control tick
+
+  if (auto c = r.optionalMap("camera")) {
+    r.check(e.plant == PlantKind::kBullet, "camera",
+            "the analytic stand-in has its own camera; camera settings need plant: bullet");
+    readCamera(*c, e.scene.camera);
+  }
+
+  if (auto t = r.optionalMap("tracker")) {
+    e.tracker.type = t->choice("type", "ideal", {"ideal", "klt"}) == "ideal" ? TrackerType::kIdeal
+                                                                             : TrackerType::kKlt;
+    e.tracker.noise = t->number("noise", 0.0, 0.0, 100.0);
+    e.tracker.dropout = t->number("dropout", 0.0, 0.0, 1.0, false, true);
+    e.tracker.delay_frames = t->integer("delay_frames", 0, 0, 1000);
+    e.tracker.image_noise = t->number("image_noise", 0.0, 0.0, 100.0);
+    t->finish();
+  }
+
+  const int k = e.scene.markerCount();
+  const std::vector<MapReader> fs = config::readMapSequence(r, "features");
+  r.check(!fs.empty(), "features", "expected at least one feature");
+  for (const MapReader& f : fs) e.features.push_back(readFeature(f, k));
+  const int h = dimensionOf(e.features);
+  r.check(h <= 3, "features",
+          describe("h = ", h, " feature rows; a 3-DOF end-effector servoes at most 3 (h <= 3)"));
+
+  {
+    const MapReader m = r.map("estimator");
+    e.estimator.type = m.choice("type", {"perspective", "broyden", "affine", "none"});
+    if (m.has("gamma")) {
+      const YAML::Node g = m.node()["gamma"];
+      if (g.IsSequence()) {
+        e.estimator.gamma = m.required<std::vector<double>>("gamma");
+      } else {
+        e.estimator.gamma = {m.number("gamma", 0.0, 1e9, true)};
+      }
+      const std::size_t n = e.estimator.gamma.size();
+      m.check(e.estimator.type == "perspective" ? (n == 11 || n == 2) : n == 1, "gamma",
+              e.estimator.type == "perspective"
+                  ? "expected the 11 diagonal gains of N_j (eq 68) or 2 (first six, last five)"
+                  : "expected one number");
+      for (double x : e.estimator.gamma) m.check(x > 0 && std::isfinite(x), "gamma", "must be > 0");
+      if (e.estimator.type == "broyden") {
+        m.check(e.estimator.gamma[0] < 2.0, "gamma", "Gamma_B must lie in (0, 2)");
+      }
+    }
+    m.finish();
+  }
+
+  readController(r.map("controller"), e);
+  if (e.controller.law == LawKind::kFeedForward && !r.has("target")) {
+    e.target.displacement = Vec3::Zero();  // dy is then measured from the start
+  } else {
+    const MapReader t = r.map("target");
+    int given = 0;
+    if (t.has("y_star")) {
+      const std::vector<double> y = t.required<std::vector<double>>("y_star");
+      t.check(static_cast<int>(y.size()) == h, "y_star",
+              describe("expected ", h, " values (one per feature row), got ", y.size()));
+      for (double v : y) t.check(std::isfinite(v), "y_star", "values must be finite");
+      e.target.y_star = Eigen::Map<const VecX>(y.data(), h);
+      ++given;
+    }
+    if (t.has("displacement")) {
+      const Vec3 d = t.required<Vec3>("displacement");
+      t.check(d.allFinite() && d.norm() < 0.5, "displacement", "expected |d| < 0.5 m");
+      e.target.displacement = d;
+      ++given;
+    }
+    if (t.has("scene_target")) {
+      e.target.scene_target = t.required<bool>("scene_target");
+      t.check(!e.target.scene_target || e.plant == PlantKind::kAnalytic, "scene_target",
+              "only the analytic plant has a built-in target (use displacement or y_star)");
+      given += e.target.scene_target ? 1 : 0;
+    }
+    t.check(given == 1, "y_star", "give exactly one of y_star, displacement or scene_target: true");
+    e.target.ramp = t.number("ramp", e.target.ramp, 0.0, 60.0, true);
+    e.target.settle = t.number("settle", e.target.settle, 0.0, 60.0);
+    t.finish();
+  }
+
+  const bool adaptive = e.controller.law == LawKind::kAdaptive;
+  r.check(adaptive == (e.estimator.type == "none"), "estimator",
+          adaptive ? "the adaptive law adapts its own model: use estimator.type none"
+                   : "the flow-based laws need an estimator (perspective, broyden or affine)");
+
+  if (auto b = r.optionalMap("robot")) {
+    e.robot.arm =
+        b->choice("arm", "ideal", {"ideal", "tx60"}) == "ideal" ? ArmKind::kIdeal : ArmKind::kTx60;
+    e.robot.velocity_limits = positiveVec3(*b, "velocity_limits", e.robot.velocity_limits, false);
+    e.robot.clip = b->choice("saturation", "scale", {"scale", "clip"}) == "clip";
+    e.robot.base_offset = b->optional<Vec3>("base_offset", e.robot.base_offset);
+    b->check(e.robot.base_offset.allFinite(), "base_offset", "must be finite");
+    e.robot.joint_velocity_limit = b->number("joint_velocity_limit", 1.0, 0.0, 7.0, true);
+    b->finish();
+  }
+
+  if (auto o = r.optionalMap("outputs")) {
+    e.outputs.summary = o->optional<bool>("summary", true);
+    o->check(e.outputs.summary, "summary", "summary.json is always written");
+    e.outputs.trace = o->optional<bool>("trace", true);
+    e.outputs.log = o->optional<bool>("log", true);
+    e.outputs.plots = o->optional<bool>("plots", true);
+    e.outputs.video = o->optional<bool>("video", true);
+    e.outputs.video_fps = o->number("video_fps", 30.0, 0.0, 250.0, true);
+    e.outputs.oracle_period = o->number("oracle_period", 1.0, 0.0, 3600.0);
+    o->check(!e.outputs.plots || e.outputs.trace, "plots", "the plots are drawn from trace.csv");
+    o->finish();
+  }
+
+  if (auto c = r.optionalMap("compare")) {
+    e.compare_by = c->choice("by", {"controller", "estimator"});
+    const std::vector<MapReader> ms = config::readMapSequence(*c, "members");
+    c->check(ms.size() >= 2, "members", "a comparison needs at least two members");
+    for (const MapReader& m : ms) {
+      MemberSpec member;
+      member.name = m.required<std::string>("name");
+      m.check(std::regex_match(member.name, std::regex("[A-Za-z0-9_.-]+")), "name",
+              "expected letters, digits, '_', '-' or '.'");
+      for (const MemberSpec& other : e.members) {
+        m.check(other.name != member.name, "name", "duplicate member name '" + member.name + "'");
+      }
+      if (m.has("set")) member.overrides = readStringList(m, "set");
+      m.finish();
+      e.members.push_back(std::move(member));
+    }
+    c->finish();
+  }
+  r.finish();
+  return e;
+}
+
+ExperimentSpec loadExperiment(const std::string& path, const std::vector<std::string>& overrides) {
+  YAML::Node root = config::loadFile(path);
+  for (const std::string& o : overrides) config::applyOverride(root, o);
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  ExperimentSpec e = parseExperiment(root, {path, overrides}, dir.empty() ? "." : dir);
+  if (e.isComparison()) {
+    // Every member must load before anything runs.
+    for (const MemberSpec& m : e.members) (void)loadMember(e, m);
+  }
+  return e;
+}
+
+ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member) {
+  YAML::Node root = config::loadFile(base.file);
+  std::vector<std::string> all = member.overrides;
+  all.insert(all.end(), base.overrides.begin(), base.overrides.end());
+  for (const std::string& o : all) config::applyOverride(root, o);
+  root.remove("compare");
+  const std::string dir = std::filesystem::path(base.file).parent_path().string();
+  ExperimentSpec e = parseExperiment(root, {base.file, all}, dir.empty() ? "." : dir);
+  e.name = base.name + "/" + member.name;
+  return e;
+}
+
+}  // namespace deformservo::runner

@@ -1,0 +1,49 @@
+#pragma once
+// The LCM log of an embedded run: per control tick the channels the processes would publish
+// (docs/channels.md: TICK, ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION),
+// stamped with simulated time so that two runs of one experiment give identical logs.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <deformservo/robot/kinematics.hpp>
+#include <deformservo/servo/loops.hpp>
+#include <deformservo/transport/bus.hpp>
+#include <deformservo/transport/translation.hpp>
+
+namespace deformservo::runner {
+
+class RunLog {
+ public:
+  /// k markers, h features, y_star (h). Throws std::runtime_error naming the path.
+  RunLog(const std::string& path, int k, int h, const VecX& y_star);
+  /// One tick at simulated time t (s, after the command was applied). Js: the point Jacobian
+  /// estimate in use (2k x 3, px/m); q, omega: the arm's joints or null (no arm).
+  void add(long tick, double t, double dt, const TickRecord& r, const PointJacobian& Js,
+           const std::string& estimator, const JointVector* q, const JointVector* omega);
+  void close();
+  std::int64_t events() const { return log_.eventCount(); }
+
+ private:
+  template <typename T>
+  void put(std::int64_t utime, std::string_view channel, const T& value, LcmType<T>* scratch);
+
+  std::string path_;
+  LogWriter log_;
+  std::vector<std::uint8_t> bytes_;
+  Tick tick_;
+  RobotState state_;
+  FeaturePoints points_;
+  JacobianEstimate jacobian_;
+  Command command_;
+  DeformationState deformation_;
+  tick_t tick_msg_;
+  robot_state_t state_msg_;
+  feature_points_t points_msg_;
+  jacobian_t jacobian_msg_;
+  command_t command_msg_;
+  deformation_t deformation_msg_;
+};
+
+}  // namespace deformservo::runner

@@ -1,0 +1,619 @@
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+#include <opencv2/core/mat.hpp>
+
+#include <deformservo/camera/pinhole_camera.hpp>
+#include <deformservo/camera/renderer.hpp>
+#include <deformservo/camera/video_recorder.hpp>
+#include <deformservo/control/controllers.hpp>
+#include <deformservo/core/check.hpp>
+#include <deformservo/estimation/affine_estimator.hpp>
+#include <deformservo/estimation/broyden.hpp>
+#include <deformservo/estimation/filter.hpp>
+#include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/experiment/trace_writer.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/plant/soft_body_plant.hpp>
+#include <deformservo/robot/arm.hpp>
+#include <deformservo/runner/runner.hpp>
+#include <deformservo/servo/loops.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+#include <deformservo/tracking/factory.hpp>
+
+#include "run_log.hpp"
+
+namespace deformservo::runner {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+
+long ticksFor(double seconds, double dt) { return std::lround(seconds / dt); }
+
+// --- The deformable object -------------------------------------------------------------------
+
+/// Marker world positions as a function of the end-effector's path.
+class World {
+ public:
+  virtual ~World() = default;
+  virtual int markerCount() const = 0;
+  virtual Vec3 x() const = 0;
+  /// One control tick with the end-effector at x (m, scene frame).
+  virtual void step(const Vec3& x) = 0;
+  virtual void markers(std::vector<Vec3>& r) const = 0;
+  /// True pixel Jacobian ds/dx (2k x 3, px/m) at the current state, for evaluation only.
+  virtual void oracle(PointJacobian& Js) = 0;
+  virtual bool healthy() const { return true; }
+};
+
+class BulletWorld final : public World {
+ public:
+  explicit BulletWorld(const config::SceneSpec& s) : plant_(s) {}
+  int markerCount() const override { return plant_.markerCount(); }
+  Vec3 x() const override { return plant_.endEffector(); }
+  void step(const Vec3& x) override { plant_.step(x); }
+  void markers(std::vector<Vec3>& r) const override {
+    r.resize(static_cast<std::size_t>(plant_.markerCount()));
+    for (int i = 0; i < plant_.markerCount(); ++i)
+      r[static_cast<std::size_t>(i)] = plant_.marker(i);
+  }
+  void oracle(PointJacobian& Js) override { Js = plant_.oraclePixelJacobian(); }
+  bool healthy() const override { return plant_.healthy(); }
+
+ private:
+  plant::SoftBodyPlant plant_;
+};
+
+class AnalyticWorld final : public World {
+ public:
+  explicit AnalyticWorld(AnalyticScene s) : scene_(std::move(s)), x_(scene_.x0) {}
+  int markerCount() const override { return scene_.plant.markerCount(); }
+  Vec3 x() const override { return x_; }
+  void step(const Vec3& x) override { x_ = x; }
+  void markers(std::vector<Vec3>& r) const override {
+    r.resize(static_cast<std::size_t>(markerCount()));
+    for (int i = 0; i < markerCount(); ++i)
+      r[static_cast<std::size_t>(i)] = scene_.plant.point(i, x_);
+  }
+  void oracle(PointJacobian& Js) override { Js = scene_.plant.pointJacobian(x_); }
+
+ private:
+  AnalyticScene scene_;
+  Vec3 x_;
+};
+
+/// The camera both as eq 6 (truth pixels) and as the renderer's pinhole model (images).
+struct Rig {
+  PinholeCamera pinhole;
+  double frame_rate = 250.0;
+  const PerspectiveCamera& perspective() const { return pinhole.perspective(); }
+};
+
+Rig makeRig(const ExperimentSpec& e) {
+  CameraIntrinsics K;
+  Vec3 eye, target, up;
+  Rig rig;
+  if (e.plant == PlantKind::kBullet) {
+    const config::CameraRigSpec& c = e.scene.camera;
+    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
+    eye = c.eye;
+    target = c.target;
+    up = c.up;
+    rig.frame_rate = c.frame_rate;
+  } else {
+    const CameraRig c = makeAnalyticScene(e.scene.name).rig;
+    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
+    eye = c.eye;
+    target = c.target;
+    up = c.up;
+    rig.frame_rate = e.scene.camera.frame_rate;
+  }
+  // Distortion is left out: the controllers' measurements and the images agree with eq 6.
+  rig.pinhole = PinholeCamera(K, {}, CameraPose::lookAt(eye, target, up));
+  return rig;
+}
+
+std::unique_ptr<World> makeWorld(const ExperimentSpec& e) {
+  if (e.plant == PlantKind::kBullet) return std::make_unique<BulletWorld>(e.scene);
+  return std::make_unique<AnalyticWorld>(makeAnalyticScene(e.scene.name));
+}
+
+/// Truth pixels (2k, NaN when behind the camera or outside the image).
+void project(const Rig& rig, const std::vector<Vec3>& r, VecX& s) {
+  const CameraIntrinsics& K = rig.pinhole.intrinsics();
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    const Eigen::Index j = 2 * static_cast<Eigen::Index>(i);
+    Vec2 p(kNaN, kNaN);
+    if (rig.perspective().depth(r[i]) > 1e-6) {
+      p = rig.perspective().project(r[i]);
+      if (!(p.x() >= 0 && p.x() < K.width && p.y() >= 0 && p.y() < K.height)) p.setConstant(kNaN);
+    }
+    s.segment<2>(j) = p;
+  }
+}
+
+void holdStill(World& w, double seconds, double dt) {
+  const Vec3 x = w.x();
+  for (long i = 0; i < ticksFor(seconds, dt); ++i) w.step(x);
+}
+
+// --- The plant the drivers act on ------------------------------------------------------------
+
+/// World + arm + camera + tracker behind core's ServoPlant. Between camera frames the last
+/// measurement is held (the tracker's rate is the camera's).
+class ExperimentPlant final : public ServoPlant {
+ public:
+  ExperimentPlant(const ExperimentSpec& e, std::unique_ptr<World> world, Rig rig,
+                  const VecX& target_pixels, const std::string& video_path)
+      : e_(e), world_(std::move(world)), rig_(std::move(rig)), clock_(rig_.frame_rate) {
+    const int k = world_->markerCount();
+    holdStill(*world_, e.hold, e.period);
+    x_ = world_->x();
+    if (e.robot.arm == ArmKind::kTx60) {
+      ArmKinematics kin;
+      ResolverConfig rc;
+      rc.joint_velocity_limits =
+          kin.model().qdot_max.cwiseMin(JointVector::Constant(e.robot.joint_velocity_limit));
+      Pose target = Pose::Identity();
+      target.linear() = Eigen::AngleAxisd(kPi, Vec3::UnitX()).matrix();
+      target.translation() = x_ + e.robot.base_offset;
+      JointVector seed;
+      seed << 0.2, 0.3, 1.6, 0.0, 1.2, 0.0;
+      const IkResult ik = solveInverseKinematics(kin, target, seed);
+      if (!ik.converged) {
+        throw std::invalid_argument(
+            describe(e.file, ": robot.base_offset: the TX-60 cannot reach the start position ",
+                     (x_ + e.robot.base_offset).transpose(), " m (base frame), IK error ",
+                     ik.position_error, " m"));
+      }
+      arm_.emplace(kin, ik.q, rc);
+    }
+    markers_.resize(static_cast<std::size_t>(k));
+    truth_ = VecX::Constant(2 * k, kNaN);
+    truth_px_.resize(static_cast<std::size_t>(k));
+    TrackerSettings ts;
+    ts.markers = k;
+    ts.kind = e.tracker.type == TrackerType::kIdeal ? TrackerKind::kIdeal : TrackerKind::kKlt;
+    ts.ideal.noise_std = e.tracker.noise;
+    ts.ideal.dropout_rate = e.tracker.dropout;
+    ts.ideal.delay_frames = e.tracker.delay_frames;
+    ts.ideal.seed = e.seed;
+    ts.ideal.width = rig_.pinhole.intrinsics().width;
+    ts.ideal.height = rig_.pinhole.intrinsics().height;
+    world_->markers(markers_);
+    project(rig_, markers_, truth_);
+    for (int i = 0; i < k; ++i) {
+      if (!truth_.segment<2>(2 * i).allFinite()) {
+        throw std::invalid_argument(
+            describe(e.file, ": marker ", i, " is not in the camera's image at the start"));
+      }
+    }
+    if (ts.kind == TrackerKind::kKlt) {
+      for (int i = 0; i < k; ++i) ts.klt.initial_pixels.push_back(truth_.segment<2>(2 * i));
+    }
+    tracker_ = makeTracker(ts);
+    const bool images = ts.kind == TrackerKind::kKlt;
+    const bool video = !video_path.empty();
+    if (images || video) {
+      RenderConfig rc;
+      rc.noise_std = e.tracker.image_noise;
+      rc.noise_seed = e.seed;
+      rc.frame_rate = rig_.frame_rate;
+      renderer_.emplace(rig_.pinhole, rc);
+    }
+    if (video) {
+      VideoConfig vc;
+      vc.frame_rate = e.outputs.video_fps;
+      for (const FeatureSpec& f : e.features) {
+        for (std::size_t j = 1; j < f.markers.size(); ++j) {
+          vc.style.lines.emplace_back(f.markers[j - 1], f.markers[j]);
+        }
+      }
+      const CameraIntrinsics& K = rig_.pinhole.intrinsics();
+      video_.emplace(video_path, cv::Size(K.width, K.height), vc);
+      video_clock_.emplace(e.outputs.video_fps);
+      target_pixels_ = target_pixels;
+    }
+    observe();
+  }
+
+  int markerCount() const override { return world_->markerCount(); }
+  void measure(Vec3& x, VecX& s, MarkerMask& valid) override {
+    x = x_;
+    s = meas_.s;
+    valid = meas_.valid;
+    if (!world_->healthy()) std::fill(valid.begin(), valid.end(), 0);
+  }
+  void command(const Vec3& v_in, double dt) override {
+    Vec3 v = v_in;
+    if (!v.allFinite()) {  // never reaches the arm
+      v.setZero();
+      ++rejected_;
+    }
+    if (arm_) {
+      arm_->command(v, dt);
+      x_ = arm_->arm().x() - e_.robot.base_offset;
+    } else {
+      x_ += v * dt;
+    }
+    world_->step(x_);
+    t_ += dt;
+    observe();
+  }
+
+  double time() const { return t_; }
+  World& world() { return *world_; }
+  const VecX& truthPixels() const { return truth_; }
+  long rejectedCommands() const { return rejected_; }
+  long videoFrames() const { return video_ ? video_->frames() : 0; }
+  const JointVector* jointPositions() const { return arm_ ? &arm_->arm().q() : nullptr; }
+  const JointVector* jointVelocities() const { return arm_ ? &arm_->omega() : nullptr; }
+  void closeVideo() {
+    if (video_) video_->close();
+  }
+
+ private:
+  void observe() {
+    const bool frame = clock_.due(t_ + 1e-9);
+    const bool video_frame = video_clock_ && video_clock_->due(t_ + 1e-9);
+    if (!frame && !video_frame) return;
+    world_->markers(markers_);
+    project(rig_, markers_, truth_);
+    const bool need_image = (frame && e_.tracker.type == TrackerType::kKlt) || video_frame;
+    if (need_image) renderer_->render(markers_, image_);
+    if (frame) {
+      for (std::size_t i = 0; i < truth_px_.size(); ++i) {
+        truth_px_[i] = truth_.segment<2>(2 * static_cast<Eigen::Index>(i));
+      }
+      TrackerFrame f;
+      f.time = t_;
+      f.image = e_.tracker.type == TrackerType::kKlt ? &image_ : nullptr;
+      f.truth = &truth_px_;
+      tracker_->track(f, meas_);
+      if (!meas_.ready) {  // a delayed tracker: nothing measured yet, hold the truth of t = 0
+        if (meas_.s.size() == 0) {
+          meas_.s = truth_;
+          meas_.valid.assign(truth_px_.size(), 1);
+        }
+      }
+    }
+    if (video_frame) video_->write(image_, meas_.s, &meas_.valid, target_pixels_);
+  }
+
+  const ExperimentSpec& e_;
+  std::unique_ptr<World> world_;
+  Rig rig_;
+  FrameClock clock_;
+  std::optional<CartesianArm> arm_;
+  Vec3 x_ = Vec3::Zero();
+  double t_ = 0.0;
+  std::vector<Vec3> markers_;
+  VecX truth_;
+  std::vector<Vec2> truth_px_;
+  std::unique_ptr<MarkerTracker> tracker_;
+  MarkerMeasurement meas_;
+  std::optional<MarkerRenderer> renderer_;
+  cv::Mat image_;
+  std::optional<VideoRecorder> video_;
+  std::optional<FrameClock> video_clock_;
+  VecX target_pixels_;
+  long rejected_ = 0;
+};
+
+// --- Configurations of the core's drivers ----------------------------------------------------
+
+std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, int k) {
+  const std::vector<double>& g = s.gamma;
+  if (s.type == "perspective") {
+    FlowEstimatorConfig c;
+    if (g.size() == 2) {
+      c.gamma.head<6>().setConstant(g[0]);
+      c.gamma.tail<5>().setConstant(g[1]);
+    } else if (g.size() == 11) {
+      for (int i = 0; i < 11; ++i) c.gamma(i) = g[static_cast<std::size_t>(i)];
+    }
+    return std::make_unique<FlowEstimator>(k, c);
+  }
+  if (s.type == "broyden") {
+    BroydenConfig c;
+    if (!g.empty()) c.gain = g[0];
+    return std::make_unique<BroydenEstimator>(k, c);
+  }
+  if (s.type == "affine") {
+    AffineEstimatorConfig c;
+    if (!g.empty()) c.gamma = g[0];
+    return std::make_unique<AffineEstimator>(k, c);
+  }
+  throw std::invalid_argument("estimator.type: '" + s.type + "' has no estimator");
+}
+
+FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
+  const ControllerSpec& c = e.controller;
+  FlowServoConfig cfg =
+      paperFlowConfig(f, c.law == LawKind::kStatic ? FlowLaw::kStatic : FlowLaw::kDynamic);
+  cfg.dt = e.period;
+  cfg.duration = e.duration;
+  cfg.small_val = e.small_val;
+  cfg.v_slow = c.exploration_speed;
+  cfg.init_period = c.exploration_period;
+  cfg.flow_gamma = c.flow_gamma;
+  cfg.velocity_limits = e.robot.velocity_limits;
+  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
+  cfg.dynamic.potential.Ky = c.Ky;
+  if (c.alpha) cfg.dynamic.potential.alpha = *c.alpha;
+  cfg.dynamic.D = c.D * MatX::Identity(f.dimension(), f.dimension());
+  cfg.dynamic.pinv = c.pinv;
+  cfg.stat.lambda = c.lambda;
+  cfg.stat.pinv = c.pinv;
+  return cfg;
+}
+
+AdaptiveServoConfig adaptiveConfig(const ExperimentSpec& e) {
+  const ControllerSpec& c = e.controller;
+  AdaptiveServoConfig cfg = paperAdaptiveConfig();
+  cfg.dt = e.period;
+  cfg.duration = e.duration;
+  cfg.small_val = e.small_val;
+  cfg.sample_offsets = c.samples;
+  cfg.approach_gain = c.approach_gain;
+  cfg.velocity_limits = e.robot.velocity_limits;
+  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
+  cfg.controller.ks = c.ks;
+  cfg.controller.K2 = VecX::Constant(1, c.K2);
+  cfg.controller.Gamma2 = c.Gamma2;
+  return cfg;
+}
+
+FeedForwardConfig feedForwardConfig(const ExperimentSpec& e) {
+  const ControllerSpec& c = e.controller;
+  FeedForwardConfig cfg;
+  cfg.dt = e.period;
+  cfg.duration = e.duration;
+  cfg.v_slow = c.exploration_speed;
+  cfg.init_period = c.exploration_period;
+  cfg.flow_gamma = c.flow_gamma;
+  cfg.velocity_limits = e.robot.velocity_limits;
+  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
+  cfg.amplitude = c.amplitude;
+  cfg.period = c.path_period;
+  return cfg;
+}
+
+std::string plotTitle(const ExperimentSpec& e) { return e.name; }
+
+int runCommand(const std::string& cmd) { return std::system(cmd.c_str()); }
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+}  // namespace
+
+VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
+  const FeatureStack f = e.featureStack();
+  if (e.target.y_star) {
+    if (target_pixels) target_pixels->resize(0);
+    return *e.target.y_star;
+  }
+  const Rig rig = makeRig(e);
+  std::unique_ptr<World> w = makeWorld(e);
+  holdStill(*w, e.hold, e.period);
+  Vec3 x_target;
+  if (e.target.scene_target) {
+    x_target = makeAnalyticScene(e.scene.name).x_target;
+    w->step(x_target);
+  } else {
+    const Vec3 x0 = w->x();
+    x_target = x0 + *e.target.displacement;
+    const long ramp = std::max(1L, ticksFor(e.target.ramp, e.period));
+    for (long i = 1; i <= ramp; ++i) {
+      w->step(x0 + *e.target.displacement * (static_cast<double>(i) / static_cast<double>(ramp)));
+    }
+    holdStill(*w, e.target.settle, e.period);
+  }
+  DS_REQUIRE(w->healthy(), e.file, "the plant became unstable while its target was computed");
+  std::vector<Vec3> r;
+  w->markers(r);
+  VecX s(2 * w->markerCount());
+  project(rig, r, s);
+  DS_REQUIRE(s.allFinite(), e.file + ": target",
+             "a marker leaves the image at the target: choose a smaller displacement");
+  if (target_pixels) *target_pixels = s;
+  return f.value(s);
+}
+
+RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
+  DS_REQUIRE(!e.isComparison(), "runSingle", "a comparison runs with runComparison");
+  DS_REQUIRE(!o.out_dir.empty(), "runSingle", "needs an output directory");
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto wallSeconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  };
+  fs::create_directories(o.out_dir);
+  RunOutcome out;
+  out.dir = o.out_dir;
+
+  const FeatureStack features = e.featureStack();
+  const int k = features.markerCount();
+  const int h = features.dimension();
+  const double dt = e.period;
+  const bool adaptive = e.controller.law == LawKind::kAdaptive;
+  const bool feedforward = e.controller.law == LawKind::kFeedForward;
+  const double init_time =
+      adaptive ? 0.0
+               : static_cast<double>(ExplorationMotion(e.controller.exploration_speed,
+                                                       e.controller.exploration_period, dt)
+                                         .ticks()) *
+                     dt;
+  const double total = e.duration + init_time;
+
+  auto report = [&](const char* phase, double t, double err, long ticks) {
+    if (!o.progress) return;
+    const double wall = wallSeconds();
+    o.progress({e.name, phase, t, total, err, wall > 0 ? static_cast<double>(ticks) / wall : 0.0});
+  };
+  report("target", 0.0, kNaN, 0);
+
+  VecX target_pixels;
+  const VecX y_star = computeTarget(e, &target_pixels);
+
+  const std::string video_path = e.outputs.video ? o.out_dir + "/video.avi" : std::string();
+  ExperimentPlant plant(e, makeWorld(e), makeRig(e), target_pixels, video_path);
+
+  RunSummaryConfig sc;
+  sc.experiment = e.name;
+  sc.controller = toString(e.controller.law);
+  sc.estimator = e.estimator.type;
+  sc.h = h;
+  sc.dt = dt;
+  sc.threshold = e.small_val;
+  RunSummaryAccumulator acc(sc);
+  std::optional<TraceWriter> trace;
+  if (e.outputs.trace) trace.emplace(o.out_dir + "/trace.csv", k, h);
+  std::optional<RunLog> log;
+  if (e.outputs.log) log.emplace(o.out_dir + "/run.lcmlog", k, h, y_star);
+
+  std::unique_ptr<PointJacobianEstimator> estimator;
+  if (!adaptive) estimator = makeEstimator(e.estimator, k);
+
+  // Oracle: only for the flow-based estimators (the adaptive law's J is not an estimate of it).
+  const bool use_oracle = !adaptive && e.outputs.oracle_period > 0;
+  const long oracle_every = use_oracle ? std::max(1L, ticksFor(e.outputs.oracle_period, dt)) : 0;
+  PointJacobian Js_oracle = PointJacobian::Zero(2 * k, kDof);
+  DeformationJacobian J_oracle = DeformationJacobian::Zero(h, kDof);
+  VecX y_tmp(h);
+  PointJacobian Js_adaptive = PointJacobian::Zero(2 * k, kDof);
+
+  long tick = 0;
+  double last_report = -1.0;
+  const int adaptive_marker = adaptive ? e.features[0].markers[0] : 0;
+  auto observer = [&](const TickRecord& r) {
+    TickExtras extras;
+    if (use_oracle && r.phase == ServoPhase::kServo && tick % oracle_every == 0 &&
+        plant.world().healthy()) {
+      plant.world().oracle(Js_oracle);
+      features.evaluate(r.s, Js_oracle, y_tmp, J_oracle);
+      extras.J_oracle = &J_oracle;
+    }
+    acc.add(r, extras);
+    if (trace) trace->add(r);
+    if (log) {
+      const PointJacobian* Js = estimator ? &estimator->pointJacobian() : nullptr;
+      if (!Js) {
+        Js_adaptive.middleRows<2>(2 * adaptive_marker) = r.J;
+        Js = &Js_adaptive;
+      }
+      log->add(tick, plant.time(), dt, r, *Js, estimator ? e.estimator.type : std::string("none"),
+               plant.jointPositions(), plant.jointVelocities());
+    }
+    ++tick;
+    if (plant.time() - last_report >= 0.25) {
+      last_report = plant.time();
+      report(r.phase == ServoPhase::kServo ? "servo" : "init", plant.time(),
+             r.phase == ServoPhase::kServo ? r.dy.norm() : kNaN, tick);
+    }
+  };
+
+  ServoResult res;
+  if (adaptive) {
+    AdaptiveServoLoop loop(adaptive_marker, y_star.head<2>(), adaptiveConfig(e));
+    res = loop.run(plant, observer);
+  } else if (feedforward) {
+    FeedForwardLoop loop(features, y_star, *estimator, feedForwardConfig(e));
+    res = loop.run(plant, observer);
+  } else {
+    FlowServoLoop loop(features, y_star, *estimator, flowConfig(e, features));
+    res = loop.run(plant, observer);
+  }
+  acc.addFinalMeasurement(res);
+  plant.closeVideo();
+  if (trace) trace->close();
+  if (log) log->close();
+  report("servo", plant.time(), res.final_error_norm, tick);
+
+  out.summary = acc.summary(wallSeconds());
+  saveSummaryJson(out.summary, o.out_dir + "/summary.json");
+  out.files.push_back("summary.json");
+  if (trace) out.files.push_back("trace.csv");
+  if (log) out.files.push_back("run.lcmlog");
+  if (e.outputs.video) {
+    out.files.push_back("video.avi");
+    if (plant.videoFrames() == 0) out.notes.push_back("the video has no frame");
+  }
+  if (!plant.world().healthy()) out.notes.push_back("the plant became unstable during the run");
+  if (plant.rejectedCommands() > 0 || res.non_finite_command) {
+    out.notes.push_back("non-finite commands were replaced by zero velocity");
+  }
+  if (e.outputs.plots) {
+    if (o.python.empty() || o.tools_dir.empty()) {
+      out.notes.push_back("plots skipped: no Python with matplotlib configured");
+    } else {
+      const std::string cmd = quote(o.python) + " " + quote(o.tools_dir + "/plot_run.py") + " " +
+                              quote(o.out_dir) + " --out " + quote(o.out_dir) + " --title " +
+                              quote(plotTitle(e)) + " --phase " + (adaptive ? "servo" : "all") +
+                              " > " + quote(o.out_dir + "/plots.txt") + " 2>&1";
+      if (runCommand(cmd) != 0) {
+        out.notes.push_back("tools/plot_run.py failed; see " + o.out_dir + "/plots.txt");
+      } else {
+        for (const char* p : {"error.png", "error_norm.png", "image_trajectory.png",
+                              "ee_position.png", "velocity.png", "flow.png"}) {
+          if (fs::exists(o.out_dir + "/" + p)) out.files.push_back(p);
+        }
+      }
+    }
+  }
+  out.ok = plant.world().healthy() && !res.non_finite_command &&
+           (feedforward ? res.ticks == ticksFor(e.duration, dt) : out.summary.converged);
+  return out;
+}
+
+std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions& o,
+                                      std::vector<std::string>* files) {
+  DS_REQUIRE(e.isComparison(), "runComparison", "the experiment has no compare section");
+  fs::create_directories(o.out_dir);
+  std::vector<RunOutcome> outs;
+  std::vector<RunSummary> summaries;
+  std::string dirs;
+  for (const MemberSpec& m : e.members) {
+    const ExperimentSpec member = loadMember(e, m);
+    RunOptions mo = o;
+    mo.out_dir = o.out_dir + "/" + m.name;
+    outs.push_back(runSingle(member, mo));
+    summaries.push_back(outs.back().summary);
+    dirs += " " + quote(mo.out_dir);
+  }
+  saveSummaryTables(summaries, o.out_dir + "/summary");
+  if (files) {
+    files->push_back("summary.md");
+    files->push_back("summary.csv");
+  }
+  if (e.outputs.plots && !o.python.empty() && !o.tools_dir.empty()) {
+    const std::string cmd = quote(o.python) + " " + quote(o.tools_dir + "/plot_compare.py") +
+                            " --by " + e.compare_by + " --title " + quote(e.name) + " --out " +
+                            quote(o.out_dir) + dirs + " > " + quote(o.out_dir + "/plots.txt") +
+                            " 2>&1";
+    if (runCommand(cmd) != 0) {
+      outs.front().notes.push_back("tools/plot_compare.py failed; see " + o.out_dir + "/plots.txt");
+    } else if (files) {
+      for (const auto& entry : fs::directory_iterator(o.out_dir)) {
+        if (entry.path().extension() == ".png") files->push_back(entry.path().filename().string());
+      }
+    }
+  }
+  return outs;
+}
+
+}  // namespace deformservo::runner
