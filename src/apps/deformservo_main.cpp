@@ -126,7 +126,7 @@ class ProgressPrinter {
                    p.experiment.c_str(), fill, "##############################", kWidth - fill, "",
                    p.sim_time, p.total_time, p.phase, err, p.ticks_per_s);
       std::fflush(stderr);
-    } else if (frac * 10 >= next_decile_) {
+    } else if (frac * 10 >= next_decile_ || std::string(p.phase) == "done") {
       std::fprintf(stderr, "%s: %3.0f %%  t = %6.1f s  %-6s |dy| = %-10s %7.0f ticks/s\n",
                    p.experiment.c_str(), 100 * frac, p.sim_time, p.phase, err, p.ticks_per_s);
       next_decile_ = static_cast<int>(frac * 10) + 1;

@@ -246,6 +246,21 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
                                const std::string& base_dir) {
   const auto src = std::make_shared<const config::Source>(source);
   const MapReader r(root, src, "");
+  // Unknown top-level keys first: a misspelt key is reported as such, not as a missing one.
+  static const std::vector<std::string> kKeys = {
+      "name",      "description", "scene",      "plant",  "period",  "duration",
+      "small_val", "hold",        "seed",       "camera", "tracker", "features",
+      "target",    "estimator",   "controller", "robot",  "outputs", "compare"};
+  if (root.IsMap()) {
+    for (const auto& kv : root) {
+      const std::string key = kv.first.as<std::string>();
+      if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
+        std::string list;
+        for (const std::string& k : kKeys) list += (list.empty() ? "" : ", ") + k;
+        throw r.error(key, "unknown key; expected one of " + list);
+      }
+    }
+  }
   ExperimentSpec e;
   e.file = source.file;
   e.overrides = source.overrides;
@@ -275,7 +290,6 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   e.duration = r.number("duration", 0.0, 3600.0, true);
   e.small_val = r.number("small_val", 0.0, 1e6, true);
   e.hold = r.number("hold", e.hold, 0.0, 60.0);
-  e.stop_on_convergence = r.optional<bool>("stop_on_convergence", true);
   e.seed = r.optional<std::uint64_t>("seed", 1);
   e.scene.simulation.tick = e.period;  // the plant steps once per control tick
 

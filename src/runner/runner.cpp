@@ -542,7 +542,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   plant.closeVideo();
   if (trace) trace->close();
   if (log) log->close();
-  report("servo", plant.time(), res.final_error_norm, tick);
+  report("done", plant.time(), res.final_error_norm, tick);
 
   out.summary = acc.summary(wallSeconds());
   saveSummaryJson(out.summary, o.out_dir + "/summary.json");

@@ -196,5 +196,56 @@ TEST(FlowServoLoop, RejectsMismatchedSizes) {
   EXPECT_THROW(AdaptiveServoLoop(0, Vec2::Zero(), a), std::invalid_argument);
 }
 
+// Section 6.6: with no feedback the end-effector follows the path exactly (x is measured before
+// each command, so x(t_i) = x0 + a sin(w t_i)), and on the exact analytic plant every estimator
+// reconstructs the measured flow: m = J-hat xdot tracks ydot far below the flow's own size.
+TEST(FeedForwardLoop, FollowsThePathAndTheEstimatorsReconstructTheFlow) {
+  const AnalyticScene scene = makePointScene();
+  for (const char* name : {"perspective", "broyden", "affine"}) {
+    SCOPED_TRACE(name);
+    AnalyticServoPlant plant(scene.plant, scene.x0);
+    auto estimator = makePaperEstimator(name, scene.plant.markerCount());
+    FeedForwardConfig cfg;
+    cfg.duration = 20.0;
+    FeedForwardLoop loop(scene.features, scene.y_star, *estimator, cfg);
+    const Vec3 w = 2.0 * std::acos(-1.0) * cfg.period.cwiseInverse();
+    double path_error = 0, flow_sq = 0, err_sq = 0;
+    long n = 0, servo = 0;
+    Vec3 x_servo0 = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    const ServoResult res = loop.run(plant, [&](const TickRecord& r) {
+      if (r.phase != ServoPhase::kServo) return;
+      if (servo++ == 0) x_servo0 = r.x;
+      const Vec3 expected = x_servo0 + cfg.amplitude.cwiseProduct((w * r.t).array().sin().matrix());
+      path_error = std::max(path_error, (r.x - expected).norm());
+      if (r.t > 5.0) {  // after the estimator's transient
+        flow_sq += r.ydot.squaredNorm();
+        err_sq += (r.m - r.ydot).squaredNorm();
+        ++n;
+      }
+    });
+    EXPECT_FALSE(res.converged);
+    EXPECT_EQ(res.ticks, 5000);
+    EXPECT_GT(res.init_ticks, 0);
+    EXPECT_LT((x_servo0 - scene.x0).norm(), 1e-12) << "the exploration returns to x(0)";
+    EXPECT_LT(path_error, 1e-12);
+    ASSERT_GT(n, 1000);
+    const double rel = std::sqrt(err_sq / flow_sq);
+    std::printf("[ FLOW     ] %s: RMS(m - ydot) / RMS(ydot) = %.4f\n", name, rel);
+    EXPECT_LT(rel, 0.1);
+  }
+}
+
+TEST(FeedForwardLoop, RejectsABadPath) {
+  const AnalyticScene scene = makePointScene();
+  auto estimator = makePaperEstimator("affine", 1);
+  FeedForwardConfig cfg;
+  cfg.period = Vec3(1.0, 0.0, 1.0);
+  EXPECT_THROW(FeedForwardLoop(scene.features, scene.y_star, *estimator, cfg),
+               std::invalid_argument);
+  cfg.period = Vec3::Ones();
+  EXPECT_THROW(FeedForwardLoop(scene.features, VecX::Zero(3), *estimator, cfg),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace deformservo

@@ -150,7 +150,6 @@ struct ExperimentSpec {
   double duration = 30.0;   ///< s, longest servo phase
   double small_val = 5e-3;  ///< stop threshold on ||dy||
   double hold = 0.4;        ///< s the plant settles, arm still, before the run starts
-  bool stop_on_convergence = true;
   std::uint64_t seed = 1;
   OutputSpec outputs;
   /// Comparison: members and which quantity they differ in ("controller" | "estimator").

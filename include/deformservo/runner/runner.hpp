@@ -15,7 +15,7 @@ namespace deformservo::runner {
 /// Progress of a run, reported a few times per simulated second.
 struct Progress {
   const std::string& experiment;
-  const char* phase;   ///< "target", "init" or "servo"
+  const char* phase;   ///< "target", "init", "servo", then "done" once
   double sim_time;     ///< s since the run started (all phases)
   double total_time;   ///< s, the longest the run can take (all phases)
   double error_norm;   ///< ||dy|| (NaN before the first servo tick)

@@ -1,0 +1,68 @@
+# Experiment files and the embedded experiment runner.
+deformservo_add_gtest(test_runner SOURCES experiment_test.cpp runner_test.cpp
+                      LIBS deformservo::runner)
+target_compile_definitions(test_runner PRIVATE
+  DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+  DEFORMSERVO_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+
+# `deformservo run` on every experiment file of config/, as a user runs it. The control
+# experiments must converge; the video and plots are left to the default experiment's test,
+# which checks every output. The feed-forward comparison runs a shortened path.
+set(_cli ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
+    $<TARGET_FILE:deformservo>)
+set(_out ${CMAKE_CURRENT_BINARY_DIR}/runs)
+set(_lean --quiet --set outputs.video=false --set outputs.plots=false)
+foreach(_exp beam_curvature_angle beam_curvature_angle_analytic foam_three_angles
+        foam_three_angles_analytic point_adaptive)
+  add_test(NAME runner_cli_${_exp}
+    COMMAND ${_cli} 0 --converged ${_out}/${_exp} --
+            run ${PROJECT_SOURCE_DIR}/config/${_exp}.yaml --out ${_out}/${_exp} ${_lean})
+endforeach()
+add_test(NAME runner_cli_point_laws_comparison
+  COMMAND ${_cli} 0 --converged ${_out}/laws/adaptive --converged ${_out}/laws/dynamic
+          --converged ${_out}/laws/static --files ${_out}/laws summary.md summary.csv --
+          run ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml --out ${_out}/laws ${_lean})
+add_test(NAME runner_cli_point_estimators_comparison
+  COMMAND ${_cli} 0 --files ${_out}/estimators summary.md summary.csv
+          error_norm_compare.png flow_compare.png --files ${_out}/estimators/affine
+          summary.json trace.csv run.lcmlog flow.png --
+          run ${PROJECT_SOURCE_DIR}/config/point_estimators_comparison.yaml
+          --out ${_out}/estimators --quiet --set outputs.video=false --set duration=8)
+# The default experiment with every output, as the README's run command produces it.
+add_test(NAME runner_cli_default
+  COMMAND ${_cli} 0 --converged ${_out}/default --stdout "converged"
+          --files ${_out}/default summary.json trace.csv run.lcmlog video.avi error.png
+          error_norm.png image_trajectory.png ee_position.png velocity.png flow.png --
+          run --out ${_out}/default)
+# The run's LCM log is readable by Python's lcm with the generated types (plot_run.py).
+add_test(NAME runner_cli_log_plots
+  COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/experiment/check_plots.py 6
+          ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${_out}/point_adaptive/run.lcmlog
+          --lcmtypes ${DEFORMSERVO_LCMTYPES_PYTHONPATH} --out ${_out}/point_adaptive/from_log)
+set_tests_properties(runner_cli_log_plots PROPERTIES DEPENDS runner_cli_point_adaptive)
+
+# Bad input exits with 2 and names the file, line and key; a failed run exits with 1.
+set(_bad ${CMAKE_CURRENT_BINARY_DIR}/bad.yaml)
+file(WRITE ${_bad} "name: bad\nscene: ${PROJECT_SOURCE_DIR}/scenes/point.yaml\n")
+file(APPEND ${_bad} "plant: analytic\nduration: 5\nsmall_val: 1\ncolour: red\n")
+add_test(NAME runner_cli_unknown_key
+  COMMAND ${_cli} 2 --stderr "bad.yaml:6: colour: unknown key" -- run ${_bad})
+add_test(NAME runner_cli_bad_override
+  COMMAND ${_cli} 2 --stderr "controller.Ky" --stderr "override" --
+          run ${PROJECT_SOURCE_DIR}/config/default.yaml --set controller.Ky=-1)
+add_test(NAME runner_cli_missing_file
+  COMMAND ${_cli} 2 --stderr "nowhere.yaml" -- run nowhere.yaml)
+add_test(NAME runner_cli_unknown_option
+  COMMAND ${_cli} 2 --stderr "unknown option '--fast'" -- run --fast)
+add_test(NAME runner_cli_failed_run
+  COMMAND ${_cli} 1 --stdout "NO" --
+          run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
+          --out ${_out}/failed --set outputs.video=false --set outputs.plots=false
+          --set duration=1)
+add_test(NAME runner_cli_check
+  COMMAND ${_cli} 0 --stdout "comparison of 3 members" --
+          check ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml)
+add_test(NAME runner_cli_progress
+  COMMAND ${_cli} 0 --stderr "done" --stderr "servo  |dy| = 0." --stdout "results in" --
+          run ${PROJECT_SOURCE_DIR}/config/foam_three_angles_analytic.yaml
+          --out ${_out}/progress --set outputs.video=false --set outputs.plots=false)

@@ -1,0 +1,204 @@
+// Experiment files: every file in config/ loads, and every kind of bad input is an error that
+// names the file, the line and the key path.
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include <deformservo/runner/experiment.hpp>
+
+namespace deformservo::runner {
+namespace {
+
+namespace fs = std::filesystem;
+using config::ConfigError;
+
+const std::string kConfigDir = DEFORMSERVO_CONFIG_DIR;
+const std::string kSceneDir = DEFORMSERVO_SCENE_DIR;
+
+/// A minimal valid experiment on the analytic point scene; `extra` is appended at top level.
+std::string pointExperiment(const std::string& extra = "",
+                            const std::string& controller = "  law: dynamic\n") {
+  return "name: t\n"
+         "scene: " +
+         kSceneDir +
+         "/point.yaml\n"
+         "plant: analytic\n"
+         "duration: 20\n"
+         "small_val: 1.0\n"
+         "features:\n"
+         "  - {type: point, marker: 0}\n"
+         "target:\n"
+         "  scene_target: true\n"
+         "estimator:\n"
+         "  type: perspective\n"
+         "controller:\n" +
+         controller + extra;
+}
+
+/// Writes text to a file of the test's own and returns its path.
+std::string writeFile(const std::string& text) {
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::temp_directory_path() / "deformservo_experiment_test";
+  fs::create_directories(dir);
+  const fs::path p = dir / (std::string(info->name()) + ".yaml");
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+/// Loads and returns the error (fails the test when the load succeeds).
+ConfigError loadError(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  const std::string path = writeFile(text);
+  try {
+    loadExperiment(path, overrides);
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file().rfind(path, 0), 0u) << e.what();
+    return e;
+  }
+  ADD_FAILURE() << "loading was expected to fail:\n" << text;
+  return ConfigError("", 0, "", "");
+}
+
+TEST(ExperimentFiles, EveryConfigFileLoads) {
+  int n = 0;
+  for (const auto& entry : fs::directory_iterator(kConfigDir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const ExperimentSpec e = loadExperiment(entry.path().string());
+    EXPECT_EQ(e.name + ".yaml", entry.path().filename().string())
+        << "the experiment is named after its file (results/<name>/)";
+    for (const MemberSpec& m : e.members) {
+      const ExperimentSpec member = loadMember(e, m);
+      EXPECT_EQ(member.name, e.name + "/" + m.name);
+      EXPECT_FALSE(member.isComparison());
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 8) << "default + one file per experiment of section 6";
+}
+
+TEST(ExperimentFiles, ThePaperGainsAreInTheFiles) {
+  const ExperimentSpec beam = loadExperiment(kConfigDir + "/beam_curvature_angle.yaml");
+  EXPECT_EQ(beam.controller.law, LawKind::kDynamic);
+  EXPECT_EQ(beam.controller.Ky, 3.0);
+  EXPECT_EQ(beam.controller.D, 10.0);
+  EXPECT_EQ(beam.featureDimension(), 2);
+  EXPECT_EQ(beam.period, 0.004);
+  const ExperimentSpec point = loadExperiment(kConfigDir + "/point_adaptive.yaml");
+  EXPECT_EQ(point.controller.law, LawKind::kAdaptive);
+  EXPECT_EQ(point.controller.samples.size(), 6u);
+  EXPECT_EQ(point.controller.ks, 3e-5);
+  EXPECT_EQ(point.controller.K2, 300.0);
+  EXPECT_EQ(point.controller.Gamma2(0), 0.5);
+  EXPECT_EQ(point.controller.Gamma2(10), 1e-4);
+  const ExperimentSpec laws = loadExperiment(kConfigDir + "/point_laws_comparison.yaml");
+  ASSERT_EQ(laws.members.size(), 3u);
+  const ExperimentSpec stat = loadMember(laws, laws.members[2]);
+  EXPECT_EQ(stat.controller.law, LawKind::kStatic);
+  EXPECT_EQ(stat.controller.lambda, 0.4);
+  EXPECT_EQ(stat.controller.D, 5.0);
+  const ExperimentSpec adaptive = loadMember(laws, laws.members[0]);
+  EXPECT_EQ(adaptive.controller.law, LawKind::kAdaptive);
+  EXPECT_EQ(adaptive.estimator.type, "none");
+}
+
+TEST(ExperimentFiles, AValidFileLoadsWithItsDefaults) {
+  const ExperimentSpec e = loadExperiment(writeFile(pointExperiment()));
+  EXPECT_EQ(e.name, "t");
+  EXPECT_EQ(e.plant, PlantKind::kAnalytic);
+  EXPECT_EQ(e.tracker.type, TrackerType::kIdeal);
+  EXPECT_EQ(e.robot.arm, ArmKind::kIdeal);
+  EXPECT_EQ(e.period, 0.004);
+  EXPECT_EQ(e.scene.simulation.tick, e.period) << "the plant steps once per control tick";
+  EXPECT_TRUE(e.target.scene_target);
+  EXPECT_TRUE(e.outputs.video && e.outputs.plots && e.outputs.log && e.outputs.trace);
+}
+
+TEST(ExperimentFiles, UnknownKeysAreErrorsWithTheirLine) {
+  const ConfigError top = loadError(pointExperiment("colour: red\n"));
+  EXPECT_EQ(top.key(), "colour");
+  EXPECT_EQ(top.line(), 14);
+  EXPECT_NE(std::string(top.what()).find("unknown key"), std::string::npos) << top.what();
+  const ConfigError nested = loadError(pointExperiment("", "  law: dynamic\n  Kyy: 3\n"));
+  EXPECT_EQ(nested.key(), "controller.Kyy");
+  EXPECT_EQ(nested.line(), 14);
+  const ConfigError feature =
+      loadError(pointExperiment("tracker:\n  type: ideal\n  noise: 0.1\n  jitter: 2\n"));
+  EXPECT_EQ(feature.key(), "tracker.jitter");
+  EXPECT_EQ(feature.line(), 17);
+}
+
+TEST(ExperimentFiles, MissingWrongAndOutOfRangeValuesAreErrors) {
+  std::string no_duration = pointExperiment();
+  no_duration.erase(no_duration.find("duration: 20\n"), 13);
+  EXPECT_EQ(loadError(no_duration).key(), "duration");
+  const ConfigError type = loadError(pointExperiment("period: fast\n"));
+  EXPECT_EQ(type.key(), "period");
+  EXPECT_EQ(type.line(), 14);
+  const ConfigError range = loadError(pointExperiment("period: 0\n"));
+  EXPECT_EQ(range.key(), "period");
+  EXPECT_NE(std::string(range.what()).find("expected"), std::string::npos) << range.what();
+  EXPECT_EQ(loadError(pointExperiment("", "  law: sideways\n")).key(), "controller.law");
+  EXPECT_EQ(loadError(pointExperiment("", "  law: dynamic\n  D: -1\n")).key(), "controller.D");
+  EXPECT_EQ(loadError(pointExperiment("robot:\n  velocity_limits: [0.05, 0, 0.05]\n")).key(),
+            "robot.velocity_limits");
+}
+
+TEST(ExperimentFiles, InconsistentChoicesAreErrors) {
+  std::string bad_marker = pointExperiment();
+  bad_marker.replace(bad_marker.find("marker: 0"), 9, "marker: 3");
+  const ConfigError m = loadError(bad_marker);
+  EXPECT_EQ(m.key(), "features[0].marker");
+  EXPECT_NE(std::string(m.what()).find("1 markers"), std::string::npos) << m.what();
+  // The adaptive law adapts its own model: no estimator, a point feature and P >= 6 samples.
+  EXPECT_EQ(loadError(pointExperiment("", "  law: adaptive\n")).key(), "controller.samples");
+  std::string adaptive =
+      pointExperiment("",
+                      "  law: adaptive\n  samples: [[0.01,0,0],[0,0.01,0],[0,0,0.01],[-0.01,0,0],"
+                      "[0,-0.01,0],[0,0,-0.01]]\n");
+  EXPECT_EQ(loadError(adaptive).key(), "estimator");
+  // Two targets at once.
+  std::string two = pointExperiment();
+  two.replace(two.find("  scene_target: true\n"), 20,
+              "  scene_target: true\n  displacement: [0, 0.01, 0]\n");
+  EXPECT_EQ(loadError(two).key(), "target.y_star");
+  // A y* of the wrong size.
+  std::string ystar = pointExperiment();
+  ystar.replace(ystar.find("  scene_target: true\n"), 20, "  y_star: [1, 2, 3]\n");
+  EXPECT_EQ(loadError(ystar).key(), "target.y_star");
+  // A missing scene file names the key and the resolved path.
+  std::string scene = pointExperiment();
+  scene.replace(scene.find(kSceneDir + "/point.yaml"), kSceneDir.size() + 11, "nowhere.yaml");
+  const ConfigError s = loadError(scene);
+  EXPECT_EQ(s.key(), "scene");
+  EXPECT_NE(std::string(s.what()).find("nowhere.yaml"), std::string::npos);
+}
+
+TEST(ExperimentFiles, OverridesAreValidatedLikeTheFile) {
+  const std::string path = writeFile(pointExperiment());
+  const ExperimentSpec e = loadExperiment(path, {"controller.Ky=5", "duration=7.5"});
+  EXPECT_EQ(e.controller.Ky, 5.0);
+  EXPECT_EQ(e.duration, 7.5);
+  const ConfigError neg = loadError(pointExperiment(), {"controller.Ky=-5"});
+  EXPECT_EQ(neg.key(), "controller.Ky");
+  EXPECT_NE(std::string(neg.what()).find("override"), std::string::npos) << neg.what();
+  EXPECT_EQ(loadError(pointExperiment(), {"controller.gain=1"}).key(), "controller.gain");
+  EXPECT_THROW(loadExperiment(path, {"no equals sign"}), ConfigError);
+}
+
+TEST(ExperimentFiles, ComparisonMembersAreCheckedBeforeAnythingRuns) {
+  const std::string base = pointExperiment(
+      "compare:\n  by: controller\n  members:\n"
+      "    - {name: a, set: [controller.law=static]}\n"
+      "    - {name: b, set: [controller.lambda=-1]}\n");
+  const ConfigError e = loadError(base);
+  EXPECT_EQ(e.key(), "controller.lambda");
+  const ConfigError dup = loadError(pointExperiment(
+      "compare:\n  by: controller\n  members:\n    - {name: a}\n    - {name: a}\n"));
+  EXPECT_EQ(dup.key(), "compare.members[1].name");
+}
+
+}  // namespace
+}  // namespace deformservo::runner

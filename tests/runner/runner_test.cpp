@@ -1,0 +1,214 @@
+// The embedded experiment runner against independent truth: targets read on the analytic plant,
+// the paper's initial errors and convergence, bit-identical reruns of a Bullet experiment,
+// the video's overlays, comparisons, and a failed run reported as such.
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/videoio.hpp>
+
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/runner/runner.hpp>
+
+namespace deformservo::runner {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kConfigDir = DEFORMSERVO_CONFIG_DIR;
+
+/// Output directory of the current test.
+std::string outDir(const std::string& suffix = "") {
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir =
+      fs::temp_directory_path() / "deformservo_runner_test" / (std::string(info->name()) + suffix);
+  fs::remove_all(dir);
+  return dir.string();
+}
+
+RunOptions options(const std::string& dir) {
+  RunOptions o;
+  o.out_dir = dir;
+  return o;  // no python: plots are the CLI tests' business
+}
+
+std::vector<std::string> quiet() { return {"outputs.video=false", "outputs.plots=false"}; }
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(ExperimentTarget, ADisplacementTargetIsTheAnalyticPlantsFeaturesThere) {
+  // The analytic file gives scene_target; replace it through a file of the test's own.
+  const std::string src = slurp(kConfigDir + "/foam_three_angles_analytic.yaml");
+  std::string text = src;
+  text.replace(text.find("scene_target: true"), 18, "displacement: [0.01, -0.02, 0.005]");
+  text.replace(text.find("../scenes/"), 10, std::string(DEFORMSERVO_SCENE_DIR) + "/");
+  const std::string path = outDir() + ".yaml";
+  fs::create_directories(fs::path(path).parent_path());
+  std::ofstream(path) << text;
+  const ExperimentSpec e = loadExperiment(path);
+  VecX px;
+  const VecX y_star = computeTarget(e, &px);
+  const AnalyticScene scene = makeAnalyticScene("foam");
+  const VecX s = scene.plant.pixels(scene.x0 + Vec3(0.01, -0.02, 0.005));
+  EXPECT_LT((px - s).norm(), 1e-9);
+  EXPECT_LT((y_star - scene.features.value(s)).norm(), 1e-12);
+}
+
+struct PaperCase {
+  const char* file;
+  Vec3 dy0;  ///< |Delta y(0)| per row (zero-padded), as Fig 8 gives it
+};
+
+class PaperInitialErrors : public ::testing::TestWithParam<PaperCase> {};
+
+// Figs 8a, 8b: the analytic stand-ins start from the paper's initial errors and converge.
+TEST_P(PaperInitialErrors, ConvergeFromThePapersInitialError) {
+  const PaperCase& c = GetParam();
+  const ExperimentSpec e = loadExperiment(kConfigDir + "/" + c.file, quiet());
+  const RunOutcome out = runSingle(e, options(outDir()));
+  const RunSummary& s = out.summary;
+  ASSERT_TRUE(out.ok) << "|dy| = " << s.final_error_norm;
+  EXPECT_TRUE(s.converged);
+  for (Eigen::Index i = 0; i < s.initial_error.size(); ++i) {
+    EXPECT_NEAR(std::abs(s.initial_error(i)), c.dy0(i), 0.1) << "row " << i;
+  }
+  EXPECT_LT(s.final_error_norm, e.small_val);
+  ASSERT_TRUE(s.settle_time_s.has_value());
+  std::printf("[ PAPER    ] %s: |dy(0)| %.3f, settles in %.1f s\n", c.file, s.initial_error_norm,
+              *s.settle_time_s);
+  ASSERT_TRUE(s.jacobian_rel_error.has_value()) << "the analytic oracle is exact and cheap";
+  EXPECT_LE(s.max_ee_speed, e.robot.velocity_limits.norm() + 1e-12) << "eq 2";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fig8, PaperInitialErrors,
+    ::testing::Values(PaperCase{"beam_curvature_angle_analytic.yaml", Vec3(0.7, 0.4, 0)},
+                      PaperCase{"foam_three_angles_analytic.yaml", Vec3(1.0, 0.8, 0.5)}),
+    [](const auto& param) { return param.index == 0 ? std::string("beam") : std::string("foam"); });
+
+TEST(ExperimentRun, TheTx60ArmServoesAsTheIdealArm) {
+  std::vector<std::string> o = quiet();
+  o.push_back("robot.arm=tx60");
+  const ExperimentSpec e = loadExperiment(kConfigDir + "/beam_curvature_angle_analytic.yaml", o);
+  const RunOutcome tx = runSingle(e, options(outDir("_tx60")));
+  const RunOutcome ideal =
+      runSingle(loadExperiment(kConfigDir + "/beam_curvature_angle_analytic.yaml", quiet()),
+                options(outDir("_ideal")));
+  ASSERT_TRUE(tx.ok) << tx.summary.final_error_norm;
+  // The resolver follows v closely away from singularities: the settle times agree.
+  EXPECT_NEAR(*tx.summary.settle_time_s, *ideal.summary.settle_time_s, 0.5);
+}
+
+TEST(ExperimentRun, ABulletRunIsBitIdenticalWhenRepeated) {
+  std::vector<std::string> o = quiet();
+  o.insert(o.end(), {"duration=1.5", "controller.exploration.period=0.2", "tracker.noise=0.2"});
+  const ExperimentSpec e = loadExperiment(kConfigDir + "/foam_three_angles.yaml", o);
+  const std::string a = outDir("_a"), b = outDir("_b");
+  const RunOutcome ra = runSingle(e, options(a));
+  const RunOutcome rb = runSingle(e, options(b));
+  EXPECT_EQ(ra.summary.ticks, rb.summary.ticks);
+  const std::string ta = slurp(a + "/trace.csv");
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_EQ(ta, slurp(b + "/trace.csv"));
+  const std::string la = slurp(a + "/run.lcmlog");
+  EXPECT_GT(la.size(), 1000u);
+  EXPECT_EQ(la, slurp(b + "/run.lcmlog")) << "the log is stamped with simulated time";
+  EXPECT_FALSE(ra.ok) << "1.5 s is too short to converge: a failed run";
+  EXPECT_FALSE(ra.summary.converged);
+}
+
+TEST(ExperimentRun, TheVideoShowsFeaturesInRedAndTargetsInGreen) {
+  std::vector<std::string> o = {"outputs.plots=false", "tracker.type=klt", "tracker.image_noise=2",
+                                "duration=2"};
+  const ExperimentSpec e = loadExperiment(kConfigDir + "/foam_three_angles.yaml", o);
+  const std::string dir = outDir();
+  const RunOutcome out = runSingle(e, options(dir));
+  cv::VideoCapture cap(dir + "/video.avi");
+  ASSERT_TRUE(cap.isOpened());
+  const double frames = cap.get(cv::CAP_PROP_FRAME_COUNT);
+  const double sim = out.summary.sim_time_s;
+  EXPECT_NEAR(frames, sim * e.outputs.video_fps, 2.0) << "sim " << sim << " s";
+  cv::Mat frame;
+  ASSERT_TRUE(cap.read(frame));
+  int red = 0, green = 0;
+  for (int r = 0; r < frame.rows; ++r) {
+    for (int c = 0; c < frame.cols; ++c) {
+      const cv::Vec3b p = frame.at<cv::Vec3b>(r, c);
+      if (p[2] > 180 && p[1] < 90 && p[0] < 90) ++red;
+      if (p[1] > 180 && p[2] < 90 && p[0] < 90) ++green;
+    }
+  }
+  EXPECT_GT(red, 50) << "tracked markers and lines";
+  EXPECT_GT(green, 50) << "targets of the displacement";
+}
+
+TEST(ExperimentRun, AComparisonWritesOneSummaryPerMemberAndATable) {
+  std::vector<std::string> o = quiet();
+  o.push_back("duration=3");
+  o.push_back("plant=analytic");
+  o.push_back("target.displacement=[0, 0.03, 0.02]");
+  const ExperimentSpec e = loadExperiment(kConfigDir + "/point_laws_comparison.yaml", o);
+  const std::string dir = outDir();
+  std::vector<std::string> files;
+  const std::vector<RunOutcome> outs = runComparison(e, options(dir), &files);
+  ASSERT_EQ(outs.size(), 3u);
+  for (const RunOutcome& r : outs) {
+    EXPECT_TRUE(fs::exists(r.dir + "/summary.json")) << r.dir;
+    EXPECT_TRUE(fs::exists(r.dir + "/trace.csv")) << r.dir;
+  }
+  EXPECT_EQ(outs[0].summary.controller, "adaptive");
+  EXPECT_EQ(outs[0].summary.estimator, "none");
+  EXPECT_EQ(outs[2].summary.controller, "static");
+  const std::string md = slurp(dir + "/summary.md");
+  for (const char* name : {"point_laws_comparison/adaptive", "point_laws_comparison/dynamic",
+                           "point_laws_comparison/static"}) {
+    EXPECT_NE(md.find(name), std::string::npos) << md;
+  }
+  EXPECT_TRUE(fs::exists(dir + "/summary.csv"));
+}
+
+// Figs 22-24: the dynamic law starts from zero velocity, the static law from its largest.
+TEST(ExperimentRun, TheDynamicLawStartsFromRestAndTheStaticFromItsLargest) {
+  std::vector<std::string> o = quiet();
+  o.insert(o.end(), {"plant=analytic", "target.displacement=[0, 0.03, 0.02]"});
+  const ExperimentSpec base = loadExperiment(kConfigDir + "/point_laws_comparison.yaml", o);
+  auto speeds = [&](const MemberSpec& m) {
+    const RunOutcome r = runSingle(loadMember(base, m), options(outDir("_" + m.name)));
+    EXPECT_TRUE(r.ok) << m.name;
+    std::ifstream in(r.dir + "/trace.csv");
+    std::string line;
+    std::getline(in, line);
+    std::vector<double> v;
+    while (std::getline(in, line)) {
+      if (line.find(",servo,") == std::string::npos) continue;
+      std::vector<double> cols;
+      std::size_t p = 0;
+      for (int i = 0; i < 8; ++i) {
+        const std::size_t q = line.find(',', p);
+        cols.push_back(i == 1 ? 0.0 : std::stod(line.substr(p, q - p)));
+        p = q + 1;
+      }
+      v.push_back(std::sqrt(cols[5] * cols[5] + cols[6] * cols[6] + cols[7] * cols[7]));
+    }
+    return v;
+  };
+  const std::vector<double> dyn = speeds(base.members[1]);
+  const std::vector<double> stat = speeds(base.members[2]);
+  ASSERT_GT(dyn.size(), 10u);
+  ASSERT_GT(stat.size(), 10u);
+  const double dyn_max = *std::max_element(dyn.begin(), dyn.end());
+  const double stat_max = *std::max_element(stat.begin(), stat.end());
+  EXPECT_LT(dyn.front(), 0.05 * dyn_max);
+  EXPECT_GT(stat.front(), 0.9 * stat_max);
+}
+
+}  // namespace
+}  // namespace deformservo::runner
