@@ -65,6 +65,15 @@ void RunSummaryAccumulator::add(const TickRecord& tick, const TickExtras& extras
     flow_sq_ += (tick.m - tick.ydot).cwiseAbs2();
     ++flow_samples_;
   }
+  if (tick.m.allFinite()) {
+    if (m_prev_.size() == h) {
+      rough_sq_ += (tick.m - m_prev_).squaredNorm() / (config_.dt * config_.dt);
+      ++rough_samples_;
+      m_prev_ = tick.m;  // same size: no allocation
+    } else {
+      m_prev_ = tick.m;  // the first finite sample (allocates once)
+    }
+  }
   if (extras.J_oracle != nullptr) {
     const DeformationJacobian& Jo = *extras.J_oracle;
     DS_REQUIRE(Jo.rows() == h && tick.J.rows() == h, "RunSummaryAccumulator::add",
@@ -114,6 +123,9 @@ RunSummary RunSummaryAccumulator::summary(double wall_time_s) const {
   } else {
     r.flow_rms_per_feature = VecX::Constant(config_.h, std::nan(""));
   }
+  if (rough_samples_ > 0) {
+    r.flow_roughness = std::sqrt(rough_sq_ / static_cast<double>(rough_samples_));
+  }
   if (jac_samples_ > 0) r.jacobian_rel_error = jac_rel_sum_ / static_cast<double>(jac_samples_);
   r.deadline_misses = deadline_misses_;
   r.saturated_ticks = saturated_;
@@ -142,6 +154,7 @@ void writeSummaryJson(const RunSummary& s, std::ostream& out) {
   w.member("max_ee_speed", s.max_ee_speed);
   w.member("flow_rms", s.flow_rms);
   w.member("flow_rms_per_feature", s.flow_rms_per_feature);
+  w.member("flow_roughness", s.flow_roughness);
   w.member("jacobian_rel_error", s.jacobian_rel_error);
   w.member("deadline_misses", s.deadline_misses);
   w.member("saturated_ticks", s.saturated_ticks);
@@ -182,6 +195,7 @@ std::vector<std::string> rowCells(const RunSummary& s, bool full) {
           num(s.final_error_norm),
           num(s.max_ee_speed),
           opt(s.flow_rms),
+          opt(s.flow_roughness),
           opt(s.jacobian_rel_error),
           std::to_string(s.ticks),
           num(s.sim_time_s),
@@ -214,7 +228,7 @@ const std::vector<std::string>& summaryTableColumns() {
   static const std::vector<std::string> columns{
       "experiment",         "controller",     "estimator",
       "converged",          "settle_time_s",  "initial_error_norm",
-      "final_error_norm",   "max_ee_speed",   "flow_rms",
+      "final_error_norm",   "max_ee_speed",   "flow_rms", "flow_roughness",
       "jacobian_rel_error", "ticks",          "sim_time_s",
       "wall_time_s",        "deadline_misses"};
   return columns;

@@ -43,6 +43,7 @@ def main(out):
     check(s["ticks"] == 5 and s["init_ticks"] == 2, "ticks")
     check(close(s["max_ee_speed"], 4), "max_ee_speed")
     check(close(s["flow_rms"], math.sqrt(3.5)), f"flow_rms {s['flow_rms']}")
+    check(close(s["flow_roughness"], 25.0), f"flow_roughness {s['flow_roughness']}")
     check(close(s["flow_rms_per_feature"][0], math.sqrt(2.5)), "flow_rms_per_feature")
     check(close(s["jacobian_rel_error"], math.sqrt(2) / 4), "jacobian_rel_error")
     check(s["deadline_misses"] == 2, "deadline_misses")

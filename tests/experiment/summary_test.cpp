@@ -50,6 +50,8 @@ TEST(RunSummary, EveryFieldMatchesTheHandComputedValues) {
   EXPECT_DOUBLE_EQ(*s.flow_rms, std::sqrt(3.5));
   EXPECT_DOUBLE_EQ(s.flow_rms_per_feature[0], std::sqrt(2.5));
   EXPECT_DOUBLE_EQ(s.flow_rms_per_feature[1], 1.0);
+  ASSERT_TRUE(s.flow_roughness.has_value());
+  EXPECT_NEAR(*s.flow_roughness, 25.0, 1e-12);
   ASSERT_TRUE(s.jacobian_rel_error.has_value());
   EXPECT_DOUBLE_EQ(*s.jacobian_rel_error, std::sqrt(2.0) / 4);
   EXPECT_EQ(s.deadline_misses, 2);
@@ -202,7 +204,7 @@ TEST(SummaryTable, MarkdownAndCsvHaveOneRowPerRunAndQuoteStrings) {
             std::string::npos)
       << c;
   EXPECT_NE(c.find("\"compare, static\",a|b,perspective,no,,5,"), std::string::npos) << c;
-  EXPECT_EQ(summaryTableColumns().size(), 14u);
+  EXPECT_EQ(summaryTableColumns().size(), 15u);
 }
 
 TEST(JsonWriter, EscapesNumbersAndNulls) {

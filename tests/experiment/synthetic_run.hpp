@@ -27,6 +27,8 @@ inline RunSummaryConfig syntheticConfig() {
 ///   max ||v|| (servo) = 4 (the init ticks move at 10 m/s and do not count).
 ///   m - ydot: (1,0), (0,2), (0,0), (3,0) and a NaN tick skipped: per-feature sum of squares
 ///     (10, 4) over 4 samples -> flow_rms = sqrt(14 / 4), per feature (sqrt(2.5), 1).
+///   servo m: (1,0), (1,3), (2,2), (3,0), (0,0): steps (0,3), (1,-1), (1,-2), (-3,0), squared
+///     9, 2, 5, 9, mean 6.25 -> flow_roughness = sqrt(6.25) / dt = 25.
 ///   J = [I2 0]; oracle [[2,0,0],[0,0,0]] (rel sqrt(2) / 2), J itself (0), zero (skipped):
 ///     jacobian_rel_error = sqrt(2) / 4.
 ///   deadline misses: one init tick and one servo tick = 2; saturated 2, rank deficient 1.

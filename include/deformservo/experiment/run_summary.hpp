@@ -46,6 +46,9 @@ struct RunSummary {
   /// sqrt(mean over ticks of ||m - ydot||^2), units per s; empty without a finite sample.
   std::optional<double> flow_rms;
   VecX flow_rms_per_feature;  ///< h, per-coordinate RMS of m - ydot (NaN without a sample)
+  /// sqrt(mean over consecutive ticks of ||(m_t - m_{t-1}) / dt||^2), units per s^2: how
+  /// smooth the reconstructed flow is (Figs 27-29); empty without two finite samples.
+  std::optional<double> flow_roughness;
   /// Mean ||J-hat - J_oracle||_F / ||J_oracle||_F over ticks with an oracle; empty without one.
   std::optional<double> jacobian_rel_error;
   long deadline_misses = 0;       ///< ticks that missed their period (both phases)
@@ -96,6 +99,9 @@ class RunSummaryAccumulator {
   double max_speed_ = 0.0;
   VecX flow_sq_;  ///< per coordinate, sum of (m - ydot)^2
   long flow_samples_ = 0;
+  VecX m_prev_;  ///< m of the previous servo tick (empty: none finite yet)
+  double rough_sq_ = 0.0;
+  long rough_samples_ = 0;
   double jac_rel_sum_ = 0.0;
   long jac_samples_ = 0;
   long deadline_misses_ = 0, saturated_ = 0, rank_deficient_ = 0;
