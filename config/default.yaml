@@ -32,4 +32,4 @@ robot:
 outputs:
   video: true
   video_fps: 30
-  oracle_period: 1.0
+  oracle_period: 2.0
