@@ -13,4 +13,4 @@ add_test(NAME install.outside_consumer
     -DCXX_FLAGS=${_consumer_flags}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
 set_tests_properties(install.outside_consumer PROPERTIES
-  LABELS install TIMEOUT 600 PASS_REGULAR_EXPRESSION "consumer ok")
+  LABELS install TIMEOUT 600 PASS_REGULAR_EXPRESSION "installed deformservo run ok")

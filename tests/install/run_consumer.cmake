@@ -11,3 +11,16 @@ execute_process(COMMAND "${CMAKE_COMMAND}" -S "${SOURCE_DIR}" -B "${WORK_DIR}/bu
                 COMMAND_ERROR_IS_FATAL ANY)
 execute_process(COMMAND "${CMAKE_COMMAND}" --build "${WORK_DIR}/build" COMMAND_ERROR_IS_FATAL ANY)
 execute_process(COMMAND "${WORK_DIR}/build/consumer" COMMAND_ERROR_IS_FATAL ANY)
+# The installed program finds the installed experiment files, scenes and plot tools.
+set(ds "${prefix}/bin/deformservo")
+set(cfg "${prefix}/share/deformservo/config")
+execute_process(COMMAND "${ds}" check "${cfg}/point_laws_comparison.yaml" COMMAND_ERROR_IS_FATAL ANY)
+execute_process(COMMAND "${ds}" run "${cfg}/beam_curvature_angle_analytic.yaml" --quiet
+                        --out "${WORK_DIR}/run" --set outputs.video=false
+                COMMAND_ERROR_IS_FATAL ANY)
+foreach(f summary.json trace.csv run.lcmlog error.png)
+  if(NOT EXISTS "${WORK_DIR}/run/${f}")
+    message(FATAL_ERROR "the installed deformservo run did not write ${f}")
+  endif()
+endforeach()
+message(STATUS "installed deformservo run ok")
