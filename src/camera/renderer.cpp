@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <deformservo/camera/renderer.hpp>
@@ -26,35 +27,6 @@ void RenderConfig::validate() const {
 
 namespace {
 
-/// Standard normal quantile (Acklam's rational approximation, then one Halley step on erfc).
-double normalQuantile(double p) {
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
-                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
-  static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01, -1.328068155288572e+01};
-  static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
-  static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
-                             3.754408661907416e+00};
-  double x;
-  if (p < 0.02425) {
-    const double q = std::sqrt(-2 * std::log(p));
-    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
-        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
-  } else if (p > 1 - 0.02425) {
-    const double q = std::sqrt(-2 * std::log(1 - p));
-    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
-        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
-  } else {
-    const double q = p - 0.5, r = q * q;
-    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
-        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
-  }
-  const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
-  const double u = e * std::sqrt(2 * 3.14159265358979323846) * std::exp(x * x / 2);
-  return x - u / (1 + x * u / 2);
-}
-
 std::uint64_t splitmix64(std::uint64_t& x) {
   std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -64,6 +36,22 @@ std::uint64_t splitmix64(std::uint64_t& x) {
 
 inline std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
+/// out = in + noise, rounded to nearest and clamped to [0, 255], n pixels.
+void addNoiseRow(const float* in, const float* noise, std::uint8_t* out, int n) {
+  int i = 0;
+#if CV_SIMD
+  constexpr int F = cv::v_float32::nlanes;
+  for (; i + 4 * F <= n; i += 4 * F) {
+    const cv::v_int32 a = cv::v_round(cv::vx_load(in + i) + cv::vx_load(noise + i));
+    const cv::v_int32 b = cv::v_round(cv::vx_load(in + i + F) + cv::vx_load(noise + i + F));
+    const cv::v_int32 c = cv::v_round(cv::vx_load(in + i + 2 * F) + cv::vx_load(noise + i + 2 * F));
+    const cv::v_int32 d = cv::v_round(cv::vx_load(in + i + 3 * F) + cv::vx_load(noise + i + 3 * F));
+    cv::v_store(out + i, cv::v_pack_u(cv::v_pack(a, b), cv::v_pack(c, d)));
+  }
+#endif
+  for (; i < n; ++i) out[i] = cv::saturate_cast<std::uint8_t>(in[i] + noise[i]);
+}
+
 }  // namespace
 
 MarkerRenderer::MarkerRenderer(PinholeCamera camera, RenderConfig config)
@@ -71,21 +59,43 @@ MarkerRenderer::MarkerRenderer(PinholeCamera camera, RenderConfig config)
       config_((config.validate(), config)),  // named errors before the clock checks its own
       clock_(config.frame_rate, config.first_frame_time) {
   reseed(config_.noise_seed);
-  constexpr int kN = 1 << 16;
-  normal_table_.resize(kN);
-  double sum2 = 0.0;
-  for (int i = 0; i < kN; ++i) {
-    const double z = normalQuantile((i + 0.5) / kN);
-    normal_table_[static_cast<std::size_t>(i)] = static_cast<float>(z);
-    sum2 += z * z;
-  }
-  const double scale = 1.0 / std::sqrt(sum2 / kN);
-  for (float& z : normal_table_) z = static_cast<float>(static_cast<double>(z) * scale);
 }
 
 void MarkerRenderer::reseed(std::uint64_t seed) {
   std::uint64_t x = seed;
   for (std::uint64_t& s : rng_) s = splitmix64(x);
+  if (!(config_.noise_std > 0.0)) return;
+  // Drawing a Gaussian for every pixel of every frame cost most of a frame's rendering; the
+  // pool is drawn once and each row then only adds a segment of it (a vectorised stream).
+  // Horizontal neighbours are distinct draws; vertical neighbours and the same pixel in
+  // successive frames come from independent row offsets, so they share a draw with
+  // probability ~1/size. The pool holds several frames (2^21 draws: 6.8 frames of 640 x 480).
+  const CameraIntrinsics& K = camera_.intrinsics();
+  const std::size_t size =
+      std::max<std::size_t>(std::size_t{1} << 21, 4 * static_cast<std::size_t>(K.width) *
+                                                      static_cast<std::size_t>(K.height));
+  noise_pool_.resize(size);
+  // Marsaglia's polar method on 53-bit uniforms: exact normal draws, tails included.
+  const auto uniform = [this] { return static_cast<double>(nextRandom() >> 11) * 0x1.0p-53; };
+  double sum = 0.0, sum2 = 0.0;
+  for (std::size_t i = 0; i < size;) {
+    const double u = 2 * uniform() - 1, v = 2 * uniform() - 1, s = u * u + v * v;
+    if (!(s > 0.0 && s < 1.0)) continue;
+    const double f = std::sqrt(-2 * std::log(s) / s);
+    for (const double z : {u * f, v * f}) {
+      if (i == size) break;
+      const float zf = static_cast<float>(z);
+      noise_pool_[i++] = zf;
+      sum += static_cast<double>(zf);
+      sum2 += static_cast<double>(zf) * static_cast<double>(zf);
+    }
+  }
+  // Standardised: the pool, reused by every frame, has exactly zero mean and unit variance (no
+  // fixed offset or gain hidden in a finite sample).
+  const double n = static_cast<double>(size), m = sum / n;
+  const double gain = config_.noise_std / std::sqrt(sum2 / n - m * m);
+  for (float& z : noise_pool_)
+    z = static_cast<float>(config_.noise_mean + gain * (static_cast<double>(z) - m));
 }
 
 std::uint64_t MarkerRenderer::nextRandom() {
@@ -98,6 +108,10 @@ std::uint64_t MarkerRenderer::nextRandom() {
   rng_[2] ^= t;
   rng_[3] = rotl(rng_[3], 45);
   return result;
+}
+
+std::size_t MarkerRenderer::nextIndex(std::size_t n) {
+  return static_cast<std::size_t>(((nextRandom() >> 32) * static_cast<std::uint64_t>(n)) >> 32);
 }
 
 void MarkerRenderer::render(const SceneView& view, cv::Mat& image) {
@@ -219,21 +233,12 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
     truth_.drawn[i] =
         drawDisc(work_, px, truth_.radii[i], config_.marker_level, config_.supersampling) ? 1 : 0;
   }
-  if (config_.noise_std > 0.0) {
-    const float mean = static_cast<float>(config_.noise_mean);
-    const float sd = static_cast<float>(config_.noise_std);
-    const float* table = normal_table_.data();
-    for (int j = 0; j < work_.rows; ++j) {
-      const float* in = work_.ptr<float>(j);
-      std::uint8_t* out = image.ptr<std::uint8_t>(j);
-      std::uint64_t bits = 0;
-      for (int i = 0; i < work_.cols; ++i) {
-        if ((i & 3) == 0) bits = nextRandom();
-        const float v = in[i] + mean + sd * table[bits & 0xffff];
-        bits >>= 16;
-        out[i] = cv::saturate_cast<std::uint8_t>(v);  // rounds to nearest, clamps to [0, 255]
-      }
-    }
+  if (!noise_pool_.empty()) {
+    const int w = work_.cols;
+    const std::size_t starts = noise_pool_.size() - static_cast<std::size_t>(w) + 1;
+    for (int j = 0; j < work_.rows; ++j)
+      addNoiseRow(work_.ptr<float>(j), noise_pool_.data() + nextIndex(starts),
+                  image.ptr<std::uint8_t>(j), w);
   } else {
     work_.convertTo(image, CV_8U, 1.0, config_.noise_mean);  // rounds and saturates
   }

@@ -3,6 +3,7 @@
 // OpenCV on the CPU only: background, optional object silhouette, anti-aliased marker discs
 // whose radius follows depth, Gaussian sensor noise, a frame clock.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -103,15 +104,18 @@ class MarkerRenderer {
   void renderWith(const PinholeCamera& cam, const SceneView& view, cv::Mat& image);
 
   std::uint64_t nextRandom();
+  /// Uniform in [0, n), n < 2^32.
+  std::size_t nextIndex(std::size_t n);
 
   PinholeCamera camera_;
   RenderConfig config_;
   RenderTruth truth_;
   FrameClock clock_;
   std::uint64_t rng_[4] = {0, 0, 0, 0};  ///< xoshiro256** state
-  /// Standard normal quantiles at (i + 1/2) / 65536, rescaled to unit variance: sampling by
-  /// inverse transform with 16 random bits per pixel, 4 pixels per 64-bit draw.
-  std::vector<float> normal_table_;
+  /// Sensor noise in grey levels, noise_mean + noise_std * z with z standard normal, drawn from
+  /// the seed (empty when noise_std is 0). Each image row adds a segment of it that starts at
+  /// a fresh random offset.
+  std::vector<float> noise_pool_;
   cv::Mat work_;
   std::vector<cv::Point> polygon_;
 };
