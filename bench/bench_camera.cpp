@@ -50,6 +50,19 @@ BENCHMARK(BM_RenderMarkersOnly)->Arg(1)->Arg(6)->Arg(30)->Unit(benchmark::kMicro
 BENCHMARK(BM_RenderSilhouette)->Arg(1)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RenderSilhouetteNoise)->Arg(1)->Arg(6)->Arg(30)->Unit(benchmark::kMicrosecond);
 
+// Drawing the noise pool: once per renderer (construction) and per reseed.
+void BM_NoiseReseed(benchmark::State& state) {
+  RenderConfig cfg;
+  cfg.noise_std = 2.0;
+  MarkerRenderer renderer(PinholeCamera{}, cfg);
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    renderer.reseed(++seed);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_NoiseReseed)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace deformservo
 
