@@ -52,6 +52,30 @@ void addNoiseRow(const float* in, const float* noise, std::uint8_t* out, int n) 
   for (; i < n; ++i) out[i] = cv::saturate_cast<std::uint8_t>(in[i] + noise[i]);
 }
 
+/// The same from 8-bit grey levels; `out` may be `in`.
+void addNoiseRow(const std::uint8_t* in, const float* noise, std::uint8_t* out, int n) {
+  int i = 0;
+#if CV_SIMD
+  constexpr int F = cv::v_float32::nlanes;
+  const auto toFloat = [](const cv::v_uint32& q) {
+    return cv::v_cvt_f32(cv::v_reinterpret_as_s32(q));
+  };
+  for (; i + 4 * F <= n; i += 4 * F) {
+    cv::v_uint16 lo, hi;
+    cv::v_expand(cv::vx_load(in + i), lo, hi);
+    cv::v_uint32 q0, q1, q2, q3;
+    cv::v_expand(lo, q0, q1);
+    cv::v_expand(hi, q2, q3);
+    const cv::v_int32 a = cv::v_round(toFloat(q0) + cv::vx_load(noise + i));
+    const cv::v_int32 b = cv::v_round(toFloat(q1) + cv::vx_load(noise + i + F));
+    const cv::v_int32 c = cv::v_round(toFloat(q2) + cv::vx_load(noise + i + 2 * F));
+    const cv::v_int32 d = cv::v_round(toFloat(q3) + cv::vx_load(noise + i + 3 * F));
+    cv::v_store(out + i, cv::v_pack_u(cv::v_pack(a, b), cv::v_pack(c, d)));
+  }
+#endif
+  for (; i < n; ++i) out[i] = cv::saturate_cast<std::uint8_t>(static_cast<float>(in[i]) + noise[i]);
+}
+
 }  // namespace
 
 MarkerRenderer::MarkerRenderer(PinholeCamera camera, RenderConfig config)
@@ -214,7 +238,11 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
       cv::fillPoly(image, &pts, &npts, 1, cv::Scalar(config_.object_level), cv::LINE_AA, kShift);
     }
   }
-  image.convertTo(work_, CV_32F);
+  // Only rows a disc can reach are blended in floating point (work_); the others keep the
+  // exact grey levels of `image`, so most of the frame is never converted to float and back.
+  work_.create(image.size(), CV_32F);
+  float_rows_.assign(static_cast<std::size_t>(image.rows), 0);
+  to_draw_.clear();
   truth_.pixels.resize(k);
   truth_.radii.resize(k);
   truth_.drawn.assign(k, 0);
@@ -230,17 +258,56 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
     truth_.pixels[i] = px;
     truth_.radii[i] = cam.radiusInPixels(radius, cam.depth(r));
     if (!markerValid(view.visible, static_cast<int>(i))) continue;
-    truth_.drawn[i] =
-        drawDisc(work_, px, truth_.radii[i], config_.marker_level, config_.supersampling) ? 1 : 0;
+    if (!(truth_.radii[i] > 0) || !px.allFinite()) continue;  // drawDisc draws nothing
+    // drawDisc's rows: its reach r + 1.5 px either side of the centre.
+    const double reach = truth_.radii[i] + 1.5;
+    const double lo = std::max(0.0, std::floor(px.y() - reach));
+    const double hi = std::min(image.rows - 1.0, std::ceil(px.y() + reach));
+    if (!(lo <= hi)) continue;
+    std::fill(float_rows_.begin() + static_cast<std::ptrdiff_t>(lo),
+              float_rows_.begin() + static_cast<std::ptrdiff_t>(hi) + 1, std::uint8_t{1});
+    to_draw_.push_back(i);
   }
+  // Runs of rows [a, b) with the same flag.
+  const auto forRuns = [this](int rows, auto&& f) {
+    for (int a = 0; a < rows;) {
+      int b = a + 1;
+      while (b < rows &&
+             float_rows_[static_cast<std::size_t>(b)] == float_rows_[static_cast<std::size_t>(a)])
+        ++b;
+      f(a, b, float_rows_[static_cast<std::size_t>(a)] != 0);
+      a = b;
+    }
+  };
+  forRuns(image.rows, [&](int a, int b, bool blended) {
+    if (!blended) return;
+    cv::Mat dst = work_.rowRange(a, b);
+    image.rowRange(a, b).convertTo(dst, CV_32F);
+  });
+  for (std::size_t i : to_draw_)
+    truth_.drawn[i] = drawDisc(work_, truth_.pixels[i], truth_.radii[i], config_.marker_level,
+                               config_.supersampling)
+                          ? 1
+                          : 0;
   if (!noise_pool_.empty()) {
-    const int w = work_.cols;
+    const int w = image.cols;
     const std::size_t starts = noise_pool_.size() - static_cast<std::size_t>(w) + 1;
-    for (int j = 0; j < work_.rows; ++j)
-      addNoiseRow(work_.ptr<float>(j), noise_pool_.data() + nextIndex(starts),
-                  image.ptr<std::uint8_t>(j), w);
+    for (int j = 0; j < image.rows; ++j) {
+      const float* noise = noise_pool_.data() + nextIndex(starts);
+      std::uint8_t* out = image.ptr<std::uint8_t>(j);
+      if (float_rows_[static_cast<std::size_t>(j)])
+        addNoiseRow(work_.ptr<float>(j), noise, out, w);
+      else
+        addNoiseRow(out, noise, out, w);
+    }
   } else {
-    work_.convertTo(image, CV_8U, 1.0, config_.noise_mean);  // rounds and saturates
+    forRuns(image.rows, [&](int a, int b, bool blended) {
+      cv::Mat dst = image.rowRange(a, b);  // rounds and saturates
+      if (blended)
+        work_.rowRange(a, b).convertTo(dst, CV_8U, 1.0, config_.noise_mean);
+      else if (config_.noise_mean != 0.0)
+        dst.convertTo(dst, CV_8U, 1.0, config_.noise_mean);
+    });
   }
 }
 
