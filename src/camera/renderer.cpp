@@ -52,28 +52,21 @@ void addNoiseRow(const float* in, const float* noise, std::uint8_t* out, int n) 
   for (; i < n; ++i) out[i] = cv::saturate_cast<std::uint8_t>(in[i] + noise[i]);
 }
 
-/// The same from 8-bit grey levels; `out` may be `in`.
-void addNoiseRow(const std::uint8_t* in, const float* noise, std::uint8_t* out, int n) {
+/// The same for exact grey levels: out = in + noise (the noise already rounded), clamped to
+/// [0, 255]; `out` may be `in`.
+void addNoiseRow(const std::uint8_t* in, const std::int16_t* noise, std::uint8_t* out, int n) {
   int i = 0;
 #if CV_SIMD
-  constexpr int F = cv::v_float32::nlanes;
-  const auto toFloat = [](const cv::v_uint32& q) {
-    return cv::v_cvt_f32(cv::v_reinterpret_as_s32(q));
-  };
-  for (; i + 4 * F <= n; i += 4 * F) {
+  constexpr int H = cv::v_int16::nlanes;
+  for (; i + 2 * H <= n; i += 2 * H) {
     cv::v_uint16 lo, hi;
     cv::v_expand(cv::vx_load(in + i), lo, hi);
-    cv::v_uint32 q0, q1, q2, q3;
-    cv::v_expand(lo, q0, q1);
-    cv::v_expand(hi, q2, q3);
-    const cv::v_int32 a = cv::v_round(toFloat(q0) + cv::vx_load(noise + i));
-    const cv::v_int32 b = cv::v_round(toFloat(q1) + cv::vx_load(noise + i + F));
-    const cv::v_int32 c = cv::v_round(toFloat(q2) + cv::vx_load(noise + i + 2 * F));
-    const cv::v_int32 d = cv::v_round(toFloat(q3) + cv::vx_load(noise + i + 3 * F));
-    cv::v_store(out + i, cv::v_pack_u(cv::v_pack(a, b), cv::v_pack(c, d)));
+    const cv::v_int16 a = cv::v_reinterpret_as_s16(lo) + cv::vx_load(noise + i);
+    const cv::v_int16 b = cv::v_reinterpret_as_s16(hi) + cv::vx_load(noise + i + H);
+    cv::v_store(out + i, cv::v_pack_u(a, b));
   }
 #endif
-  for (; i < n; ++i) out[i] = cv::saturate_cast<std::uint8_t>(static_cast<float>(in[i]) + noise[i]);
+  for (; i < n; ++i) out[i] = cv::saturate_cast<std::uint8_t>(int{in[i]} + int{noise[i]});
 }
 
 }  // namespace
@@ -120,6 +113,11 @@ void MarkerRenderer::reseed(std::uint64_t seed) {
   const double gain = config_.noise_std / std::sqrt(sum2 / n - m * m);
   for (float& z : noise_pool_)
     z = static_cast<float>(config_.noise_mean + gain * (static_cast<double>(z) - m));
+  // Added to an integer grey level, noise rounds as the level plus the rounded noise; beyond
+  // +-256 levels the output saturates either way.
+  noise_levels_.resize(size);
+  for (std::size_t i = 0; i < size; ++i)
+    noise_levels_[i] = static_cast<std::int16_t>(std::clamp(cvRound(noise_pool_[i]), -256, 256));
 }
 
 std::uint64_t MarkerRenderer::nextRandom() {
@@ -293,12 +291,12 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
     const int w = image.cols;
     const std::size_t starts = noise_pool_.size() - static_cast<std::size_t>(w) + 1;
     for (int j = 0; j < image.rows; ++j) {
-      const float* noise = noise_pool_.data() + nextIndex(starts);
+      const std::size_t o = nextIndex(starts);
       std::uint8_t* out = image.ptr<std::uint8_t>(j);
       if (float_rows_[static_cast<std::size_t>(j)])
-        addNoiseRow(work_.ptr<float>(j), noise, out, w);
+        addNoiseRow(work_.ptr<float>(j), noise_pool_.data() + o, out, w);
       else
-        addNoiseRow(out, noise, out, w);
+        addNoiseRow(out, noise_levels_.data() + o, out, w);
     }
   } else {
     forRuns(image.rows, [&](int a, int b, bool blended) {

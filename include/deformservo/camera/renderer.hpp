@@ -116,6 +116,8 @@ class MarkerRenderer {
   /// the seed (empty when noise_std is 0). Each image row adds a segment of it that starts at
   /// a fresh random offset.
   std::vector<float> noise_pool_;
+  /// noise_pool_ rounded to whole grey levels, for rows without a disc (integer levels).
+  std::vector<std::int16_t> noise_levels_;
   cv::Mat work_;                          ///< CV_32FC1, valid on the rows flagged in float_rows_
   std::vector<std::uint8_t> float_rows_;  ///< per image row: 1 when a disc may touch it
   std::vector<std::size_t> to_draw_;      ///< markers whose disc is drawn this frame
