@@ -171,6 +171,51 @@ TEST(RendererNoise, EachPixelsTimeSeriesIsWhiteWithTheConfiguredStd) {
               std::sqrt(tvar), ms[0], r1);
 }
 
+TEST(RendererNoise, RowsCrossedByMarkersCarryTheSameNoise) {
+  // Two discs of 300 px centred left and right of the image span every row (those rows are
+  // blended in floating point); between them, columns 100 to 540 show the background.
+  DS_SEEDED_RNG(rng);
+  constexpr double kSd = 5.0;
+  RenderConfig cfg;
+  cfg.background_level = kBackground;
+  cfg.noise_std = kSd;
+  cfg.noise_seed = rng();
+  const CameraPose pose = CameraPose::lookAt(Vec3(0, 0, 1), Vec3::Zero(), Vec3::UnitY());
+  MarkerRenderer renderer(PinholeCamera({800, 800, 319.5, 239.5, 640, 480}, {}, pose), cfg);
+  const std::vector<Vec3> markers{{-0.7, 0, 0}, {0.7, 0, 0}};
+  const std::vector<double> radii{0.375, 0.375};
+  SceneView view;
+  view.markers = &markers;
+  view.radii = &radii;
+  const cv::Rect band(100, 0, 441, 480);
+  std::vector<cv::Mat> frames;
+  double n = 0, s1 = 0, s2 = 0, s4 = 0;
+  for (int f = 0; f < 4; ++f) {
+    cv::Mat img, x;
+    renderer.render(view, img);
+    ASSERT_EQ(renderer.truth().drawn, (MarkerMask{1, 1}));
+    ASSERT_LT(img.at<std::uint8_t>(240, 2), 60);
+    ASSERT_LT(img.at<std::uint8_t>(240, 637), 60);
+    img(band).convertTo(x, CV_64F);
+    x -= kBackground;
+    n += static_cast<double>(x.total());
+    s1 += cv::sum(x)[0];
+    s2 += cv::sum(x.mul(x))[0];
+    s4 += cv::sum(x.mul(x).mul(x.mul(x)))[0];
+    frames.push_back(x);
+  }
+  const double m = s1 / n, var = s2 / n - m * m;
+  EXPECT_NEAR(m, 0.0, 5 * kSd / std::sqrt(n) + 1e-3);
+  EXPECT_NEAR(std::sqrt(var), std::sqrt(kSd * kSd + 1.0 / 12.0), 0.005 * kSd);
+  EXPECT_NEAR((s4 / n) / ((s2 / n) * (s2 / n)), 3.0, 0.03);
+  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}})
+    EXPECT_LT(std::abs(shiftedCorrelation(frames[0], frames[0], dx, dy)), 0.01)
+        << "displacement (" << dx << ", " << dy << ")";
+  for (std::size_t t = 0; t + 1 < frames.size(); ++t)
+    EXPECT_LT(std::abs(correlation(frames[t], frames[t + 1])), 0.01)
+        << "frames " << t << ", " << t + 1;
+}
+
 TEST(RendererNoise, TheSeedDeterminesTheFrames) {
   DS_SEEDED_RNG(rng);
   const std::uint64_t seed = rng();
