@@ -23,6 +23,7 @@
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
 #include <deformservo/robot/arm.hpp>
+#include <deformservo/runner/builders.hpp>
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/servo/loops.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -93,54 +94,9 @@ class AnalyticWorld final : public World {
   Vec3 x_;
 };
 
-/// The camera both as eq 6 (truth pixels) and as the renderer's pinhole model (images).
-struct Rig {
-  PinholeCamera pinhole;
-  double frame_rate = 250.0;
-  const PerspectiveCamera& perspective() const { return pinhole.perspective(); }
-};
-
-Rig makeRig(const ExperimentSpec& e) {
-  CameraIntrinsics K;
-  Vec3 eye, target, up;
-  Rig rig;
-  if (e.plant == PlantKind::kBullet) {
-    const config::CameraRigSpec& c = e.scene.camera;
-    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
-    eye = c.eye;
-    target = c.target;
-    up = c.up;
-    rig.frame_rate = c.frame_rate;
-  } else {
-    const CameraRig c = makeAnalyticScene(e.scene.name).rig;
-    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
-    eye = c.eye;
-    target = c.target;
-    up = c.up;
-    rig.frame_rate = e.scene.camera.frame_rate;
-  }
-  // Distortion is left out: the controllers' measurements and the images agree with eq 6.
-  rig.pinhole = PinholeCamera(K, {}, CameraPose::lookAt(eye, target, up));
-  return rig;
-}
-
 std::unique_ptr<World> makeWorld(const ExperimentSpec& e) {
   if (e.plant == PlantKind::kBullet) return std::make_unique<BulletWorld>(e.scene);
   return std::make_unique<AnalyticWorld>(makeAnalyticScene(e.scene.name));
-}
-
-/// Truth pixels (2k, NaN when behind the camera or outside the image).
-void project(const Rig& rig, const std::vector<Vec3>& r, VecX& s) {
-  const CameraIntrinsics& K = rig.pinhole.intrinsics();
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    const Eigen::Index j = 2 * static_cast<Eigen::Index>(i);
-    Vec2 p(kNaN, kNaN);
-    if (rig.perspective().depth(r[i]) > 1e-6) {
-      p = rig.perspective().project(r[i]);
-      if (!(p.x() >= 0 && p.x() < K.width && p.y() >= 0 && p.y() < K.height)) p.setConstant(kNaN);
-    }
-    s.segment<2>(j) = p;
-  }
 }
 
 void holdStill(World& w, double seconds, double dt) {
@@ -161,10 +117,8 @@ class ExperimentPlant final : public ServoPlant {
     holdStill(*world_, e.hold, e.period);
     x_ = world_->x();
     if (e.robot.arm == ArmKind::kTx60) {
-      ArmKinematics kin;
-      ResolverConfig rc;
-      rc.joint_velocity_limits =
-          kin.model().qdot_max.cwiseMin(JointVector::Constant(e.robot.joint_velocity_limit));
+      const ArmKinematics kin = armKinematics(e);
+      const ResolverConfig rc = resolverConfig(e);
       Pose target = Pose::Identity();
       target.linear() = Eigen::AngleAxisd(kPi, Vec3::UnitX()).matrix();
       target.translation() = x_ + e.robot.base_offset;
@@ -182,26 +136,15 @@ class ExperimentPlant final : public ServoPlant {
     markers_.resize(static_cast<std::size_t>(k));
     truth_ = VecX::Constant(2 * k, kNaN);
     truth_px_.resize(static_cast<std::size_t>(k));
-    TrackerSettings ts;
-    ts.markers = k;
-    ts.kind = e.tracker.type == TrackerType::kIdeal ? TrackerKind::kIdeal : TrackerKind::kKlt;
-    ts.ideal.noise_std = e.tracker.noise;
-    ts.ideal.dropout_rate = e.tracker.dropout;
-    ts.ideal.delay_frames = e.tracker.delay_frames;
-    ts.ideal.seed = e.seed;
-    ts.ideal.width = rig_.pinhole.intrinsics().width;
-    ts.ideal.height = rig_.pinhole.intrinsics().height;
     world_->markers(markers_);
-    project(rig_, markers_, truth_);
+    projectMarkers(rig_, markers_, truth_);
     for (int i = 0; i < k; ++i) {
       if (!truth_.segment<2>(2 * i).allFinite()) {
         throw std::invalid_argument(
             describe(e.file, ": marker ", i, " is not in the camera's image at the start"));
       }
     }
-    if (ts.kind == TrackerKind::kKlt) {
-      for (int i = 0; i < k; ++i) ts.klt.initial_pixels.push_back(truth_.segment<2>(2 * i));
-    }
+    const TrackerSettings ts = trackerSettings(e, rig_, truth_);
     tracker_ = makeTracker(ts);
     const bool images = ts.kind == TrackerKind::kKlt;
     const bool video = !video_path.empty();
@@ -269,7 +212,7 @@ class ExperimentPlant final : public ServoPlant {
     const bool video_frame = video_clock_ && video_clock_->due(t_ + 1e-9);
     if (!frame && !video_frame) return;
     world_->markers(markers_);
-    project(rig_, markers_, truth_);
+    projectMarkers(rig_, markers_, truth_);
     const bool need_image = (frame && e_.tracker.type == TrackerType::kKlt) || video_frame;
     if (need_image) renderer_->render(markers_, image_);
     if (frame) {
@@ -313,52 +256,6 @@ class ExperimentPlant final : public ServoPlant {
 
 // --- Configurations of the core's drivers ----------------------------------------------------
 
-std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, int k) {
-  const std::vector<double>& g = s.gamma;
-  if (s.type == "perspective") {
-    FlowEstimatorConfig c;
-    if (g.size() == 2) {
-      c.gamma.head<6>().setConstant(g[0]);
-      c.gamma.tail<5>().setConstant(g[1]);
-    } else if (g.size() == 11) {
-      for (int i = 0; i < 11; ++i) c.gamma(i) = g[static_cast<std::size_t>(i)];
-    }
-    return std::make_unique<FlowEstimator>(k, c);
-  }
-  if (s.type == "broyden") {
-    BroydenConfig c;
-    if (!g.empty()) c.gain = g[0];
-    return std::make_unique<BroydenEstimator>(k, c);
-  }
-  if (s.type == "affine") {
-    AffineEstimatorConfig c;
-    if (!g.empty()) c.gamma = g[0];
-    return std::make_unique<AffineEstimator>(k, c);
-  }
-  throw std::invalid_argument("estimator.type: '" + s.type + "' has no estimator");
-}
-
-FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
-  const ControllerSpec& c = e.controller;
-  FlowServoConfig cfg =
-      paperFlowConfig(f, c.law == LawKind::kStatic ? FlowLaw::kStatic : FlowLaw::kDynamic);
-  cfg.dt = e.period;
-  cfg.duration = e.duration;
-  cfg.small_val = e.small_val;
-  cfg.v_slow = c.exploration_speed;
-  cfg.init_period = c.exploration_period;
-  cfg.flow_gamma = c.flow_gamma;
-  cfg.velocity_limits = e.robot.velocity_limits;
-  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
-  cfg.dynamic.potential.Ky = c.Ky;
-  if (c.alpha) cfg.dynamic.potential.alpha = *c.alpha;
-  cfg.dynamic.D = c.D * MatX::Identity(f.dimension(), f.dimension());
-  cfg.dynamic.pinv = c.pinv;
-  cfg.stat.lambda = c.lambda;
-  cfg.stat.pinv = c.pinv;
-  return cfg;
-}
-
 AdaptiveServoConfig adaptiveConfig(const ExperimentSpec& e) {
   const ControllerSpec& c = e.controller;
   AdaptiveServoConfig cfg = paperAdaptiveConfig();
@@ -390,16 +287,6 @@ FeedForwardConfig feedForwardConfig(const ExperimentSpec& e) {
   return cfg;
 }
 
-std::string plotTitle(const ExperimentSpec& e) { return e.name; }
-
-int runCommand(const std::string& cmd) { return std::system(cmd.c_str()); }
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
 }  // namespace
 
 VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
@@ -428,7 +315,7 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
   std::vector<Vec3> r;
   w->markers(r);
   VecX s(2 * w->markerCount());
-  project(rig, r, s);
+  projectMarkers(rig, r, s);
   DS_REQUIRE(s.allFinite(), e.file + ": target",
              "a marker leaves the image at the target: choose a smaller displacement");
   if (target_pixels) *target_pixels = s;
@@ -557,24 +444,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   if (plant.rejectedCommands() > 0 || res.non_finite_command) {
     out.notes.push_back("non-finite commands were replaced by zero velocity");
   }
-  if (e.outputs.plots) {
-    if (o.python.empty() || o.tools_dir.empty()) {
-      out.notes.push_back("plots skipped: no Python with matplotlib configured");
-    } else {
-      const std::string cmd = quote(o.python) + " " + quote(o.tools_dir + "/plot_run.py") + " " +
-                              quote(o.out_dir) + " --out " + quote(o.out_dir) + " --title " +
-                              quote(plotTitle(e)) + " --phase " + (adaptive ? "servo" : "all") +
-                              " > " + quote(o.out_dir + "/plots.txt") + " 2>&1";
-      if (runCommand(cmd) != 0) {
-        out.notes.push_back("tools/plot_run.py failed; see " + o.out_dir + "/plots.txt");
-      } else {
-        for (const char* p : {"error.png", "error_norm.png", "image_trajectory.png",
-                              "ee_position.png", "velocity.png", "flow.png"}) {
-          if (fs::exists(o.out_dir + "/" + p)) out.files.push_back(p);
-        }
-      }
-    }
-  }
+  writePlots(e, o, out);
   out.ok = plant.world().healthy() && !res.non_finite_command &&
            (feedforward ? res.ticks == ticksFor(e.duration, dt) : out.summary.converged);
   return out;
@@ -593,7 +463,7 @@ std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions&
     mo.out_dir = o.out_dir + "/" + m.name;
     outs.push_back(runSingle(member, mo));
     summaries.push_back(outs.back().summary);
-    dirs += " " + quote(mo.out_dir);
+    dirs += " " + shellQuote(mo.out_dir);
   }
   saveSummaryTables(summaries, o.out_dir + "/summary");
   if (files) {
@@ -601,11 +471,11 @@ std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions&
     files->push_back("summary.csv");
   }
   if (e.outputs.plots && !o.python.empty() && !o.tools_dir.empty()) {
-    const std::string cmd = quote(o.python) + " " + quote(o.tools_dir + "/plot_compare.py") +
-                            " --by " + e.compare_by + " --title " + quote(e.name) + " --out " +
-                            quote(o.out_dir) + dirs + " > " + quote(o.out_dir + "/plots.txt") +
-                            " 2>&1";
-    if (runCommand(cmd) != 0) {
+    const std::string cmd = shellQuote(o.python) + " " +
+                            shellQuote(o.tools_dir + "/plot_compare.py") + " --by " + e.compare_by +
+                            " --title " + shellQuote(e.name) + " --out " + shellQuote(o.out_dir) +
+                            dirs + " > " + shellQuote(o.out_dir + "/plots.txt") + " 2>&1";
+    if (std::system(cmd.c_str()) != 0) {
       outs.front().notes.push_back("tools/plot_compare.py failed; see " + o.out_dir + "/plots.txt");
     } else if (files) {
       for (const auto& entry : fs::directory_iterator(o.out_dir)) {

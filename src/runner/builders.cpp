@@ -1,0 +1,161 @@
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/estimation/affine_estimator.hpp>
+#include <deformservo/estimation/broyden.hpp>
+#include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/runner/builders.hpp>
+#include <deformservo/servo/paper_setups.hpp>
+
+namespace deformservo::runner {
+
+namespace fs = std::filesystem;
+
+Rig makeRig(const ExperimentSpec& e) {
+  CameraIntrinsics K;
+  Vec3 eye, target, up;
+  Rig rig;
+  if (e.plant == PlantKind::kBullet) {
+    const config::CameraRigSpec& c = e.scene.camera;
+    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
+    eye = c.eye;
+    target = c.target;
+    up = c.up;
+    rig.frame_rate = c.frame_rate;
+  } else {
+    const CameraRig c = makeAnalyticScene(e.scene.name).rig;
+    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
+    eye = c.eye;
+    target = c.target;
+    up = c.up;
+    rig.frame_rate = e.scene.camera.frame_rate;
+  }
+  rig.pinhole = PinholeCamera(K, {}, CameraPose::lookAt(eye, target, up));
+  return rig;
+}
+
+void projectMarkers(const Rig& rig, const std::vector<Vec3>& r, VecX& s) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const CameraIntrinsics& K = rig.pinhole.intrinsics();
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    const Eigen::Index j = 2 * static_cast<Eigen::Index>(i);
+    Vec2 p(kNaN, kNaN);
+    if (rig.perspective().depth(r[i]) > 1e-6) {
+      p = rig.perspective().project(r[i]);
+      if (!(p.x() >= 0 && p.x() < K.width && p.y() >= 0 && p.y() < K.height)) p.setConstant(kNaN);
+    }
+    s.segment<2>(j) = p;
+  }
+}
+
+std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, int k) {
+  const std::vector<double>& g = s.gamma;
+  if (s.type == "perspective") {
+    FlowEstimatorConfig c;
+    if (g.size() == 2) {
+      c.gamma.head<6>().setConstant(g[0]);
+      c.gamma.tail<5>().setConstant(g[1]);
+    } else if (g.size() == 11) {
+      for (int i = 0; i < 11; ++i) c.gamma(i) = g[static_cast<std::size_t>(i)];
+    }
+    return std::make_unique<FlowEstimator>(k, c);
+  }
+  if (s.type == "broyden") {
+    BroydenConfig c;
+    if (!g.empty()) c.gain = g[0];
+    return std::make_unique<BroydenEstimator>(k, c);
+  }
+  if (s.type == "affine") {
+    AffineEstimatorConfig c;
+    if (!g.empty()) c.gamma = g[0];
+    return std::make_unique<AffineEstimator>(k, c);
+  }
+  throw std::invalid_argument("estimator.type: '" + s.type + "' has no estimator");
+}
+
+FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
+  const ControllerSpec& c = e.controller;
+  FlowServoConfig cfg =
+      paperFlowConfig(f, c.law == LawKind::kStatic ? FlowLaw::kStatic : FlowLaw::kDynamic);
+  cfg.dt = e.period;
+  cfg.duration = e.duration;
+  cfg.small_val = e.small_val;
+  cfg.v_slow = c.exploration_speed;
+  cfg.init_period = c.exploration_period;
+  cfg.flow_gamma = c.flow_gamma;
+  cfg.velocity_limits = e.robot.velocity_limits;
+  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
+  cfg.dynamic.potential.Ky = c.Ky;
+  if (c.alpha) cfg.dynamic.potential.alpha = *c.alpha;
+  cfg.dynamic.D = c.D * MatX::Identity(f.dimension(), f.dimension());
+  cfg.dynamic.pinv = c.pinv;
+  cfg.stat.lambda = c.lambda;
+  cfg.stat.pinv = c.pinv;
+  return cfg;
+}
+
+long explorationTicks(const ExperimentSpec& e) {
+  return ExplorationMotion(e.controller.exploration_speed, e.controller.exploration_period,
+                           e.period)
+      .ticks();
+}
+
+ArmKinematics armKinematics(const ExperimentSpec&) { return ArmKinematics(); }
+
+ResolverConfig resolverConfig(const ExperimentSpec& e) {
+  ResolverConfig rc;
+  rc.joint_velocity_limits = armKinematics(e).model().qdot_max.cwiseMin(
+      JointVector::Constant(e.robot.joint_velocity_limit));
+  return rc;
+}
+
+TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const VecX& truth0) {
+  const int k = static_cast<int>(truth0.size() / 2);
+  TrackerSettings ts;
+  ts.markers = k;
+  ts.kind = e.tracker.type == TrackerType::kIdeal ? TrackerKind::kIdeal : TrackerKind::kKlt;
+  ts.ideal.noise_std = e.tracker.noise;
+  ts.ideal.dropout_rate = e.tracker.dropout;
+  ts.ideal.delay_frames = e.tracker.delay_frames;
+  ts.ideal.seed = e.seed;
+  ts.ideal.width = rig.pinhole.intrinsics().width;
+  ts.ideal.height = rig.pinhole.intrinsics().height;
+  if (ts.kind == TrackerKind::kKlt) {
+    for (int i = 0; i < k; ++i) ts.klt.initial_pixels.push_back(truth0.segment<2>(2 * i));
+  }
+  return ts;
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+void writePlots(const ExperimentSpec& e, const RunOptions& o, RunOutcome& out) {
+  if (!e.outputs.plots) return;
+  if (o.python.empty() || o.tools_dir.empty()) {
+    out.notes.push_back("plots skipped: no Python with matplotlib configured");
+    return;
+  }
+  const bool adaptive = e.controller.law == LawKind::kAdaptive;
+  const std::string cmd = shellQuote(o.python) + " " + shellQuote(o.tools_dir + "/plot_run.py") +
+                          " " + shellQuote(o.out_dir) + " --out " + shellQuote(o.out_dir) +
+                          " --title " + shellQuote(e.name) + " --phase " +
+                          (adaptive ? "servo" : "all") + " > " +
+                          shellQuote(o.out_dir + "/plots.txt") + " 2>&1";
+  if (std::system(cmd.c_str()) != 0) {
+    out.notes.push_back("tools/plot_run.py failed; see " + o.out_dir + "/plots.txt");
+    return;
+  }
+  for (const char* p : {"error.png", "error_norm.png", "image_trajectory.png", "ee_position.png",
+                        "velocity.png", "flow.png"}) {
+    if (fs::exists(o.out_dir + "/" + p)) out.files.push_back(p);
+  }
+}
+
+}  // namespace deformservo::runner
