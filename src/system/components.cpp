@@ -76,15 +76,19 @@ void SimConfig::validate() const {
   render.validate();
 }
 
-Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& camera, const Vec3& x0,
-         SimConfig config)
-    : object_(std::move(object)), camera_(camera), config_(std::move(config)), x_(x0) {
+Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& camera,
+         const PinholeCamera& image_camera, const Vec3& x0, SimConfig config)
+    : object_(std::move(object)),
+      camera_(camera),
+      image_camera_(image_camera),
+      config_(std::move(config)),
+      x_(x0) {
   DS_REQUIRE(object_ != nullptr, "Sim", "needs a deformable object");
   DS_REQUIRE(x0.allFinite(), "Sim", "x0 must be finite");
   config_.validate();
   xdot_.setZero();
   if (config_.arm == ArmMode::kTx60) {
-    const ArmKinematics kin = gripperArm();
+    const ArmKinematics kin = config_.kinematics ? *config_.kinematics : gripperArm();
     arm_.emplace(kin, startPosture(kin, x0 + config_.scene_offset));
     x_ = arm_->x() - config_.scene_offset;
   }
@@ -94,8 +98,8 @@ Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& came
   truth_.visible.assign(static_cast<std::size_t>(k), 1);
   points_.resize(static_cast<std::size_t>(k));
   if (config_.render_images) {
-    const CameraIntrinsics K{600, 600, 320, 240, 640, 480};
-    renderer_.emplace(pinholeFrom(camera_, K), config_.render);
+    const CameraIntrinsics& K = image_camera_.intrinsics();
+    renderer_.emplace(image_camera_, config_.render);
     clock_.emplace(config_.camera_fps > 0 ? config_.camera_fps : 1.0 / config_.period);
     image_.width = K.width;
     image_.height = K.height;
@@ -233,12 +237,17 @@ bool Track::step(std::int64_t tick, const MarkersTruth* truth, const CameraImage
 
 // ---------------------------------------------------------------------------------------------
 Estimate::Estimate(FeatureStack features, EstimateConfig config)
+    : Estimate(features, makePaperEstimator(config.estimator, features.markerCount()), config) {}
+
+Estimate::Estimate(FeatureStack features, std::unique_ptr<PointJacobianEstimator> estimator,
+                   EstimateConfig config)
     : features_(std::move(features)),
       config_(std::move(config)),
-      estimator_(makePaperEstimator(config_.estimator, features_.markerCount())),
+      estimator_(std::move(estimator)),
       sdiff_(2 * features_.markerCount(), config_.flow_gamma),
       xdot_filter_(kDof, config_.flow_gamma),
       y_(features_.dimension()) {
+  DS_REQUIRE(estimator_ != nullptr, "Estimate", "needs an estimator");
   DS_REQUIRE(config_.period > 0, "EstimateConfig.period", "must be positive");
 }
 
@@ -418,8 +427,11 @@ std::unique_ptr<Sim> makeSim(const SystemConfig& config) {
   sc.render.background_level = 190;  // markers on the object, which fills the view
   sc.render.noise_std = 2.0;
   sc.render.noise_seed = config.seed;
+  const CameraRig& rig = scene.rig;
+  const CameraIntrinsics K{rig.fx, rig.fy, rig.cx, rig.cy, rig.width, rig.height};
   return std::make_unique<Sim>(std::make_unique<AffineObject>(scene.plant.model()),
-                               scene.plant.camera(), scene.x0, sc);
+                               scene.plant.camera(), pinholeFrom(scene.plant.camera(), K), scene.x0,
+                               sc);
 }
 
 std::unique_ptr<Track> makeTrack(const SystemConfig& config) {

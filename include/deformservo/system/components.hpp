@@ -15,6 +15,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <deformservo/camera/pinhole_camera.hpp>
 #include <deformservo/camera/renderer.hpp>
 #include <deformservo/control/controllers.hpp>
 #include <deformservo/estimation/estimator.hpp>
@@ -56,6 +57,8 @@ struct SimConfig {
   /// Base frame = scene frame + offset (m): brings the scenes' workspace before the TX-60.
   Vec3 scene_offset = Vec3(-0.10, -0.05, 0.45);
   int hold_ticks = 5;  ///< commands older than this many ticks are not applied
+  /// The TX-60 model (kTx60); empty: the TX-60 with a 10 cm gripper on the flange.
+  std::optional<ArmKinematics> kinematics;
   bool render_images = false;
   double camera_fps = 0.0;  ///< 0 = a frame every tick
   RenderConfig render;
@@ -71,13 +74,14 @@ enum class SimCommandUse {
 
 /// Arm (TX-60 or kinematic) + deformable object + camera. x is the scene-frame position of
 /// the tool (eq 3's x); truth pixels use the scene's perspective camera (eq 6), images the
-/// pinhole renderer with the same intrinsics and pose.
+/// pinhole renderer of the same camera (its intrinsics give the image size).
 class Sim {
  public:
+  /// camera: eq 6 for the truth pixels; image_camera: the renderer's model of that camera.
   /// x0: start position (m, scene frame). Throws std::invalid_argument (or runtime_error
   /// when the TX-60 cannot reach x0).
-  Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& camera, const Vec3& x0,
-      SimConfig config);
+  Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& camera,
+      const PinholeCamera& image_camera, const Vec3& x0, SimConfig config);
 
   /// Outputs of the current tick (valid until the next step).
   std::int64_t tick() const { return tick_; }
@@ -97,6 +101,7 @@ class Sim {
 
   std::unique_ptr<DeformableObject> object_;
   PerspectiveCamera camera_;
+  PinholeCamera image_camera_;
   SimConfig config_;
   std::optional<SimulatedArm> arm_;
   Vec3 x_, xdot_;
@@ -149,6 +154,10 @@ struct EstimateConfig {
 class Estimate {
  public:
   Estimate(FeatureStack features, EstimateConfig config);
+  /// With a configured estimator (config.estimator names it in JACOBIAN) for the features'
+  /// markers.
+  Estimate(FeatureStack features, std::unique_ptr<PointJacobianEstimator> estimator,
+           EstimateConfig config);
   /// Inputs of the same tick. Throws std::invalid_argument on size mismatches.
   void step(const FeaturePoints& points, const RobotState& state, JacobianEstimate& out);
   const PointJacobianEstimator& estimator() const { return *estimator_; }
@@ -216,7 +225,8 @@ class CommandLaw {
   JointVector omega_ = JointVector::Zero();
 };
 
-/// The four components of one experiment, built from a SystemConfig (analytic scene).
+/// The four components of one experiment, built from a SystemConfig (analytic scene);
+/// system/experiment.hpp builds them from an experiment file.
 std::unique_ptr<Sim> makeSim(const SystemConfig& config);
 std::unique_ptr<Track> makeTrack(const SystemConfig& config);
 std::unique_ptr<Estimate> makeEstimate(const SystemConfig& config);
