@@ -6,3 +6,12 @@ set_target_properties(deformservo_system PROPERTIES EXPORT_NAME system POSITION_
 target_link_libraries(deformservo_system PUBLIC deformservo::core deformservo::robot
                       deformservo::camera deformservo::tracking deformservo::transport)
 deformservo_strict(deformservo_system)
+
+# The components built from an experiment file, and a run's log turned into the experiment
+# outputs: system + runner (the runner itself does not depend on the system).
+add_library(deformservo_system_experiment experiment.cpp)
+add_library(deformservo::system_experiment ALIAS deformservo_system_experiment)
+set_target_properties(deformservo_system_experiment PROPERTIES EXPORT_NAME system_experiment
+                      POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(deformservo_system_experiment PUBLIC deformservo_system deformservo_runner)
+deformservo_strict(deformservo_system_experiment)

@@ -1,5 +1,9 @@
-# The loop components, the embedded runner, the processes and the launcher.
-deformservo_add_gtest(test_system SOURCES embedded_test.cpp LIBS deformservo::system)
+# The loop components, the embedded runner, the processes and the launcher; the components
+# built from experiment files against the experiment runner (runSingle).
+deformservo_add_gtest(test_system SOURCES embedded_test.cpp experiment_test.cpp
+                      LIBS deformservo::system deformservo::system_experiment)
+target_compile_definitions(test_system PRIVATE
+                           DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 # Multi-process runs over udpm on loopback, one port per test (exit 77 = no multicast route).
 set(_mp ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.py)

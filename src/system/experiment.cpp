@@ -1,0 +1,314 @@
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+
+#include <deformservo/control/pseudo_inverse.hpp>
+#include <deformservo/core/check.hpp>
+#include <deformservo/experiment/run_summary.hpp>
+#include <deformservo/experiment/trace_writer.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/system/experiment.hpp>
+#include <deformservo/transport/bus.hpp>
+#include <deformservo/transport/channels.hpp>
+
+namespace deformservo {
+
+namespace fs = std::filesystem;
+using runner::ExperimentSpec;
+
+namespace {
+
+ArmMode armMode(const ExperimentSpec& e) {
+  return e.robot.arm == runner::ArmKind::kTx60 ? ArmMode::kTx60 : ArmMode::kKinematic;
+}
+
+/// The deformable object of the experiment and its x(0) (m, scene frame).
+std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) {
+  if (e.plant == runner::PlantKind::kBullet) {
+    auto b = std::make_unique<BulletObject>(e.scene, e.hold, e.period);
+    *x0 = b->endEffector();
+    return b;
+  }
+  const AnalyticScene scene = makeAnalyticScene(e.scene.name);
+  *x0 = scene.x0;
+  return std::make_unique<AffineObject>(scene.plant.model());
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+BulletObject::BulletObject(const config::SceneSpec& scene, double hold, double period)
+    : plant_(scene) {
+  DS_REQUIRE(std::isfinite(hold) && hold >= 0 && period > 0, "BulletObject",
+             describe("needs hold >= 0 and period > 0, got ", hold, " and ", period));
+  const Vec3 x = plant_.endEffector();
+  const long n = std::lround(hold / period);
+  for (long i = 0; i < n; ++i) plant_.step(x);
+}
+
+void BulletObject::step(const Vec3& x, const Pose&, double dt, Eigen::Matrix3Xd& r) {
+  if (dt > 0) plant_.step(x);
+  if (r.cols() != markerCount()) r.resize(3, markerCount());
+  for (int i = 0; i < markerCount(); ++i) r.col(i) = plant_.marker(i);
+}
+
+// ---------------------------------------------------------------------------------------------
+void requireComponentLaw(const ExperimentSpec& e) {
+  if (e.controller.law == runner::LawKind::kDynamic || e.controller.law == runner::LawKind::kStatic)
+    return;
+  throw std::invalid_argument(
+      e.file + ": controller.law: '" + runner::toString(e.controller.law) +
+      "' does not run on the processes; --multiprocess runs the flow-based laws (dynamic, "
+      "static)");
+}
+
+SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
+  requireComponentLaw(e);
+  c.law = runner::toString(e.controller.law);
+  c.estimator = e.estimator.type;
+  c.tracker = e.tracker.type == runner::TrackerType::kKlt ? "klt" : "ideal";
+  c.arm = armMode(e);
+  c.period = e.period;
+  c.duration = e.duration;
+  c.camera_fps = runner::makeRig(e).frame_rate;
+  c.pixel_noise = e.tracker.noise;
+  c.seed = e.seed;
+  c.stop_on_convergence = true;  // as runSingle: Algorithm 1 step 10 always stops
+  return c;
+}
+
+long runTicks(const ExperimentSpec& e) {
+  return runner::explorationTicks(e) + static_cast<long>(std::llround(e.duration / e.period)) + 1;
+}
+
+std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags) {
+  requireComponentLaw(e);
+  const runner::Rig rig = runner::makeRig(e);
+  SimConfig sc;
+  sc.period = e.period;
+  sc.arm = armMode(e);
+  sc.scene_offset = e.robot.base_offset;
+  sc.hold_ticks = flags.hold_ticks;
+  sc.kinematics = runner::armKinematics(e);
+  sc.render_images = e.tracker.type == runner::TrackerType::kKlt;
+  sc.camera_fps = rig.frame_rate;
+  sc.render.noise_std = e.tracker.image_noise;
+  sc.render.noise_seed = e.seed;
+  sc.render.frame_rate = rig.frame_rate;
+  Vec3 x0;
+  std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
+  return std::make_unique<Sim>(std::move(object), rig.perspective(), rig.pinhole, x0, sc);
+}
+
+std::unique_ptr<Track> makeTrack(const ExperimentSpec& e) {
+  requireComponentLaw(e);
+  const runner::Rig rig = runner::makeRig(e);
+  const int k = e.featureStack().markerCount();
+  VecX truth0 = VecX::Zero(2 * k);
+  if (e.tracker.type == runner::TrackerType::kKlt) {
+    // The KLT tracker starts from the markers' true pixels at the start of the run.
+    Vec3 x0;
+    std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
+    Eigen::Matrix3Xd r;
+    object->step(x0, Pose::Identity(), 0.0, r);
+    std::vector<Vec3> points(static_cast<std::size_t>(r.cols()));
+    for (Eigen::Index i = 0; i < r.cols(); ++i) points[static_cast<std::size_t>(i)] = r.col(i);
+    truth0.resize(2 * r.cols());
+    runner::projectMarkers(rig, points, truth0);
+    DS_REQUIRE(truth0.allFinite(), e.file, "a marker is not in the camera's image at the start");
+  }
+  return std::make_unique<Track>(runner::trackerSettings(e, rig, truth0));
+}
+
+std::unique_ptr<Estimate> makeEstimate(const ExperimentSpec& e) {
+  requireComponentLaw(e);
+  const FeatureStack features = e.featureStack();
+  EstimateConfig ec;
+  ec.estimator = e.estimator.type;
+  ec.period = e.period;
+  ec.flow_gamma = e.controller.flow_gamma;
+  return std::make_unique<Estimate>(features,
+                                    runner::makeEstimator(e.estimator, features.markerCount()), ec);
+}
+
+std::unique_ptr<CommandLaw> makeCommandLaw(const ExperimentSpec& e, const SystemConfig& flags,
+                                           const VecX* y_star) {
+  requireComponentLaw(e);
+  const FeatureStack features = e.featureStack();
+  CommandConfig cc;
+  cc.flow = runner::flowConfig(e, features);
+  cc.stale_ticks = flags.stale_ticks;
+  cc.arm = armMode(e);
+  cc.kinematics = runner::armKinematics(e);
+  cc.resolver = runner::resolverConfig(e);
+  return std::make_unique<CommandLaw>(features, y_star ? *y_star : runner::computeTarget(e), cc);
+}
+
+EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObserver& observer) {
+  std::unique_ptr<Sim> sim = makeSim(e);
+  std::unique_ptr<Track> track = makeTrack(e);
+  std::unique_ptr<Estimate> estimate = makeEstimate(e);
+  std::unique_ptr<CommandLaw> law = makeCommandLaw(e);
+  const long max_ticks = runTicks(e);
+  EmbeddedResult result;
+  result.init_ticks = law->explorationTicks();
+  FeaturePoints points;
+  JacobianEstimate jacobian;
+  Command command;
+  DeformationState deformation;
+  for (long i = 0; i < max_ticks; ++i) {
+    const std::int64_t t = sim->tick();
+    const bool have_points = track->step(t, &sim->truth(), sim->image(), points);
+    if (have_points) estimate->step(points, sim->state(), jacobian);
+    law->step(t, &sim->state(), have_points ? &points : nullptr, have_points ? &jacobian : nullptr,
+              command, deformation);
+    if (observer) observer({sim->state(), points, jacobian, command, deformation});
+    result.ticks = i + 1;
+    if (t >= law->explorationTicks()) {
+      result.final_error = law->error();
+      result.final_error_norm = law->errorNorm();
+    }
+    if (law->converged()) break;
+    sim->step(&command);
+  }
+  result.converged = law->converged();
+  result.servo_ticks =
+      law->converged() ? law->servoTicksToConvergence() : result.ticks - result.init_ticks - 1;
+  result.final_x = sim->state().x;
+  result.non_finite_command = law->nonFinite();
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+RunChannels readRunChannels(const std::string& path) {
+  LogReplayBus bus(path);
+  RunChannels out;
+  constexpr std::int64_t kMaxTicks = 100'000'000;
+  auto slot = [&](std::int64_t tick) -> LoggedTick* {
+    if (tick < 0 || tick >= kMaxTicks) return nullptr;
+    const auto n = static_cast<std::size_t>(tick);
+    if (out.ticks.size() <= n) out.ticks.resize(n + 1);
+    return &out.ticks[n];
+  };
+  Subscriber<RobotState> states(bus, std::string(channels::kRobotState), [&](const RobotState& m) {
+    LoggedTick* s = slot(m.tick);
+    if (s && !s->have_state) s->state = m, s->have_state = true;
+  });
+  Subscriber<FeaturePoints> points(bus, std::string(channels::kFeaturePoints),
+                                   [&](const FeaturePoints& m) {
+                                     LoggedTick* s = slot(m.tick);
+                                     if (s && !s->have_points) s->points = m, s->have_points = true;
+                                   });
+  Subscriber<JacobianEstimate> jacobians(bus, std::string(channels::kJacobian),
+                                         [&](const JacobianEstimate& m) {
+                                           LoggedTick* s = slot(m.tick);
+                                           if (s && !s->have_jacobian)
+                                             s->jacobian = m, s->have_jacobian = true;
+                                         });
+  Subscriber<Command> commands(bus, std::string(channels::kCommand), [&](const Command& m) {
+    LoggedTick* s = slot(m.tick);
+    if (s && !s->have_command) s->command = m, s->have_command = true;
+  });
+  Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation),
+                                            [&](const DeformationState& m) {
+                                              LoggedTick* s = slot(m.tick);
+                                              if (s && !s->have_deformation)
+                                                s->deformation = m, s->have_deformation = true;
+                                            });
+  Subscriber<ProcessStatus> status(bus, std::string(channels::kStatus),
+                                   [&](const ProcessStatus& m) {
+                                     if (m.process == "sim")
+                                       out.deadline_misses = static_cast<long>(m.deadline_misses);
+                                   });
+  while (bus.handle(std::chrono::milliseconds(0)) >= 0) {
+  }
+  out.dropped = static_cast<long>(bus.droppedCount());
+  return out;
+}
+
+runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannels& ch,
+                                       const runner::RunOptions& o, double wall_time_s) {
+  requireComponentLaw(e);
+  DS_REQUIRE(!o.out_dir.empty(), "outputsFromChannels", "needs an output directory");
+  fs::create_directories(o.out_dir);
+  runner::RunOutcome out;
+  out.dir = o.out_dir;
+  const FeatureStack features = e.featureStack();
+  const int k = features.markerCount();
+  const int h = features.dimension();
+  const double dt = e.period;
+  const long init_ticks = runner::explorationTicks(e);
+  const long max_servo = static_cast<long>(std::llround(e.duration / dt));
+
+  RunSummaryConfig sc;
+  sc.experiment = e.name;
+  sc.controller = runner::toString(e.controller.law);
+  sc.estimator = e.estimator.type;
+  sc.h = h;
+  sc.dt = dt;
+  sc.threshold = e.small_val;
+  RunSummaryAccumulator acc(sc);
+  std::optional<TraceWriter> trace;
+  if (e.outputs.trace) trace.emplace(o.out_dir + "/trace.csv", k, h);
+  const DampedPseudoInverse pinv(e.controller.pinv);
+  Eigen::Matrix<double, kDof, Eigen::Dynamic> Jplus(kDof, h);
+
+  bool invalid_commands = false;
+  for (long t = 0;; ++t) {
+    const auto n = static_cast<std::size_t>(t);
+    if (n >= ch.ticks.size()) {
+      throw std::runtime_error(describe(e.name, ": the run's log ends at tick ", t,
+                                        " before the run did (", init_ticks + max_servo,
+                                        " ticks at most)"));
+    }
+    const LoggedTick& lt = ch.ticks[n];
+    const char* missing = !lt.have_state         ? "ROBOT_STATE"
+                          : !lt.have_points      ? "FEATURE_POINTS"
+                          : !lt.have_jacobian    ? "JACOBIAN"
+                          : !lt.have_deformation ? "DEFORMATION"
+                                                 : nullptr;
+    if (missing != nullptr) {
+      throw std::runtime_error(
+          describe(e.name, ": the run's log has no ", missing, " for tick ", t));
+    }
+    const DeformationState& d = lt.deformation;
+    const bool servo = t >= init_ticks;
+    const double t_phase = static_cast<double>(servo ? t - init_ticks : t) * dt;
+    if (servo && (d.dy.norm() < e.small_val || t - init_ticks == max_servo)) {
+      acc.addFinalMeasurement(t_phase, d.dy);  // Algorithm 1 step 10: no command follows
+      break;
+    }
+    DS_REQUIRE(lt.have_command, e.name, describe("the run's log has no COMMAND for tick ", t));
+    if (lt.command.status == CommandStatus::kInvalidInput) invalid_commands = true;
+    const Command& c = lt.command;
+    const bool saturated =
+        std::any_of(c.v_saturated.begin(), c.v_saturated.end(), [](bool b) { return b; });
+    const bool rank_deficient =
+        servo && pinv.compute(lt.jacobian.deformation, Jplus).rank_deficient;
+    const TickRecord r{t_phase,     servo ? ServoPhase::kServo : ServoPhase::kInitialisation,
+                       lt.state.x,  c.v,
+                       lt.points.s, d.y,
+                       d.dy,        d.ydot,
+                       d.m,         lt.jacobian.deformation,
+                       saturated,   rank_deficient};
+    acc.add(r);
+    if (trace) trace->add(r);
+  }
+  if (trace) trace->close();
+  acc.addDeadlineMisses(ch.deadline_misses);
+  out.summary = acc.summary(wall_time_s);
+  saveSummaryJson(out.summary, o.out_dir + "/summary.json");
+  out.files.push_back("summary.json");
+  if (trace) out.files.push_back("trace.csv");
+  if (invalid_commands) out.notes.push_back("invalid inputs gave zero-velocity commands");
+  if (ch.dropped > 0) {
+    out.notes.push_back(describe(ch.dropped, " events of the run's log did not decode"));
+  }
+  runner::writePlots(e, o, out);
+  out.ok = out.summary.converged && !invalid_commands;
+  return out;
+}
+
+}  // namespace deformservo
