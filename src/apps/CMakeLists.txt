@@ -12,7 +12,7 @@ deformservo_strict(deformservo)
 # wiring, run loop; the components live in deformservo::system).
 foreach(_proc sim track estimate command launch embedded replay)
   add_executable(deformservo-${_proc} ${_proc}_main.cpp)
-  target_link_libraries(deformservo-${_proc} PRIVATE deformservo::system)
+  target_link_libraries(deformservo-${_proc} PRIVATE deformservo::system_experiment)
   deformservo_strict(deformservo-${_proc})
 endforeach()
 

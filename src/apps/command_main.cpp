@@ -1,5 +1,5 @@
 // deformservo-command: the control law and the resolver (CommandLaw) on LCM.
-//   deformservo-command [system flags]
+//   deformservo-command [system flags] [--experiment FILE [--set KEY=VALUE]...]
 // For each tick with ROBOT_STATE, FEATURE_POINTS and JACOBIAN it publishes COMMAND and
 // DEFORMATION. Safety: when no inputs arrived for --stale-ticks periods of wall time it
 // publishes zero velocity (status STALE_INPUT) once per period, answering the newest tick seen
@@ -13,9 +13,10 @@ int main(int argc, char** argv) {
   using namespace deformservo;
   using apps::Clock;
   return apps::guarded("deformservo-command", [&]() {
-    SystemConfig cfg;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg);
-    std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
+    const apps::ProcessArgs args = apps::parseProcessArgs(apps::arguments(argc, argv));
+    const SystemConfig& cfg = args.config;
+    std::unique_ptr<CommandLaw> law =
+        args.experiment ? makeCommandLaw(*args.experiment, cfg) : makeCommandLaw(cfg);
     apps::Process proc("command", cfg);
     Bus& bus = proc.bus();
     Publisher<Command> cmd_pub(bus, std::string(channels::kCommand));

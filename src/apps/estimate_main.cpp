@@ -1,5 +1,5 @@
 // deformservo-estimate: filtered flows and the Jacobian estimator (Estimate) on LCM.
-//   deformservo-estimate [system flags]
+//   deformservo-estimate [system flags] [--experiment FILE [--set KEY=VALUE]...]
 // For each tick with both FEATURE_POINTS and ROBOT_STATE it updates the estimator once and
 // publishes JACOBIAN.
 
@@ -10,9 +10,10 @@
 int main(int argc, char** argv) {
   using namespace deformservo;
   return apps::guarded("deformservo-estimate", [&]() {
-    SystemConfig cfg;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg);
-    std::unique_ptr<Estimate> estimate = makeEstimate(cfg);
+    const apps::ProcessArgs args = apps::parseProcessArgs(apps::arguments(argc, argv));
+    const SystemConfig& cfg = args.config;
+    std::unique_ptr<Estimate> estimate =
+        args.experiment ? makeEstimate(*args.experiment) : makeEstimate(cfg);
     apps::Process proc("estimate", cfg);
     Bus& bus = proc.bus();
     Publisher<JacobianEstimate> jac_pub(bus, std::string(channels::kJacobian));

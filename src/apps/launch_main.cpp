@@ -1,7 +1,9 @@
 // deformservo-launch: starts lcm-logger (with --log) and the four processes for one
 // experiment, waits until each is alive (a STATUS heartbeat), and stops them all cleanly on
 // Ctrl-C / SIGTERM, when the sim finishes, or when one dies (reporting which one).
-//   deformservo-launch [system flags] [--bin-dir DIR] [--start-timeout-s S] [--sim-log PATH]
+//   deformservo-launch [system flags] [--experiment FILE [--set KEY=VALUE]...] [--bin-dir DIR]
+//                      [--start-timeout-s S] [--sim-log PATH]
+// --experiment and its --set flags are checked here and handed to every process.
 // --log PATH: lcm-logger records the run; --sim-log PATH: the sim records it (deformservo-sim
 // --record: complete in lockstep even when lcm-logger falls behind on a loaded machine).
 // Exit status: 0 when the sim finished its run, 1 when a process failed, 2 on bad flags,
@@ -83,10 +85,10 @@ void stopAll(std::vector<Child>& children) {
 
 int main(int argc, char** argv) {
   return apps::guarded("deformservo-launch", [&]() {
-    SystemConfig cfg;
-    std::vector<std::string> rest;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest,
-                     {"--bin-dir", "--start-timeout-s", "--sim-log"});
+    const apps::ProcessArgs args = apps::parseProcessArgs(
+        apps::arguments(argc, argv), {"--bin-dir", "--start-timeout-s", "--sim-log"});
+    SystemConfig cfg = args.config;
+    const std::vector<std::string>& rest = args.rest;
     std::string bin = selfDir();
     double start_timeout = 10.0;
     std::string sim_log;
@@ -109,7 +111,8 @@ int main(int argc, char** argv) {
     }
     SystemConfig child_cfg = cfg;
     child_cfg.log_path.clear();
-    const std::vector<std::string> flags = toFlags(child_cfg);
+    std::vector<std::string> flags = toFlags(child_cfg);
+    flags.insert(flags.end(), args.experiment_flags.begin(), args.experiment_flags.end());
     std::vector<std::string> sim_flags = flags;
     if (!sim_log.empty()) {
       sim_flags.push_back("--record");

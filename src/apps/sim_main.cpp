@@ -1,5 +1,6 @@
 // deformservo-sim: the arm, the deformable object and the camera (Sim) on LCM.
-//   deformservo-sim [system flags] [--wait-peers 0|1] [--record PATH]
+//   deformservo-sim [system flags] [--experiment FILE [--set KEY=VALUE]...] [--wait-peers 0|1]
+//                   [--record PATH]
 // Publishes CAMERA_IMAGE (when due), MARKERS_TRUTH, ROBOT_STATE and TICK for each tick, then
 // applies the COMMAND of that tick. Lockstep: waits for it up to --command-timeout-ms;
 // real-time: ticks on the wall clock every --period, a command arriving after its tick's
@@ -7,6 +8,8 @@
 // ticks: the arm is held still. --record writes every message on the network, as this
 // process receives it, to an LCM log: in lockstep nothing is produced while the sim is not
 // reading, so that log is complete even when lcm-logger falls behind on a loaded machine.
+// With an experiment the run ends, as the embedded runner's, at the first servo tick whose
+// DEFORMATION has ||dy|| < small_val (Algorithm 1 step 10): that tick's command is not applied.
 
 #include <set>
 #include <thread>
@@ -19,9 +22,10 @@ int main(int argc, char** argv) {
   using namespace deformservo;
   using apps::Clock;
   return apps::guarded("deformservo-sim", [&]() {
-    SystemConfig cfg;
-    std::vector<std::string> rest;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--wait-peers", "--record"});
+    const apps::ProcessArgs args =
+        apps::parseProcessArgs(apps::arguments(argc, argv), {"--wait-peers", "--record"});
+    const SystemConfig& cfg = args.config;
+    const std::vector<std::string>& rest = args.rest;
     bool wait_peers = true;
     std::string record;
     for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
@@ -29,7 +33,7 @@ int main(int argc, char** argv) {
       if (rest[i] == "--record") record = rest[i + 1];
     }
 
-    std::unique_ptr<Sim> sim = makeSim(cfg);
+    std::unique_ptr<Sim> sim = args.experiment ? makeSim(*args.experiment, cfg) : makeSim(cfg);
     apps::Process proc("sim", cfg);
     Bus& bus = proc.bus();
     Publisher<Tick> tick_pub(bus, std::string(channels::kTick));
@@ -37,6 +41,7 @@ int main(int argc, char** argv) {
     Publisher<CameraImage> image_pub(bus, std::string(channels::kCameraImage));
     Publisher<MarkersTruth> truth_pub(bus, std::string(channels::kMarkersTruth));
     Subscriber<Command> commands(bus, std::string(channels::kCommand));
+    Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation));
     std::unique_ptr<LogWriter> log;
     if (!record.empty()) {
       log = std::make_unique<LogWriter>(record);
@@ -61,7 +66,11 @@ int main(int argc, char** argv) {
     }
     proc.setState(ProcessState::kRunning, std::string("ticking, ") + toString(cfg.mode));
 
-    const long ticks = runTicks(cfg);
+    const long ticks = args.experiment ? runTicks(*args.experiment) : runTicks(cfg);
+    // Algorithm 1 step 10 (experiments only): the servo phase and its threshold.
+    const long servo_from = args.experiment ? runner::explorationTicks(*args.experiment) : -1;
+    const double small_val = args.experiment ? args.experiment->small_val : 0.0;
+    bool converged = false;
     const auto period = std::chrono::microseconds(std::llround(cfg.period * 1e6));
     Tick tick;
     tick.period_us = static_cast<std::int32_t>(period.count());
@@ -92,6 +101,20 @@ int main(int argc, char** argv) {
         bus.handle(std::chrono::milliseconds(left.count() >= 1000 ? left.count() / 1000 : 0));
       }
       if (!fresh()) ++misses;
+      if (servo_from >= 0 && t >= servo_from && fresh() &&
+          commands.latest()->status == CommandStatus::kOk) {
+        // The command process publishes the tick's DEFORMATION right after its COMMAND.
+        auto answered = [&]() {
+          return deformations.latest() != nullptr && deformations.latest()->tick == t;
+        };
+        while (!answered() && !apps::g_stop && Clock::now() < deadline)
+          bus.handle(std::chrono::milliseconds(1));
+        if (answered() && deformations.latest()->dy.norm() < small_val) {
+          converged = true;
+          proc.status().tick = t;
+          break;
+        }
+      }
       if (cfg.mode == TimingMode::kRealtime) {
         // Wait out the period: the tick starts on the clock, not when the command came.
         std::this_thread::sleep_until(deadline);
@@ -110,9 +133,9 @@ int main(int argc, char** argv) {
                                                " deadline misses, " + "held still " +
                                                std::to_string(holds) + " ticks");
     std::fprintf(stderr,
-                 "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks\n",
+                 "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks%s\n",
                  static_cast<long>(sim->tick()), static_cast<long long>(misses),
-                 static_cast<long long>(holds));
+                 static_cast<long long>(holds), converged ? ", converged" : "");
     return 0;
   });
 }

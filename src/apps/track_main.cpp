@@ -1,5 +1,5 @@
 // deformservo-track: the marker tracker (Track) on LCM.
-//   deformservo-track [system flags]
+//   deformservo-track [system flags] [--experiment FILE [--set KEY=VALUE]...]
 // On each ROBOT_STATE (the sim publishes it after the tick's image and truth) it tracks the
 // tick's CAMERA_IMAGE (klt) or MARKERS_TRUTH (ideal) and publishes FEATURE_POINTS.
 
@@ -10,9 +10,9 @@
 int main(int argc, char** argv) {
   using namespace deformservo;
   return apps::guarded("deformservo-track", [&]() {
-    SystemConfig cfg;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg);
-    std::unique_ptr<Track> track = makeTrack(cfg);
+    const apps::ProcessArgs args = apps::parseProcessArgs(apps::arguments(argc, argv));
+    const SystemConfig& cfg = args.config;
+    std::unique_ptr<Track> track = args.experiment ? makeTrack(*args.experiment) : makeTrack(cfg);
     apps::Process proc("track", cfg);
     Bus& bus = proc.bus();
     Publisher<FeaturePoints> points_pub(bus, std::string(channels::kFeaturePoints));
