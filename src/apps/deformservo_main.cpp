@@ -1,5 +1,6 @@
 // deformservo: runs servo experiments.
-//   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess] [--quiet]
+//   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess
+//                   [--lcm-url URL]] [--quiet]
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
 // Without a file, `run` runs config/default.yaml. Exit status: 0 when every run converged (or
 // ran its course, for a feed-forward run), 1 when a run failed, 2 on bad input.
@@ -34,19 +35,22 @@ struct Options {
   std::string out;
   std::vector<std::string> overrides;
   bool multiprocess = false;
+  std::string lcm_url;
   bool quiet = false;
 };
 
 void usage(std::FILE* out) {
   std::fprintf(out,
                "usage: deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]..."
-               " [--multiprocess] [--quiet]\n"
+               " [--multiprocess [--lcm-url URL]] [--quiet]\n"
                "       deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...\n"
                "  run      runs the experiment (default: config/default.yaml) and writes its\n"
                "           results to DIR (default: results/<experiment>)\n"
                "  check    validates the experiment file and prints what it would run\n"
                "  --set    overrides a key by its dotted path, e.g. --set controller.Ky=5\n"
-               "  --multiprocess  runs the four LCM processes (udpm) instead of one process\n");
+               "  --multiprocess  runs the four LCM processes (udpm, lockstep) instead of one\n"
+               "           process (flow-based laws; no video)\n"
+               "  --lcm-url  the processes' LCM URL (default: udpm on 239.255.76.67:7667)\n");
 }
 
 std::string selfDir() {
@@ -83,6 +87,8 @@ Options parse(int argc, char** argv) {
       o.overrides.push_back(a.substr(6));
     } else if (a == "--multiprocess") {
       o.multiprocess = true;
+    } else if (a == "--lcm-url") {
+      o.lcm_url = value();
     } else if (a == "--quiet") {
       o.quiet = true;
     } else if (!a.empty() && a[0] == '-') {
@@ -93,6 +99,9 @@ Options parse(int argc, char** argv) {
       throw std::invalid_argument("one experiment file at a time, got '" + o.file + "' and '" + a +
                                   "'");
     }
+  }
+  if (!o.lcm_url.empty() && !o.multiprocess) {
+    throw std::invalid_argument("--lcm-url needs --multiprocess");
   }
   if (o.file.empty()) {
     if (o.command == "check") throw std::invalid_argument("check needs an experiment file");
@@ -188,6 +197,7 @@ int run(const Options& o) {
   ro.python = std::getenv("DEFORMSERVO_PYTHON") ? std::getenv("DEFORMSERVO_PYTHON")
                                                 : DEFORMSERVO_DEFAULT_PYTHON;
   ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);
+  ro.lcm_url = o.lcm_url;
   ProgressPrinter printer(o.quiet);
   ro.progress = [&](const Progress& p) { printer(p); };
   if (!o.quiet) {

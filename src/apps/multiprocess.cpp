@@ -1,11 +1,109 @@
 #include "multiprocess.hpp"
 
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <spawn.h>
 #include <stdexcept>
+#include <sys/wait.h>
+#include <vector>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/system/experiment.hpp>
+#include <deformservo/transport/bus.hpp>
+
+extern char** environ;
 
 namespace deformservo::runner {
 
-RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions&, const std::string&) {
-  throw std::invalid_argument(spec.file + ": --multiprocess is not available for this experiment");
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Starts exe with args and waits for it; returns its wait status.
+int runToEnd(const std::string& exe, const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR)
+      throw std::runtime_error("waiting for " + exe + ": " + std::strerror(errno));
+  }
+  return status;
+}
+
+}  // namespace
+
+RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
+                           const std::string& bin_dir) {
+  DS_REQUIRE(!spec.isComparison(), spec.file,
+             "--multiprocess runs one experiment, not a comparison (run it embedded)");
+  requireComponentLaw(spec);
+  DS_REQUIRE(!o.out_dir.empty(), "runMultiprocess", "needs an output directory");
+  const auto wall0 = std::chrono::steady_clock::now();
+  fs::create_directories(o.out_dir);
+  const std::string log = o.out_dir + "/run.lcmlog";
+  fs::remove(log);
+  if (o.progress) {
+    o.progress(
+        {spec.name, "init", 0.0, spec.duration, std::numeric_limits<double>::quiet_NaN(), 0.0});
+  }
+
+  // Lockstep: every tick waits for its command, so the run is the embedded one, whatever the
+  // load of the machine; the sim records the log (complete in lockstep).
+  std::vector<std::string> args = {"--mode",
+                                   "lockstep",
+                                   "--lcm-url",
+                                   o.lcm_url.empty() ? defaultUdpmUrl() : o.lcm_url,
+                                   "--sim-log",
+                                   log,
+                                   "--bin-dir",
+                                   bin_dir,
+                                   "--start-timeout-s",
+                                   "60",
+                                   "--experiment",
+                                   fs::absolute(spec.file).string()};
+  for (const std::string& s : spec.overrides) {
+    args.push_back("--set");
+    args.push_back(s);
+  }
+  const std::string launcher = bin_dir + "/deformservo-launch";
+  const int status = runToEnd(launcher, args);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw std::runtime_error(WIFEXITED(status)
+                                 ? describe(launcher, " exited with status ", WEXITSTATUS(status),
+                                            " (its messages above say which process failed)")
+                                 : describe(launcher, " was killed by signal ", WTERMSIG(status)));
+  }
+
+  const RunChannels channels = readRunChannels(log);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  RunOutcome out = outputsFromChannels(spec, channels, o, wall);
+  if (spec.outputs.log) {
+    out.files.push_back("run.lcmlog");
+  } else {
+    fs::remove(log);
+  }
+  if (spec.outputs.video) out.notes.push_back("no video.avi: --multiprocess runs record no video");
+  if (spec.outputs.oracle_period > 0) {
+    out.notes.push_back(
+        "no jacobian_rel_error: the oracle Jacobian needs the plant, which only the sim holds");
+  }
+  if (o.progress) {
+    o.progress(
+        {spec.name, "servo", out.summary.sim_time_s, out.summary.sim_time_s,
+         out.summary.final_error_norm,
+         wall > 0 ? static_cast<double>(out.summary.ticks + out.summary.init_ticks) / wall : 0.0});
+  }
+  return out;
 }
 
 }  // namespace deformservo::runner

@@ -30,6 +30,8 @@ struct RunOptions {
   /// are skipped (with a note) when either is empty.
   std::string python;
   std::string tools_dir;
+  /// --multiprocess: the processes' LCM URL (empty: the default udpm URL).
+  std::string lcm_url;
 };
 
 /// What one run (or member) produced.
