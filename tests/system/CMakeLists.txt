@@ -28,3 +28,26 @@ add_test(NAME system_embedded_log_decodes
           ${DEFORMSERVO_PYTHON} ${_mp} $<TARGET_FILE_DIR:deformservo-sim> 0 decode ${_log})
 set_tests_properties(system_embedded_log_decodes PROPERTIES
   FIXTURES_REQUIRED embedded_log LABELS test_system)
+
+# Experiment files on the processes (deformservo-launch --experiment, deformservo run
+# --multiprocess) against the embedded runner, over udpm on loopback, one port per test.
+set(_xmp ${CMAKE_CURRENT_SOURCE_DIR}/experiment_multiprocess_test.py)
+set(_xmp_cases
+  "same-trajectory-bullet|same-trajectory|foam_three_angles.yaml|duration=1|controller.exploration.period=0.5"
+  "same-trajectory-converges|same-trajectory|beam_curvature_angle_analytic.yaml|duration=30"
+  "end-to-end|end-to-end|beam_curvature_angle_analytic.yaml|duration=30"
+  "end-to-end-bullet|end-to-end|foam_three_angles.yaml|duration=0.5|controller.exploration.period=0.5"
+  "rejects-adaptive|rejects-adaptive|point_adaptive.yaml")
+set(_port 7811)
+foreach(_case IN LISTS _xmp_cases)
+  string(REPLACE "|" ";" _args "${_case}")
+  list(POP_FRONT _args _name _what _file)
+  add_test(NAME system_experiment_multiprocess_${_name}
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DEFORMSERVO_LCMTYPES_PYTHONPATH}
+            DEFORMSERVO_PYTHON=${DEFORMSERVO_PLOT_PYTHON}
+            ${DEFORMSERVO_PYTHON} ${_xmp} $<TARGET_FILE_DIR:deformservo> ${PROJECT_SOURCE_DIR}/config
+            ${_port} ${_what} ${_file} ${_args})
+  set_tests_properties(system_experiment_multiprocess_${_name} PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS test_system RUN_SERIAL TRUE)
+  math(EXPR _port "${_port} + 1")
+endforeach()

@@ -1,0 +1,194 @@
+#!/usr/bin/env python3
+"""Experiment files run by the four processes over LCM udpm on loopback, against the embedded
+runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same file.
+
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT same-trajectory FILE [KEY=VALUE...]
+      deformservo-launch --experiment FILE in lockstep: per tick x, v and dy as in runSingle's
+      run.lcmlog (to 1e-9), and exactly one tick more (runSingle's final measurement)
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT end-to-end FILE [KEY=VALUE...]
+      deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-adaptive FILE
+      deformservo run FILE --multiprocess and deformservo-launch --experiment FILE refuse an
+      adaptive law, naming the file and controller.law, and start no process
+
+Exit status 77 (ctest: skipped) when this machine has no multicast route.
+"""
+
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import lcm
+import deformservo as ds
+
+# The same arithmetic in the same order gives the same bits; this leaves room for reordering.
+TOLERANCE = 1e-9
+QUICK = ["outputs.plots=false", "outputs.video=false", "outputs.oracle_period=0"]
+
+
+def fail(what):
+    print("FAIL:", what)
+    sys.exit(1)
+
+
+def url(port):
+    return f"udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304"
+
+
+def lcm_or_skip(port):
+    try:
+        return lcm.LCM(url(port))
+    except Exception as e:  # no multicast route: say how to add one
+        print(f"SKIPPED: LCM udpm unavailable ({e}); add a route: ip route add 224.0.0.0/4 dev lo")
+        sys.exit(77)
+
+
+def sets(overrides):
+    return [a for kv in overrides for a in ("--set", kv)]
+
+
+def per_tick(path):
+    """tick -> (x, v, dy) from the first ROBOT_STATE, COMMAND and DEFORMATION of each tick."""
+    decoders = {"ROBOT_STATE": ds.robot_state_t, "COMMAND": ds.command_t,
+                "DEFORMATION": ds.deformation_t}
+    seen = {ch: {} for ch in decoders}
+    for ev in lcm.EventLog(path, "r"):
+        t = decoders.get(ev.channel)
+        if t is not None:
+            m = t.decode(ev.data)
+            seen[ev.channel].setdefault(m.tick, m)
+    ticks = sorted(seen["ROBOT_STATE"])
+    if not ticks or ticks != list(range(len(ticks))):
+        fail(f"{path}: ROBOT_STATE ticks are not 0, 1, 2, ...")
+    out = {}
+    for t in ticks:
+        if t not in seen["COMMAND"] or t not in seen["DEFORMATION"]:
+            fail(f"{path}: tick {t} has no COMMAND or DEFORMATION")
+        out[t] = (list(seen["ROBOT_STATE"][t].x), list(seen["COMMAND"][t].v),
+                  list(seen["DEFORMATION"][t].dy))
+    return out
+
+
+def run_embedded(bin_dir, config, overrides, out):
+    r = subprocess.run([f"{bin_dir}/deformservo", "run", config, *sets(overrides), "--out", out,
+                        "--quiet"], timeout=600)
+    if r.returncode not in (0, 1):  # 1: the run did not converge, which a short run may not
+        fail(f"embedded run exited with {r.returncode}")
+    return r.returncode
+
+
+def max_diff(a, b):
+    return max((abs(p - q) for p, q in zip(a, b)), default=0.0)
+
+
+def same_trajectory(bin_dir, config, port, overrides):
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        emb = os.path.join(d, "embedded")
+        run_embedded(bin_dir, config, overrides, emb)
+        mp = os.path.join(d, "processes.lcmlog")
+        r = subprocess.run([f"{bin_dir}/deformservo-launch", "--mode", "lockstep", "--lcm-url",
+                            url(port), "--sim-log", mp, "--experiment", config,
+                            *sets(overrides)], timeout=600)
+        if r.returncode != 0:
+            fail(f"launcher exited with {r.returncode}")
+        a, b = per_tick(os.path.join(emb, "run.lcmlog")), per_tick(mp)
+        # runSingle senses once more after its last command and logs nothing there; the
+        # processes answer that tick too (and the sim stops without applying it).
+        if len(b) != len(a) + 1:
+            fail(f"runSingle logged {len(a)} ticks, the processes {len(b)} (expected one more)")
+        worst = [0.0, 0.0, 0.0]
+        for t in a:
+            for i in range(3):
+                worst[i] = max(worst[i], max_diff(a[t][i], b[t][i]))
+        print(f"{len(a)} ticks: max |dx| {worst[0]:.3g} m, |dv| {worst[1]:.3g} m/s, "
+              f"|ddy| {worst[2]:.3g}")
+        if max(worst) > TOLERANCE:
+            fail(f"the processes' trajectory differs from runSingle's by {max(worst):.3g}")
+        print("same trajectory as runSingle")
+
+
+def read_trace(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def end_to_end(bin_dir, config, port, overrides):
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        emb, mp = os.path.join(d, "embedded"), os.path.join(d, "multiprocess")
+        rc = run_embedded(bin_dir, config, overrides, emb)
+        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, *sets(overrides),
+                            "--multiprocess", "--lcm-url", url(port), "--out", mp],
+                           timeout=600, capture_output=True, text=True)
+        print(r.stdout, r.stderr)
+        if r.returncode != rc:  # 0 converged, 1 not: as the embedded run
+            fail(f"deformservo run --multiprocess exited with {r.returncode}, embedded {rc}")
+        for f in ["summary.json", "trace.csv", "run.lcmlog"]:
+            if not os.path.isfile(os.path.join(mp, f)):
+                fail(f"no {f} in {mp}")
+        with open(os.path.join(mp, "summary.json")) as f:
+            s = json.load(f)
+        with open(os.path.join(emb, "summary.json")) as f:
+            e = json.load(f)
+        for key in ["converged", "ticks", "init_ticks", "saturated_ticks", "rank_deficient_ticks"]:
+            if s[key] != e[key]:
+                fail(f"summary.json {key}: multiprocess {s[key]}, embedded {e[key]}")
+        if not math.isclose(s["final_error_norm"], e["final_error_norm"], abs_tol=TOLERANCE):
+            fail(f"final_error_norm {s['final_error_norm']} vs {e['final_error_norm']}")
+        tm, te = read_trace(os.path.join(mp, "trace.csv")), read_trace(os.path.join(emb,
+                                                                                     "trace.csv"))
+        if len(tm) != s["ticks"] + s["init_ticks"] or len(tm) != len(te):
+            fail(f"trace.csv has {len(tm)} rows, the embedded one {len(te)}, summary "
+                 f"{s['ticks']} + {s['init_ticks']} ticks")
+        phases = [row["phase"] for row in tm]
+        if phases != [row["phase"] for row in te] or phases[0] != "init":
+            fail("trace.csv phases differ from the embedded run's")
+        worst = max(abs(float(rm[c]) - float(re[c])) for rm, re in zip(tm, te)
+                    for c in rm if c not in ("phase",) and c.startswith(("x_", "v_", "dy_")))
+        if worst > TOLERANCE:
+            fail(f"trace.csv differs from the embedded one by {worst:.3g}")
+        print(f"end to end: {len(tm)} trace rows as the embedded run's, converged {s['converged']}")
+
+
+def rejects_adaptive(bin_dir, config, port):
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "run")
+        for cmd in ([f"{bin_dir}/deformservo", "run", config, "--multiprocess", "--lcm-url",
+                     url(port), "--out", out],
+                    [f"{bin_dir}/deformservo-launch", "--lcm-url", url(port), "--experiment",
+                     config]):
+            r = subprocess.run(cmd, timeout=120, capture_output=True, text=True)
+            name = os.path.basename(cmd[0])
+            if r.returncode != 2:
+                fail(f"{name} exited with {r.returncode}, expected 2 (bad input): {r.stderr}")
+            for word in [os.path.basename(config), "controller.law", "adaptive", "flow-based"]:
+                if word not in r.stderr:
+                    fail(f"{name}'s error does not say '{word}': {r.stderr}")
+            if "started" in r.stderr:
+                fail(f"{name} started processes: {r.stderr}")
+            print(f"{name}: {r.stderr.strip()}")
+        if os.path.exists(os.path.join(out, "run.lcmlog")):
+            fail("a log was written")
+
+
+def main():
+    bin_dir, config_dir, port, what = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+    config = os.path.join(config_dir, sys.argv[5])
+    overrides = QUICK + sys.argv[6:]
+    if what == "same-trajectory":
+        same_trajectory(bin_dir, config, port, overrides)
+    elif what == "end-to-end":
+        end_to_end(bin_dir, config, port, overrides)
+    elif what == "rejects-adaptive":
+        rejects_adaptive(bin_dir, config, port)
+    else:
+        fail(f"unknown test {what}")
+
+
+if __name__ == "__main__":
+    main()
