@@ -1,6 +1,7 @@
 // The components built from an experiment file against the embedded runner (runSingle) on the
 // same file: the runner's log is the independent record of the trajectory, tick for tick.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -63,7 +64,15 @@ Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* resul
 // of exploration moves x by 4e-5 m).
 constexpr double kTolerance = 1e-9;
 
-void expectSameAsRunSingle(const std::string& file, const std::vector<std::string>& overrides) {
+/// How close the components' run must be to runSingle's: per tick (m, m/s, feature units)
+/// and in ticks run.
+struct Tolerance {
+  double x = kTolerance, v = kTolerance, dy = kTolerance;
+  long ticks = 0;
+};
+
+void expectSameAsRunSingle(const std::string& file, const std::vector<std::string>& overrides,
+                           const Tolerance& tol = {}) {
   const runner::ExperimentSpec spec = runner::loadExperiment(configFile(file), overrides);
   runner::RunOptions o;
   o.out_dir = tempDir(spec.name + "_embedded");
@@ -73,11 +82,12 @@ void expectSameAsRunSingle(const std::string& file, const std::vector<std::strin
   EmbeddedResult result;
   const Recorded rec = runComponents(spec, &result);
   // runSingle logs every commanded tick; the components also answer its final measurement.
-  ASSERT_EQ(rec.x.size(), logged.ticks.size() + 1);
-  ASSERT_EQ(single.summary.ticks + single.summary.init_ticks,
-            static_cast<long>(logged.ticks.size()));
+  const long ticks_single = static_cast<long>(logged.ticks.size());
+  const long ticks_components = static_cast<long>(rec.x.size()) - 1;
+  ASSERT_EQ(single.summary.ticks + single.summary.init_ticks, ticks_single);
+  EXPECT_LE(std::abs(ticks_components - ticks_single), tol.ticks);
   double dx = 0, dv = 0, ddy = 0;
-  for (std::size_t t = 0; t < logged.ticks.size(); ++t) {
+  for (std::size_t t = 0; t < std::min(logged.ticks.size(), rec.x.size()); ++t) {
     const LoggedTick& l = logged.ticks[t];
     ASSERT_TRUE(l.have_state && l.have_command && l.have_deformation) << "tick " << t;
     dx = std::max(dx, (l.state.x - rec.x[t]).cwiseAbs().maxCoeff());
@@ -89,9 +99,9 @@ void expectSameAsRunSingle(const std::string& file, const std::vector<std::strin
       "runSingle |dy| %.6g, components %.6g\n",
       file.c_str(), logged.ticks.size(), dx, dv, ddy, single.summary.final_error_norm,
       result.final_error_norm);
-  EXPECT_LE(dx, kTolerance);
-  EXPECT_LE(dv, kTolerance);
-  EXPECT_LE(ddy, kTolerance);
+  EXPECT_LE(dx, tol.x);
+  EXPECT_LE(dv, tol.v);
+  EXPECT_LE(ddy, tol.dy);
   // Some servo motion was compared, not only the exploration.
   EXPECT_GT(single.summary.ticks, 10);
 
@@ -99,13 +109,15 @@ void expectSameAsRunSingle(const std::string& file, const std::vector<std::strin
   runner::RunOptions mo;
   mo.out_dir = tempDir(spec.name + "_components");
   const runner::RunOutcome multi = outputsFromChannels(spec, rec.channels, mo, 0.0);
-  EXPECT_EQ(multi.summary.ticks, single.summary.ticks);
+  EXPECT_LE(std::abs(multi.summary.ticks - single.summary.ticks), tol.ticks);
   EXPECT_EQ(multi.summary.init_ticks, single.summary.init_ticks);
   EXPECT_EQ(multi.summary.converged, single.summary.converged);
-  EXPECT_NEAR(multi.summary.final_error_norm, single.summary.final_error_norm, kTolerance);
-  EXPECT_NEAR(multi.summary.max_ee_speed, single.summary.max_ee_speed, kTolerance);
-  EXPECT_EQ(multi.summary.rank_deficient_ticks, single.summary.rank_deficient_ticks);
-  EXPECT_EQ(multi.summary.saturated_ticks, single.summary.saturated_ticks);
+  EXPECT_NEAR(multi.summary.max_ee_speed, single.summary.max_ee_speed, tol.v);
+  if (tol.ticks == 0) {
+    EXPECT_NEAR(multi.summary.final_error_norm, single.summary.final_error_norm, tol.dy);
+    EXPECT_EQ(multi.summary.rank_deficient_ticks, single.summary.rank_deficient_ticks);
+    EXPECT_EQ(multi.summary.saturated_ticks, single.summary.saturated_ticks);
+  }
   EXPECT_TRUE(fs::exists(mo.out_dir + "/summary.json"));
   EXPECT_TRUE(fs::exists(mo.out_dir + "/trace.csv"));
 }
@@ -129,6 +141,20 @@ TEST(ExperimentComponents, AnalyticKltRunIsRunSingle) {
   o.push_back("tracker.type=klt");
   o.push_back("tracker.image_noise=2");
   expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
+}
+
+// Through the TX-60 the estimator's x-dot is the arm's measured one (ROBOT_STATE) where
+// runSingle takes the previous command (section 4.4): the runs part by about 1e-6 m
+// (measured: 1.0e-6 m, 1e-5 in dy, the same tick count). Bounds ten times that, 1 % in ticks.
+TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
+  std::vector<std::string> o = shortRun("30");
+  o.push_back("robot.arm=tx60");
+  Tolerance tol;
+  tol.x = 1e-5;
+  tol.v = 1e-5;
+  tol.dy = 1e-4;
+  tol.ticks = 60;
+  expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", o, tol);
 }
 
 TEST(ExperimentComponents, AdaptiveLawIsRejectedByName) {
