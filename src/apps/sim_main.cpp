@@ -125,6 +125,7 @@ int main(int argc, char** argv) {
       proc.status().detail = "held still " + std::to_string(holds) + " ticks";
       proc.heartbeat();
     }
+    proc.heartbeat(true);  // the final deadline_misses, into the record too
     // The last tick's answers (COMMAND, DEFORMATION, JACOBIAN) for the record.
     const auto drain = Clock::now() + std::chrono::milliseconds(100);
     while (log && Clock::now() < drain) bus.handle(std::chrono::milliseconds(10));

@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <deformservo/system/experiment.hpp>
+#include <deformservo/transport/bus.hpp>
+#include <deformservo/transport/channels.hpp>
 
 namespace deformservo {
 namespace {
@@ -181,6 +183,53 @@ TEST(ExperimentComponents, OutputsRefuseATruncatedLog) {
   runner::RunOptions o;
   o.out_dir = tempDir("truncated");
   EXPECT_THROW(outputsFromChannels(spec, rec.channels, o, 0.0), std::runtime_error);
+}
+
+// The log reader keeps each tick's first message (a stale zero command may follow the real
+// one) and the sim's deadline misses, not another process's.
+TEST(ExperimentComponents, ReadRunChannelsKeepsFirstMessagesAndSimMisses) {
+  const std::string path = tempDir("channels") + "/run.lcmlog";
+  {
+    LcmBus memq("memq://");
+    LogWriter log(path);
+    RecordingBus bus(memq, log, [] { return std::int64_t{0}; });
+    Publisher<RobotState> states(bus, std::string(channels::kRobotState));
+    Publisher<Command> commands(bus, std::string(channels::kCommand));
+    Publisher<ProcessStatus> status(bus, std::string(channels::kStatus));
+    for (int t = 0; t < 2; ++t) {
+      RobotState s;
+      s.tick = t;
+      s.x = Vec3::Constant(t);
+      ASSERT_TRUE(states.publish(s));
+      Command c;
+      c.tick = t;
+      c.v = Vec3::Constant(0.01 * (t + 1));
+      ASSERT_TRUE(commands.publish(c));
+      c.v.setZero();
+      c.status = CommandStatus::kStaleInput;
+      ASSERT_TRUE(commands.publish(c));
+    }
+    ProcessStatus sim, command;
+    sim.process = "sim";
+    sim.deadline_misses = 3;
+    command.process = "command";
+    command.deadline_misses = 7;
+    ASSERT_TRUE(status.publish(sim));
+    ASSERT_TRUE(status.publish(command));
+    log.flush();
+  }
+  const RunChannels ch = readRunChannels(path);
+  ASSERT_EQ(ch.ticks.size(), 2u);
+  EXPECT_EQ(ch.deadline_misses, 3);
+  EXPECT_EQ(ch.dropped, 0);
+  for (int t = 0; t < 2; ++t) {
+    const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(t)];
+    EXPECT_TRUE(lt.have_state && lt.have_command);
+    EXPECT_FALSE(lt.have_points || lt.have_jacobian || lt.have_deformation);
+    EXPECT_EQ(lt.state.x, Vec3::Constant(t));
+    EXPECT_EQ(lt.command.status, CommandStatus::kOk);
+    EXPECT_EQ(lt.command.v, Vec3::Constant(0.01 * (t + 1)));
+  }
 }
 
 }  // namespace

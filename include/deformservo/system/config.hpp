@@ -1,7 +1,8 @@
 #pragma once
 // Configuration of one experiment run by the system (embedded runner or the four processes):
-// a plain value with defaults from the analytic scenes, so a YAML loader can fill it later.
-// Until then the process mains fill it from command-line flags (parseSystemFlags).
+// a plain value with defaults from the analytic scenes. The process mains fill it from
+// command-line flags (parseSystemFlags), or from an experiment file (systemConfigFor in
+// system/experiment.hpp, which also builds the components from the file).
 
 #include <cstdint>
 #include <string>
