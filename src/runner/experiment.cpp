@@ -1,7 +1,7 @@
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
-#include <regex>
 
 #include <Eigen/Geometry>
 
@@ -14,6 +14,13 @@ using config::ConfigError;
 using config::MapReader;
 
 namespace {
+
+/// Letters, digits, '_', '-' or '.', at least one (a name that is also a directory name).
+bool isPlainName(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-' || c == '.';
+  });
+}
 
 std::string scalarText(const YAML::Node& n) {
   if (n.IsScalar()) return "'" + n.Scalar() + "'";
@@ -250,7 +257,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   e.file = source.file;
   e.overrides = source.overrides;
   e.name = r.required<std::string>("name");
-  r.check(std::regex_match(e.name, std::regex("[A-Za-z0-9_.-]+")), "name",
+  r.check(isPlainName(e.name), "name",
           "expected letters, digits, '_', '-' or '.' (it names the output directory)");
   e.description = r.optional<std::string>("description", "");
 
@@ -394,8 +401,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     for (const MapReader& m : ms) {
       MemberSpec member;
       member.name = m.required<std::string>("name");
-      m.check(std::regex_match(member.name, std::regex("[A-Za-z0-9_.-]+")), "name",
-              "expected letters, digits, '_', '-' or '.'");
+      m.check(isPlainName(member.name), "name", "expected letters, digits, '_', '-' or '.'");
       for (const MemberSpec& other : e.members) {
         m.check(other.name != member.name, "name", "duplicate member name '" + member.name + "'");
       }
