@@ -1,5 +1,5 @@
 add_executable(deformservo deformservo_main.cpp multiprocess.cpp)
-target_link_libraries(deformservo PRIVATE deformservo::runner)
+target_link_libraries(deformservo PRIVATE deformservo::runner deformservo::system_experiment)
 # Where the experiment files and the plot tools are in the source tree (an installed copy
 # looks in ../share/deformservo first).
 target_compile_definitions(deformservo PRIVATE
@@ -12,7 +12,7 @@ deformservo_strict(deformservo)
 # wiring, run loop; the components live in deformservo::system).
 foreach(_proc sim track estimate command launch embedded replay)
   add_executable(deformservo-${_proc} ${_proc}_main.cpp)
-  target_link_libraries(deformservo-${_proc} PRIVATE deformservo::system)
+  target_link_libraries(deformservo-${_proc} PRIVATE deformservo::system_experiment)
   deformservo_strict(deformservo-${_proc})
 endforeach()
 

@@ -226,11 +226,10 @@ std::string markdownCell(const std::string& cell) {
 
 const std::vector<std::string>& summaryTableColumns() {
   static const std::vector<std::string> columns{
-      "experiment",         "controller",     "estimator",
-      "converged",          "settle_time_s",  "initial_error_norm",
-      "final_error_norm",   "max_ee_speed",   "flow_rms", "flow_roughness",
-      "jacobian_rel_error", "ticks",          "sim_time_s",
-      "wall_time_s",        "deadline_misses"};
+      "experiment",    "controller",         "estimator",          "converged",
+      "settle_time_s", "initial_error_norm", "final_error_norm",   "max_ee_speed",
+      "flow_rms",      "flow_roughness",     "jacobian_rel_error", "ticks",
+      "sim_time_s",    "wall_time_s",        "deadline_misses"};
   return columns;
 }
 

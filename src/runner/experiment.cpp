@@ -416,8 +416,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     for (const MapReader& m : ms) {
       MemberSpec member;
       member.name = m.required<std::string>("name");
-      m.check(isPlainName(member.name), "name",
-              "expected letters, digits, '_', '-' or '.'");
+      m.check(isPlainName(member.name), "name", "expected letters, digits, '_', '-' or '.'");
       for (const MemberSpec& other : e.members) {
         m.check(other.name != member.name, "name", "duplicate member name '" + member.name + "'");
       }

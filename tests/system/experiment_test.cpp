@@ -1,0 +1,236 @@
+// The components built from an experiment file against the embedded runner (runSingle) on the
+// same file: the runner's log is the independent record of the trajectory, tick for tick.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <deformservo/system/experiment.hpp>
+#include <deformservo/transport/bus.hpp>
+#include <deformservo/transport/channels.hpp>
+
+namespace deformservo {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string configFile(const std::string& name) {
+  return std::string(DEFORMSERVO_CONFIG_DIR) + "/" + name;
+}
+
+/// Outputs the comparison needs (trace and log), none of the slow ones.
+std::vector<std::string> shortRun(const std::string& duration) {
+  return {"duration=" + duration, "outputs.plots=false", "outputs.video=false",
+          "outputs.oracle_period=0"};
+}
+
+std::string tempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("deformservo_experiment_test_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+struct Recorded {
+  std::vector<Vec3> x, v;
+  std::vector<VecX> dy;
+  RunChannels channels;  ///< every tick's messages, as the processes would log them
+};
+
+Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* result) {
+  Recorded rec;
+  *result = runExperimentEmbedded(spec, [&](const EmbeddedTick& t) {
+    rec.x.push_back(t.state.x);
+    rec.v.push_back(t.command.v);
+    rec.dy.push_back(t.deformation.dy);
+    LoggedTick lt;
+    lt.have_state = lt.have_points = lt.have_jacobian = lt.have_command = lt.have_deformation =
+        true;
+    lt.state = t.state;
+    lt.points = t.points;
+    lt.jacobian = t.jacobian;
+    lt.command = t.command;
+    lt.deformation = t.deformation;
+    rec.channels.ticks.push_back(lt);
+  });
+  return rec;
+}
+
+// The same arithmetic in the same order gives the same bits; 1e-9 (m, m/s, feature units)
+// leaves room for a compiler's reordering, far below any difference of convention (one tick
+// of exploration moves x by 4e-5 m).
+constexpr double kTolerance = 1e-9;
+
+/// How close the components' run must be to runSingle's: per tick (m, m/s, feature units)
+/// and in ticks run.
+struct Tolerance {
+  double x = kTolerance, v = kTolerance, dy = kTolerance;
+  long ticks = 0;
+};
+
+void expectSameAsRunSingle(const std::string& file, const std::vector<std::string>& overrides,
+                           const Tolerance& tol = {}) {
+  const runner::ExperimentSpec spec = runner::loadExperiment(configFile(file), overrides);
+  runner::RunOptions o;
+  o.out_dir = tempDir(spec.name + "_embedded");
+  const runner::RunOutcome single = runner::runSingle(spec, o);
+  const RunChannels logged = readRunChannels(o.out_dir + "/run.lcmlog");
+
+  EmbeddedResult result;
+  const Recorded rec = runComponents(spec, &result);
+  // runSingle logs every commanded tick; the components also answer its final measurement.
+  const long ticks_single = static_cast<long>(logged.ticks.size());
+  const long ticks_components = static_cast<long>(rec.x.size()) - 1;
+  ASSERT_EQ(single.summary.ticks + single.summary.init_ticks, ticks_single);
+  EXPECT_LE(std::abs(ticks_components - ticks_single), tol.ticks);
+  double dx = 0, dv = 0, ddy = 0;
+  for (std::size_t t = 0; t < std::min(logged.ticks.size(), rec.x.size()); ++t) {
+    const LoggedTick& l = logged.ticks[t];
+    ASSERT_TRUE(l.have_state && l.have_command && l.have_deformation) << "tick " << t;
+    dx = std::max(dx, (l.state.x - rec.x[t]).cwiseAbs().maxCoeff());
+    dv = std::max(dv, (l.command.v - rec.v[t]).cwiseAbs().maxCoeff());
+    ddy = std::max(ddy, (l.deformation.dy - rec.dy[t]).cwiseAbs().maxCoeff());
+  }
+  std::printf(
+      "[  STATS   ] %s: %zu ticks, max |dx| %.3g m, |dv| %.3g m/s, |ddy| %.3g; "
+      "runSingle |dy| %.6g, components %.6g\n",
+      file.c_str(), logged.ticks.size(), dx, dv, ddy, single.summary.final_error_norm,
+      result.final_error_norm);
+  EXPECT_LE(dx, tol.x);
+  EXPECT_LE(dv, tol.v);
+  EXPECT_LE(ddy, tol.dy);
+  // Some servo motion was compared, not only the exploration.
+  EXPECT_GT(single.summary.ticks, 10);
+
+  // The components' messages turned into outputs give runSingle's summary.
+  runner::RunOptions mo;
+  mo.out_dir = tempDir(spec.name + "_components");
+  const runner::RunOutcome multi = outputsFromChannels(spec, rec.channels, mo, 0.0);
+  EXPECT_LE(std::abs(multi.summary.ticks - single.summary.ticks), tol.ticks);
+  EXPECT_EQ(multi.summary.init_ticks, single.summary.init_ticks);
+  EXPECT_EQ(multi.summary.converged, single.summary.converged);
+  EXPECT_NEAR(multi.summary.max_ee_speed, single.summary.max_ee_speed, tol.v);
+  if (tol.ticks == 0) {
+    EXPECT_NEAR(multi.summary.final_error_norm, single.summary.final_error_norm, tol.dy);
+    EXPECT_EQ(multi.summary.rank_deficient_ticks, single.summary.rank_deficient_ticks);
+    EXPECT_EQ(multi.summary.saturated_ticks, single.summary.saturated_ticks);
+  }
+  EXPECT_TRUE(fs::exists(mo.out_dir + "/summary.json"));
+  EXPECT_TRUE(fs::exists(mo.out_dir + "/trace.csv"));
+}
+
+TEST(ExperimentComponents, AnalyticFoamRunIsRunSingle) {
+  expectSameAsRunSingle("foam_three_angles_analytic.yaml", shortRun("3"));
+}
+
+TEST(ExperimentComponents, BulletFoamRunIsRunSingle) {
+  std::vector<std::string> o = shortRun("1");
+  o.push_back("controller.exploration.period=0.5");
+  expectSameAsRunSingle("foam_three_angles.yaml", o);
+}
+
+TEST(ExperimentComponents, AnalyticRunToConvergenceIsRunSingle) {
+  expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", shortRun("30"));
+}
+
+TEST(ExperimentComponents, AnalyticKltRunIsRunSingle) {
+  std::vector<std::string> o = shortRun("1");
+  o.push_back("tracker.type=klt");
+  o.push_back("tracker.image_noise=2");
+  expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
+}
+
+// Through the TX-60 the estimator's x-dot is the arm's measured one (ROBOT_STATE) where
+// runSingle takes the previous command (section 4.4): the runs part by about 1e-6 m
+// (measured: 1.0e-6 m, 1e-5 in dy, the same tick count). Bounds ten times that, 1 % in ticks.
+TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
+  std::vector<std::string> o = shortRun("30");
+  o.push_back("robot.arm=tx60");
+  Tolerance tol;
+  tol.x = 1e-5;
+  tol.v = 1e-5;
+  tol.dy = 1e-4;
+  tol.ticks = 60;
+  expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", o, tol);
+}
+
+TEST(ExperimentComponents, AdaptiveLawIsRejectedByName) {
+  const runner::ExperimentSpec spec = runner::loadExperiment(configFile("point_adaptive.yaml"));
+  try {
+    makeCommandLaw(spec);
+    FAIL() << "an adaptive law built a command component";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("point_adaptive.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("controller.law"), std::string::npos) << what;
+    EXPECT_NE(what.find("flow-based"), std::string::npos) << what;
+  }
+  EXPECT_THROW(makeSim(spec), std::invalid_argument);
+  EXPECT_THROW(systemConfigFor(spec), std::invalid_argument);
+}
+
+TEST(ExperimentComponents, OutputsRefuseATruncatedLog) {
+  const runner::ExperimentSpec spec =
+      runner::loadExperiment(configFile("foam_three_angles_analytic.yaml"), shortRun("1"));
+  EmbeddedResult result;
+  Recorded rec = runComponents(spec, &result);
+  rec.channels.ticks.resize(rec.channels.ticks.size() / 2);
+  runner::RunOptions o;
+  o.out_dir = tempDir("truncated");
+  EXPECT_THROW(outputsFromChannels(spec, rec.channels, o, 0.0), std::runtime_error);
+}
+
+// The log reader keeps each tick's first message (a stale zero command may follow the real
+// one) and the sim's deadline misses, not another process's.
+TEST(ExperimentComponents, ReadRunChannelsKeepsFirstMessagesAndSimMisses) {
+  const std::string path = tempDir("channels") + "/run.lcmlog";
+  {
+    LcmBus memq("memq://");
+    LogWriter log(path);
+    RecordingBus bus(memq, log, [] { return std::int64_t{0}; });
+    Publisher<RobotState> states(bus, std::string(channels::kRobotState));
+    Publisher<Command> commands(bus, std::string(channels::kCommand));
+    Publisher<ProcessStatus> status(bus, std::string(channels::kStatus));
+    for (int t = 0; t < 2; ++t) {
+      RobotState s;
+      s.tick = t;
+      s.x = Vec3::Constant(t);
+      ASSERT_TRUE(states.publish(s));
+      Command c;
+      c.tick = t;
+      c.v = Vec3::Constant(0.01 * (t + 1));
+      ASSERT_TRUE(commands.publish(c));
+      c.v.setZero();
+      c.status = CommandStatus::kStaleInput;
+      ASSERT_TRUE(commands.publish(c));
+    }
+    ProcessStatus sim, command;
+    sim.process = "sim";
+    sim.deadline_misses = 3;
+    command.process = "command";
+    command.deadline_misses = 7;
+    ASSERT_TRUE(status.publish(sim));
+    ASSERT_TRUE(status.publish(command));
+    log.flush();
+  }
+  const RunChannels ch = readRunChannels(path);
+  ASSERT_EQ(ch.ticks.size(), 2u);
+  EXPECT_EQ(ch.deadline_misses, 3);
+  EXPECT_EQ(ch.dropped, 0);
+  for (int t = 0; t < 2; ++t) {
+    const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(t)];
+    EXPECT_TRUE(lt.have_state && lt.have_command);
+    EXPECT_FALSE(lt.have_points || lt.have_jacobian || lt.have_deformation);
+    EXPECT_EQ(lt.state.x, Vec3::Constant(t));
+    EXPECT_EQ(lt.command.status, CommandStatus::kOk);
+    EXPECT_EQ(lt.command.v, Vec3::Constant(0.01 * (t + 1)));
+  }
+}
+
+}  // namespace
+}  // namespace deformservo
