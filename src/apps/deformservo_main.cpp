@@ -17,6 +17,7 @@
 
 #include <deformservo/config/yaml.hpp>
 #include <deformservo/runner/runner.hpp>
+#include <deformservo/system/experiment.hpp>
 
 #include "multiprocess.hpp"
 
@@ -28,6 +29,12 @@ using namespace deformservo::runner;
 
 constexpr int kExitFailed = 1;
 constexpr int kExitBadInput = 2;
+
+/// A malformed command line (exit 2, with the usage).
+class UsageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
 
 struct Options {
   std::string command;
@@ -71,12 +78,12 @@ Options parse(int argc, char** argv) {
   Options o;
   o.command = argv[1];
   if (o.command != "run" && o.command != "check") {
-    throw std::invalid_argument("unknown command '" + o.command + "' (expected run or check)");
+    throw UsageError("unknown command '" + o.command + "' (expected run or check)");
   }
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+      if (i + 1 >= argc) throw UsageError(a + " needs a value");
       return argv[++i];
     };
     if (a == "--out") {
@@ -92,19 +99,18 @@ Options parse(int argc, char** argv) {
     } else if (a == "--quiet") {
       o.quiet = true;
     } else if (!a.empty() && a[0] == '-') {
-      throw std::invalid_argument("unknown option '" + a + "'");
+      throw UsageError("unknown option '" + a + "'");
     } else if (o.file.empty()) {
       o.file = a;
     } else {
-      throw std::invalid_argument("one experiment file at a time, got '" + o.file + "' and '" + a +
-                                  "'");
+      throw UsageError("one experiment file at a time, got '" + o.file + "' and '" + a + "'");
     }
   }
   if (!o.lcm_url.empty() && !o.multiprocess) {
-    throw std::invalid_argument("--lcm-url needs --multiprocess");
+    throw UsageError("--lcm-url needs --multiprocess");
   }
   if (o.file.empty()) {
-    if (o.command == "check") throw std::invalid_argument("check needs an experiment file");
+    if (o.command == "check") throw UsageError("check needs an experiment file");
     o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
   }
   return o;
@@ -180,6 +186,13 @@ void printTable(const std::vector<RunOutcome>& outs) {
 
 int run(const Options& o) {
   const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
+  if (o.multiprocess) {
+    if (spec.isComparison()) {
+      throw config::ConfigError(spec.file, 0, "compare",
+                                "--multiprocess runs one experiment, not a comparison");
+    }
+    requireComponentLaw(spec);
+  }
   if (o.command == "check") {
     std::printf(
         "%s: experiment %s, %s plant on scene %s, %zu feature(s) (h = %d), law %s, "
@@ -194,6 +207,14 @@ int run(const Options& o) {
   }
   RunOptions ro;
   ro.out_dir = o.out.empty() ? "results/" + spec.name : o.out;
+  {
+    std::error_code ec;
+    fs::create_directories(ro.out_dir, ec);
+    if (ec || !fs::is_directory(ro.out_dir)) {
+      throw UsageError("--out " + ro.out_dir + ": cannot create the output directory (" +
+                       (ec ? ec.message() : std::string("not a directory")) + ")");
+    }
+  }
   ro.python = std::getenv("DEFORMSERVO_PYTHON") ? std::getenv("DEFORMSERVO_PYTHON")
                                                 : DEFORMSERVO_DEFAULT_PYTHON;
   ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);
@@ -257,14 +278,11 @@ int main(int argc, char** argv) {
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "deformservo: %s\n", e.what());
     return kExitBadInput;
-  } catch (const std::invalid_argument& e) {
+  } catch (const UsageError& e) {
     std::fprintf(stderr, "deformservo: %s\n", e.what());
-    if (std::string(e.what()).find("unknown option") != std::string::npos ||
-        std::string(e.what()).find("needs") != std::string::npos) {
-      usage(stderr);
-    }
+    usage(stderr);
     return kExitBadInput;
-  } catch (const std::exception& e) {
+  } catch (const std::exception& e) {  // the input was valid: the run failed
     std::fprintf(stderr, "deformservo: run failed: %s\n", e.what());
     return kExitFailed;
   }

@@ -41,6 +41,16 @@ int runToEnd(const std::string& exe, const std::vector<std::string>& args) {
 
 }  // namespace
 
+namespace {
+/// s of Algorithm 1 step 1 (ExplorationMotion: 3 x period).
+double explorationTime(const ExperimentSpec& spec) {
+  return static_cast<double>(ExplorationMotion(spec.controller.exploration_speed,
+                                               spec.controller.exploration_period, spec.period)
+                                 .ticks()) *
+         spec.period;
+}
+}  // namespace
+
 RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
                            const std::string& bin_dir) {
   DS_REQUIRE(!spec.isComparison(), spec.file,
@@ -52,8 +62,8 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   const std::string log = o.out_dir + "/run.lcmlog";
   fs::remove(log);
   if (o.progress) {
-    o.progress(
-        {spec.name, "init", 0.0, spec.duration, std::numeric_limits<double>::quiet_NaN(), 0.0});
+    o.progress({spec.name, "init", 0.0, spec.duration + explorationTime(spec),
+                std::numeric_limits<double>::quiet_NaN(), 0.0});
   }
 
   // Lockstep: every tick waits for its command, so the run is the embedded one, whatever the
@@ -99,7 +109,7 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   }
   if (o.progress) {
     o.progress(
-        {spec.name, "servo", out.summary.sim_time_s, out.summary.sim_time_s,
+        {spec.name, "done", out.summary.sim_time_s, spec.duration + explorationTime(spec),
          out.summary.final_error_norm,
          wall > 0 ? static_cast<double>(out.summary.ticks + out.summary.init_ticks) / wall : 0.0});
   }

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 
@@ -28,7 +29,9 @@ std::string scalarText(const YAML::Node& n) {
 }
 
 bool isIndex(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  // At most 9 digits: an index that fits any sequence's size type (and std::stoul).
+  return !s.empty() && s.size() <= 9 &&
+         std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
 std::vector<std::string> splitPath(const std::string& path) {
@@ -71,6 +74,11 @@ bool overridden(const Source& src, const std::string& path) {
     if (path == k) return true;
     if (path.size() > k.size() && path.compare(0, k.size(), k) == 0 &&
         (path[k.size()] == '.' || path[k.size()] == '[')) {
+      return true;
+    }
+    // A map an override created on its way to its key (e.g. "foo" for "foo.bar=1").
+    if (k.size() > path.size() && k.compare(0, path.size(), path) == 0 &&
+        (k[path.size()] == '.' || k[path.size()] == '[')) {
       return true;
     }
   }
@@ -119,12 +127,21 @@ ConfigError::ConfigError(std::string file, int line, std::string key, std::strin
       what_(std::move(what)) {}
 
 YAML::Node loadFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw ConfigError(path, 0, "",
+                      std::filesystem::exists(path, ec)
+                          ? "cannot open the file: not a regular file (a directory?)"
+                          : "cannot open the file: no such file");
+  }
   try {
     return YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
     throw ConfigError(path, 0, "", "cannot open the file");
   } catch (const YAML::ParserException& e) {
     throw ConfigError(path, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+  } catch (const std::exception& e) {  // e.g. a read error
+    throw ConfigError(path, 0, "", std::string("cannot read the file: ") + e.what());
   }
 }
 
@@ -369,6 +386,7 @@ void MapReader::finish() const {
   std::string accepted;
   for (const std::string& k : *read_) accepted += (accepted.empty() ? "" : ", ") + k;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
+    if (!it->first.IsScalar()) throw error("", "keys must be plain names, not sequences or maps");
     const std::string k = it->first.Scalar();
     if (read_->count(k) == 0) {
       const std::string p = childPath(k);

@@ -91,7 +91,7 @@ FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
   cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
   cfg.dynamic.potential.Ky = c.Ky;
   if (c.alpha) cfg.dynamic.potential.alpha = *c.alpha;
-  cfg.dynamic.D = c.D * MatX::Identity(f.dimension(), f.dimension());
+  if (c.D) cfg.dynamic.D = *c.D * MatX::Identity(f.dimension(), f.dimension());
   cfg.dynamic.pinv = c.pinv;
   cfg.stat.lambda = c.lambda;
   cfg.stat.pinv = c.pinv;

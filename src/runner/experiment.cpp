@@ -4,8 +4,10 @@
 #include <filesystem>
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 
 #include <deformservo/core/check.hpp>
+#include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/runner/experiment.hpp>
 
 namespace deformservo::runner {
@@ -130,8 +132,8 @@ int dimensionOf(const std::vector<FeatureSpec>& fs) {
 void readCamera(const MapReader& r, config::CameraRigSpec& c) {
   if (r.has("width")) c.width = r.integer("width", 16, 8192);
   if (r.has("height")) c.height = r.integer("height", 16, 8192);
-  if (r.has("fx")) c.fx = r.number("fx", 0.0, 1e5, true);
-  if (r.has("fy")) c.fy = r.number("fy", 0.0, 1e5, true);
+  if (r.has("fx")) c.fx = r.number("fx", 1.0, 1e5);
+  if (r.has("fy")) c.fy = r.number("fy", 1.0, 1e5);
   if (r.has("cx")) c.cx = r.number("cx", -1e5, 1e5);
   if (r.has("cy")) c.cy = r.number("cy", -1e5, 1e5);
   if (r.has("eye")) c.eye = r.required<Vec3>("eye");
@@ -155,7 +157,7 @@ void readController(const MapReader& r, ExperimentSpec& e) {
   const int h = dimensionOf(e.features);
   // Every key is read (so none is reported unknown) but only those of the law matter.
   c.Ky = r.number("Ky", c.Ky, 0.0, 1e6, true);
-  c.D = r.number("D", c.D, 0.0, 1e6, true);
+  if (r.has("D")) c.D = r.number("D", 0.0, 1e6, true);
   if (r.has("alpha")) {
     const std::vector<double> a = r.required<std::vector<double>>("alpha");
     r.check(static_cast<int>(a.size()) == h, "alpha",
@@ -191,7 +193,23 @@ void readController(const MapReader& r, ExperimentSpec& e) {
       for (int i = 0; i < 11; ++i) c.Gamma2(i) = g[static_cast<std::size_t>(i)];
     }
   }
-  if (r.has("samples")) c.samples = readVec3List(r, "samples");
+  if (r.has("samples")) {
+    c.samples = readVec3List(r, "samples");
+    for (const Vec3& d : c.samples) {
+      r.check(d.norm() < 0.5, "samples", "each sample offset must be shorter than 0.5 m");
+    }
+    if (c.samples.size() >= 6) {
+      // Assumption 5.1: the offsets [x_j; 1] must span R^4 (not all on one plane).
+      Eigen::MatrixXd W(4, static_cast<Eigen::Index>(c.samples.size()));
+      for (std::size_t j = 0; j < c.samples.size(); ++j) {
+        W.col(static_cast<Eigen::Index>(j)) << c.samples[j], 1.0;
+      }
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(W);
+      const auto& sv = svd.singularValues();
+      r.check(sv(3) > 1e-6 * sv(0), "samples",
+              "the sample offsets lie on one plane; Assumption 5.1 needs them spread in 3-D");
+    }
+  }
   c.approach_gain = r.number("approach_gain", c.approach_gain, 0.0, 100.0, true);
   if (auto p = r.optionalMap("path")) {
     c.amplitude = positiveVec3(*p, "amplitude", c.amplitude, true);
@@ -261,7 +279,8 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
       "target",    "estimator",   "controller", "robot",  "outputs", "compare"};
   if (root.IsMap()) {
     for (const auto& kv : root) {
-      const std::string key = kv.first.as<std::string>();
+      r.check(kv.first.IsScalar(), "", "keys must be plain names, not sequences or maps");
+      const std::string key = kv.first.Scalar();
       if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
         std::string list;
         for (const std::string& k : kKeys) list += (list.empty() ? "" : ", ") + k;
@@ -282,7 +301,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   std::filesystem::path sp(scene);
   if (sp.is_relative()) sp = std::filesystem::path(base_dir) / sp;
   e.scene_file = sp.lexically_normal().string();
-  r.check(std::filesystem::exists(e.scene_file), "scene",
+  r.check(std::filesystem::is_regular_file(e.scene_file), "scene",
           "no such scene file: " + e.scene_file + " (paths are relative to the experiment file)");
   e.scene = config::loadScene(e.scene_file);
   e.plant = r.choice("plant", "bullet", {"bullet", "analytic"}) == "bullet" ? PlantKind::kBullet
@@ -292,6 +311,11 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     r.check(known, "plant",
             "the analytic stand-ins exist for the scenes named beam, foam and point, not '" +
                 e.scene.name + "'");
+    // The stand-in's markers are the ones the features index.
+    const int k_analytic = makeAnalyticScene(e.scene.name).plant.markerCount();
+    r.check(k_analytic == e.scene.markerCount(), "plant",
+            describe("the analytic stand-in of '", e.scene.name, "' has ", k_analytic,
+                     " markers, the scene file ", e.scene.markerCount()));
   }
 
   e.period = r.number("period", e.period, 1e-4, 0.1);
@@ -358,7 +382,10 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
       const std::vector<double> y = t.required<std::vector<double>>("y_star");
       t.check(static_cast<int>(y.size()) == h, "y_star",
               describe("expected ", h, " values (one per feature row), got ", y.size()));
-      for (double v : y) t.check(std::isfinite(v), "y_star", "values must be finite");
+      for (double v : y) {
+        t.check(std::isfinite(v) && std::abs(v) < 1e5, "y_star",
+                "values must be finite and of a feature's size (|y*| < 1e5)");
+      }
       e.target.y_star = Eigen::Map<const VecX>(y.data(), h);
       ++given;
     }
@@ -397,8 +424,6 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   }
 
   if (auto o = r.optionalMap("outputs")) {
-    e.outputs.summary = o->optional<bool>("summary", true);
-    o->check(e.outputs.summary, "summary", "summary.json is always written");
     e.outputs.trace = o->optional<bool>("trace", true);
     e.outputs.log = o->optional<bool>("log", true);
     e.outputs.plots = o->optional<bool>("plots", true);
@@ -432,7 +457,13 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
 
 ExperimentSpec loadExperiment(const std::string& path, const std::vector<std::string>& overrides) {
   YAML::Node root = config::loadFile(path);
-  for (const std::string& o : overrides) config::applyOverride(root, o);
+  for (const std::string& o : overrides) {
+    try {
+      config::applyOverride(root, o);
+    } catch (const ConfigError& err) {  // name the file the override was meant for
+      throw ConfigError(path + " (set by an override)", 0, err.key(), err.what_expected());
+    }
+  }
   const std::string dir = std::filesystem::path(path).parent_path().string();
   ExperimentSpec e = parseExperiment(root, {path, overrides}, dir.empty() ? "." : dir);
   if (e.isComparison()) {
@@ -443,15 +474,27 @@ ExperimentSpec loadExperiment(const std::string& path, const std::vector<std::st
 }
 
 ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member) {
+  const std::string where = "compare member '" + member.name + "'";
+  for (const std::string& o : member.overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    if (key == "name" || key.rfind("compare", 0) == 0) {
+      throw ConfigError(base.file, 0, key, "a " + where + " cannot set '" + key + "'");
+    }
+  }
   YAML::Node root = config::loadFile(base.file);
   std::vector<std::string> all = member.overrides;
   all.insert(all.end(), base.overrides.begin(), base.overrides.end());
-  for (const std::string& o : all) config::applyOverride(root, o);
-  root.remove("compare");
-  const std::string dir = std::filesystem::path(base.file).parent_path().string();
-  ExperimentSpec e = parseExperiment(root, {base.file, all}, dir.empty() ? "." : dir);
-  e.name = base.name + "/" + member.name;
-  return e;
+  try {
+    for (const std::string& o : all) config::applyOverride(root, o);
+    root.remove("compare");
+    const std::string dir = std::filesystem::path(base.file).parent_path().string();
+    ExperimentSpec e = parseExperiment(root, {base.file, all}, dir.empty() ? "." : dir);
+    e.name = base.name + "/" + member.name;
+    return e;
+  } catch (const ConfigError& err) {  // say which member made the file invalid
+    throw ConfigError(err.file() == "<override>" ? base.file : err.file(), err.line(), err.key(),
+                      err.what_expected() + " (in " + where + ")");
+  }
 }
 
 }  // namespace deformservo::runner

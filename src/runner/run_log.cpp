@@ -29,7 +29,8 @@ void RunLog::put(std::int64_t utime, std::string_view channel, const T& value,
 }
 
 void RunLog::add(long tick, double t, double dt, const TickRecord& r, const PointJacobian& Js,
-                 const std::string& estimator, const JointVector* q, const JointVector* omega) {
+                 const std::string& estimator, const JointVector* q, const JointVector* omega,
+                 const Vec3& tool_position, const Eigen::Quaterniond& tool_orientation) {
   const std::int64_t utime = std::llround(t * 1e6);
   const Header header{utime, tick};
   tick_.header = header;
@@ -46,7 +47,8 @@ void RunLog::add(long tick, double t, double dt, const TickRecord& r, const Poin
   }
   state_.x = r.x;
   state_.xdot = r.v;
-  state_.ee_position = r.x;
+  state_.ee_position = tool_position;
+  state_.ee_orientation = tool_orientation;
   put(utime, channels::kRobotState, state_, &state_msg_);
 
   points_.header = header;

@@ -18,10 +18,12 @@ class RunLog {
  public:
   /// k markers, h features, y_star (h). Throws std::runtime_error naming the path.
   RunLog(const std::string& path, int k, int h, const VecX& y_star);
-  /// One tick at simulated time t (s, after the command was applied). Js: the point Jacobian
-  /// estimate in use (2k x 3, px/m); q, omega: the arm's joints or null (no arm).
+  /// One tick that started at simulated time t (s). Js: the point Jacobian estimate in use
+  /// (2k x 3, px/m); q, omega: the arm's joints or null (no arm); tool: the tool's position (m)
+  /// and orientation in the robot base frame.
   void add(long tick, double t, double dt, const TickRecord& r, const PointJacobian& Js,
-           const std::string& estimator, const JointVector* q, const JointVector* omega);
+           const std::string& estimator, const JointVector* q, const JointVector* omega,
+           const Vec3& tool_position, const Eigen::Quaterniond& tool_orientation);
   void close();
   std::int64_t events() const { return log_.eventCount(); }
 

@@ -126,10 +126,10 @@ class ExperimentPlant final : public ServoPlant {
       seed << 0.2, 0.3, 1.6, 0.0, 1.2, 0.0;
       const IkResult ik = solveInverseKinematics(kin, target, seed);
       if (!ik.converged) {
-        throw std::invalid_argument(
-            describe(e.file, ": robot.base_offset: the TX-60 cannot reach the start position ",
-                     (x_ + e.robot.base_offset).transpose(), " m (base frame), IK error ",
-                     ik.position_error, " m"));
+        throw config::ConfigError(e.file, 0, "robot.base_offset",
+                                  describe("the TX-60 cannot reach the start position ",
+                                           (x_ + e.robot.base_offset).transpose(),
+                                           " m (base frame), IK error ", ik.position_error, " m"));
       }
       arm_.emplace(kin, ik.q, rc);
     }
@@ -140,8 +140,9 @@ class ExperimentPlant final : public ServoPlant {
     projectMarkers(rig_, markers_, truth_);
     for (int i = 0; i < k; ++i) {
       if (!truth_.segment<2>(2 * i).allFinite()) {
-        throw std::invalid_argument(
-            describe(e.file, ": marker ", i, " is not in the camera's image at the start"));
+        throw config::ConfigError(
+            e.file, 0, e.plant == PlantKind::kBullet ? "camera" : "scene",
+            describe("marker ", i, " is not in the camera's image at the start"));
       }
     }
     const TrackerSettings ts = trackerSettings(e, rig_, truth_);
@@ -177,6 +178,12 @@ class ExperimentPlant final : public ServoPlant {
     s = meas_.s;
     valid = meas_.valid;
     if (!world_->healthy()) std::fill(valid.begin(), valid.end(), 0);
+    // The oracle at the state this measurement (and the J-hat built on it) belongs to.
+    if (oracle_requested_ && world_->healthy()) {
+      world_->oracle(Js_oracle_);
+      oracle_ready_ = true;
+    }
+    oracle_requested_ = false;
   }
   void command(const Vec3& v_in, double dt) override {
     Vec3 v = v_in;
@@ -184,6 +191,8 @@ class ExperimentPlant final : public ServoPlant {
       v.setZero();
       ++rejected_;
     }
+    // An unstable plant's pixels are frozen: the loops would keep commanding on a stale error.
+    if (!world_->healthy()) v.setZero();
     if (arm_) {
       arm_->command(v, dt);
       x_ = arm_->arm().x() - e_.robot.base_offset;
@@ -197,6 +206,24 @@ class ExperimentPlant final : public ServoPlant {
 
   double time() const { return t_; }
   World& world() { return *world_; }
+  /// Asks for the true pixel Jacobian at the next measurement (evaluation only).
+  void requestOracle() { oracle_requested_ = true; }
+  /// The oracle of the last measurement, or null; each is handed out once.
+  const PointJacobian* takeOracle() {
+    if (!oracle_ready_) return nullptr;
+    oracle_ready_ = false;
+    return &Js_oracle_;
+  }
+  /// Tool position (m) and orientation in the TX-60 base frame (x + base_offset, level, for
+  /// the ideal arm).
+  Vec3 toolPosition() const {
+    if (arm_) return arm_->arm().toolPose().translation();
+    return x_ + e_.robot.base_offset;
+  }
+  Eigen::Quaterniond toolOrientation() const {
+    return arm_ ? Eigen::Quaterniond(arm_->arm().toolPose().linear())
+                : Eigen::Quaterniond::Identity();
+  }
   const VecX& truthPixels() const { return truth_; }
   long rejectedCommands() const { return rejected_; }
   long videoFrames() const { return video_ ? video_->frames() : 0; }
@@ -252,6 +279,8 @@ class ExperimentPlant final : public ServoPlant {
   std::optional<FrameClock> video_clock_;
   VecX target_pixels_;
   long rejected_ = 0;
+  bool oracle_requested_ = false, oracle_ready_ = false;
+  PointJacobian Js_oracle_;
 };
 
 // --- Configurations of the core's drivers ----------------------------------------------------
@@ -298,6 +327,17 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
   const Rig rig = makeRig(e);
   std::unique_ptr<World> w = makeWorld(e);
   holdStill(*w, e.hold, e.period);
+  std::vector<Vec3> r;
+  VecX s(2 * w->markerCount());
+  w->markers(r);
+  projectMarkers(rig, r, s);
+  for (int i = 0; i < w->markerCount(); ++i) {
+    if (!s.segment<2>(2 * i).allFinite()) {
+      throw config::ConfigError(
+          e.file, 0, e.plant == PlantKind::kBullet ? "camera" : "scene",
+          describe("marker ", i, " is not in the camera's image at the start"));
+    }
+  }
   Vec3 x_target;
   if (e.target.scene_target) {
     x_target = makeAnalyticScene(e.scene.name).x_target;
@@ -312,9 +352,7 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
     holdStill(*w, e.target.settle, e.period);
   }
   DS_REQUIRE(w->healthy(), e.file, "the plant became unstable while its target was computed");
-  std::vector<Vec3> r;
   w->markers(r);
-  VecX s(2 * w->markerCount());
   projectMarkers(rig, r, s);
   DS_REQUIRE(s.allFinite(), e.file + ": target",
              "a marker leaves the image at the target: choose a smaller displacement");
@@ -345,11 +383,12 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
                                                        e.controller.exploration_period, dt)
                                          .ticks()) *
                      dt;
-  const double total = e.duration + init_time;
-
+  // The adaptive law's sampling phase has no fixed length: its total is known once it ends.
+  double servo_start = adaptive ? kNaN : init_time;
   auto report = [&](const char* phase, double t, double err, long ticks) {
     if (!o.progress) return;
     const double wall = wallSeconds();
+    const double total = (std::isfinite(servo_start) ? servo_start : t) + e.duration;
     o.progress({e.name, phase, t, total, err, wall > 0 ? static_cast<double>(ticks) / wall : 0.0});
   };
   report("target", 0.0, kNaN, 0);
@@ -379,8 +418,8 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   // Oracle: only for the flow-based estimators (the adaptive law's J is not an estimate of it).
   const bool use_oracle = !adaptive && e.outputs.oracle_period > 0;
   const long oracle_every = use_oracle ? std::max(1L, ticksFor(e.outputs.oracle_period, dt)) : 0;
-  PointJacobian Js_oracle = PointJacobian::Zero(2 * k, kDof);
   DeformationJacobian J_oracle = DeformationJacobian::Zero(h, kDof);
+  const std::string estimator_name = estimator ? e.estimator.type : std::string("none");
   VecX y_tmp(h);
   PointJacobian Js_adaptive = PointJacobian::Zero(2 * k, kDof);
 
@@ -389,12 +428,12 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   const int adaptive_marker = adaptive ? e.features[0].markers[0] : 0;
   auto observer = [&](const TickRecord& r) {
     TickExtras extras;
-    if (use_oracle && r.phase == ServoPhase::kServo && tick % oracle_every == 0 &&
-        plant.world().healthy()) {
-      plant.world().oracle(Js_oracle);
-      features.evaluate(r.s, Js_oracle, y_tmp, J_oracle);
+    if (const PointJacobian* Js_oracle = plant.takeOracle()) {
+      features.evaluate(r.s, *Js_oracle, y_tmp, J_oracle);
       extras.J_oracle = &J_oracle;
     }
+    if (r.phase == ServoPhase::kServo && !std::isfinite(servo_start))
+      servo_start = plant.time() - dt;
     acc.add(r, extras);
     if (trace) trace->add(r);
     if (log) {
@@ -403,10 +442,15 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
         Js_adaptive.middleRows<2>(2 * adaptive_marker) = r.J;
         Js = &Js_adaptive;
       }
-      log->add(tick, plant.time(), dt, r, *Js, estimator ? e.estimator.type : std::string("none"),
-               plant.jointPositions(), plant.jointVelocities());
+      // Stamped with the tick's start, when x and s were measured (the sim's convention).
+      log->add(tick, static_cast<double>(tick) * dt, dt, r, *Js, estimator_name,
+               plant.jointPositions(), plant.jointVelocities(), plant.toolPosition(),
+               plant.toolOrientation());
     }
     ++tick;
+    if (use_oracle && r.phase == ServoPhase::kServo && tick % oracle_every == 0) {
+      plant.requestOracle();
+    }
     if (plant.time() - last_report >= 0.25) {
       last_report = plant.time();
       report(r.phase == ServoPhase::kServo ? "servo" : "init", plant.time(),

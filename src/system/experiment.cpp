@@ -58,10 +58,11 @@ void BulletObject::step(const Vec3& x, const Pose&, double dt, Eigen::Matrix3Xd&
 void requireComponentLaw(const ExperimentSpec& e) {
   if (e.controller.law == runner::LawKind::kDynamic || e.controller.law == runner::LawKind::kStatic)
     return;
-  throw std::invalid_argument(
-      e.file + ": controller.law: '" + runner::toString(e.controller.law) +
-      "' does not run on the processes; --multiprocess runs the flow-based laws (dynamic, "
-      "static)");
+  throw config::ConfigError(
+      e.file, 0, "controller.law",
+      std::string("'") + runner::toString(e.controller.law) +
+          "' does not run on the processes; --multiprocess runs the flow-based laws (dynamic, "
+          "static)");
 }
 
 SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {

@@ -84,6 +84,8 @@ TEST(ExperimentFiles, ThePaperGainsAreInTheFiles) {
   EXPECT_EQ(beam.controller.law, LawKind::kDynamic);
   EXPECT_EQ(beam.controller.Ky, 3.0);
   EXPECT_EQ(beam.controller.D, 10.0);
+  EXPECT_EQ(loadExperiment(writeFile(pointExperiment())).controller.D, std::nullopt)
+      << "no D: the paper's for the task (5 for a point, section 6.5)";
   EXPECT_EQ(beam.featureDimension(), 2);
   EXPECT_EQ(beam.period, 0.004);
   const ExperimentSpec point = loadExperiment(kConfigDir + "/point_adaptive.yaml");
@@ -176,6 +178,21 @@ TEST(ExperimentFiles, InconsistentChoicesAreErrors) {
   EXPECT_NE(std::string(s.what()).find("nowhere.yaml"), std::string::npos);
 }
 
+TEST(ExperimentFiles, MalformedDocumentsAreConfigErrors) {
+  EXPECT_EQ(loadError("? [a, b]\n: 1\n").key(), "");
+  EXPECT_EQ(loadError(pointExperiment("controller2: {law: static}\n")).key(), "controller2");
+  EXPECT_THROW(loadExperiment(kConfigDir), ConfigError) << "a directory is not a file";
+  EXPECT_EQ(loadError(pointExperiment(), {"features.99999999999999999999.marker=0"}).key(),
+            "features.99999999999999999999.marker");
+  std::string planar = pointExperiment(
+      "", "  law: adaptive\n  samples: [[0.01,0,0],[0,0.01,0],[-0.01,0,0],[0,-0.01,0],"
+          "[0.01,0.01,0],[-0.01,0.01,0]]\n");
+  planar.replace(planar.find("type: perspective"), 17, "type: none");
+  const ConfigError p = loadError(planar);
+  EXPECT_EQ(p.key(), "controller.samples");
+  EXPECT_NE(std::string(p.what()).find("plane"), std::string::npos) << p.what();
+}
+
 TEST(ExperimentFiles, OverridesAreValidatedLikeTheFile) {
   const std::string path = writeFile(pointExperiment());
   const ExperimentSpec e = loadExperiment(path, {"controller.Ky=5", "duration=7.5"});
@@ -185,6 +202,8 @@ TEST(ExperimentFiles, OverridesAreValidatedLikeTheFile) {
   EXPECT_EQ(neg.key(), "controller.Ky");
   EXPECT_NE(std::string(neg.what()).find("override"), std::string::npos) << neg.what();
   EXPECT_EQ(loadError(pointExperiment(), {"controller.gain=1"}).key(), "controller.gain");
+  const ConfigError nested = loadError(pointExperiment(), {"controller.foo.bar=1"});
+  EXPECT_NE(std::string(nested.what()).find("override"), std::string::npos) << nested.what();
   EXPECT_THROW(loadExperiment(path, {"no equals sign"}), ConfigError);
 }
 
@@ -195,6 +214,11 @@ TEST(ExperimentFiles, ComparisonMembersAreCheckedBeforeAnythingRuns) {
       "    - {name: b, set: [controller.lambda=-1]}\n");
   const ConfigError e = loadError(base);
   EXPECT_EQ(e.key(), "controller.lambda");
+  EXPECT_NE(std::string(e.what()).find("compare member 'b'"), std::string::npos) << e.what();
+  const ConfigError by = loadError(pointExperiment(
+      "compare:\n  by: controller\n  members:\n    - {name: a, set: [compare.by=estimator]}\n"
+      "    - {name: b}\n"));
+  EXPECT_EQ(by.key(), "compare.by");
   const ConfigError dup = loadError(pointExperiment(
       "compare:\n  by: controller\n  members:\n    - {name: a}\n    - {name: a}\n"));
   EXPECT_EQ(dup.key(), "compare.members[1].name");

@@ -85,7 +85,42 @@ TEST_P(PaperInitialErrors, ConvergeFromThePapersInitialError) {
   std::printf("[ PAPER    ] %s: |dy(0)| %.3f, settles in %.1f s\n", c.file, s.initial_error_norm,
               *s.settle_time_s);
   ASSERT_TRUE(s.jacobian_rel_error.has_value()) << "the analytic oracle is exact and cheap";
-  EXPECT_LE(s.max_ee_speed, e.robot.velocity_limits.norm() + 1e-12) << "eq 2";
+}
+
+/// v (m/s) of every row of a trace.csv, both phases.
+std::vector<Vec3> traceVelocities(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<Vec3> out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cols;
+    std::size_t p = 0;
+    for (int i = 0; i < 8; ++i) {
+      const std::size_t q = line.find(',', p);
+      cols.push_back(line.substr(p, q - p));
+      p = q + 1;
+    }
+    out.emplace_back(std::stod(cols[5]), std::stod(cols[6]), std::stod(cols[7]));
+  }
+  return out;
+}
+
+// Eq 2 on a run where it binds: the Bullet beam saturates for a while, and no axis of any
+// command (exploration included) exceeds its limit c_i.
+TEST(ExperimentRun, VelocityLimitsHoldOnEveryAxisWhereTheyBind) {
+  const ExperimentSpec e = loadExperiment(kConfigDir + "/beam_curvature_angle.yaml", quiet());
+  const RunOutcome out = runSingle(e, options(outDir()));
+  EXPECT_TRUE(out.ok) << out.summary.final_error_norm;
+  EXPECT_GT(out.summary.saturated_ticks, 10) << "the limit must bind for the test to mean much";
+  const std::vector<Vec3> v = traceVelocities(out.dir + "/trace.csv");
+  ASSERT_GT(v.size(), 1000u);
+  double worst = 0;
+  for (const Vec3& vi : v) {
+    worst = std::max(worst, (vi.cwiseAbs().array() / e.robot.velocity_limits.array()).maxCoeff());
+  }
+  EXPECT_LE(worst, 1.0 + 1e-12);
+  EXPECT_GT(worst, 0.999) << "saturated commands sit at the limit";
 }
 
 INSTANTIATE_TEST_SUITE_P(

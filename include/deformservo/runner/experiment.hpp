@@ -64,13 +64,6 @@ struct TargetSpec {
   double settle = 2.0;  ///< s it is held there before y* is read
 };
 
-struct CameraOverrides {
-  std::optional<int> width, height;
-  std::optional<double> fx, fy, cx, cy;
-  std::optional<Vec3> eye, target, up;
-  std::optional<double> frame_rate;  ///< Hz, frames seen by the tracker
-};
-
 struct TrackerSpec {
   TrackerType type = TrackerType::kIdeal;
   double noise = 0.0;        ///< px, ideal tracker: Gaussian noise per coordinate
@@ -87,8 +80,9 @@ struct EstimatorSpec {
 
 struct ControllerSpec {
   LawKind law = LawKind::kDynamic;
-  double Ky = 3.0;            ///< eq 69 (1/s^2)
-  double D = 10.0;            ///< eq 36 damping, D = D I (1/s)
+  double Ky = 3.0;  ///< eq 69 (1/s^2)
+  /// eq 36 damping, D = D I (1/s); empty: the paper's, 10 (sec 6.3) or 5 for a point (6.5).
+  std::optional<double> D;
   std::optional<VecX> alpha;  ///< eq 69 saturation per row; default sec 6.3/6.5 bounds
   double lambda = 0.4;        ///< eq 73 (1/s)
   double flow_gamma = 30.0;   ///< eq 70 (1/s)
@@ -102,8 +96,8 @@ struct ControllerSpec {
   std::vector<Vec3> samples;     ///< offline sample offsets from x(0), m (P >= 6)
   double approach_gain = 2.0;    ///< 1/s
   // Feed-forward path: x(t) = x0 + amplitude_j sin(2 pi t / period_j) per axis.
-  Vec3 amplitude = Vec3::Zero();            ///< m
-  Vec3 path_period = Vec3::Constant(10.0);  ///< s
+  Vec3 amplitude = Vec3::Zero();             ///< m
+  Vec3 path_period = Vec3(12.0, 9.0, 15.0);  ///< s
 };
 
 struct RobotSpec {
@@ -116,11 +110,10 @@ struct RobotSpec {
 };
 
 struct OutputSpec {
-  bool summary = true;  ///< summary.json (always written; kept for symmetry with the others)
-  bool trace = true;    ///< trace.csv
-  bool log = true;      ///< run.lcmlog
-  bool plots = true;    ///< PNGs by tools/plot_run.py (and plot_compare.py)
-  bool video = true;    ///< video.avi with the overlays
+  bool trace = true;  ///< trace.csv
+  bool log = true;    ///< run.lcmlog
+  bool plots = true;  ///< PNGs by tools/plot_run.py (and plot_compare.py)
+  bool video = true;  ///< video.avi with the overlays
   double video_fps = 30.0;
   /// s between two oracle Jacobians for jacobian_rel_error (Bullet: finite differences on a
   /// copy of the state, costly); 0 = none. The analytic plant's oracle is exact and cheap.
