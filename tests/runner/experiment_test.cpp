@@ -184,9 +184,10 @@ TEST(ExperimentFiles, MalformedDocumentsAreConfigErrors) {
   EXPECT_THROW(loadExperiment(kConfigDir), ConfigError) << "a directory is not a file";
   EXPECT_EQ(loadError(pointExperiment(), {"features.99999999999999999999.marker=0"}).key(),
             "features.99999999999999999999.marker");
-  std::string planar = pointExperiment(
-      "", "  law: adaptive\n  samples: [[0.01,0,0],[0,0.01,0],[-0.01,0,0],[0,-0.01,0],"
-          "[0.01,0.01,0],[-0.01,0.01,0]]\n");
+  std::string planar =
+      pointExperiment("",
+                      "  law: adaptive\n  samples: [[0.01,0,0],[0,0.01,0],[-0.01,0,0],[0,-0.01,0],"
+                      "[0.01,0.01,0],[-0.01,0.01,0]]\n");
   planar.replace(planar.find("type: perspective"), 17, "type: none");
   const ConfigError p = loadError(planar);
   EXPECT_EQ(p.key(), "controller.samples");
