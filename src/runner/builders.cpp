@@ -52,6 +52,47 @@ void projectMarkers(const Rig& rig, const std::vector<Vec3>& r, VecX& s) {
   }
 }
 
+RunImages::RunImages(const ExperimentSpec& e, const Rig& rig, const VecX& target_pixels,
+                     const std::string& video_path)
+    : klt_(e.tracker.type == TrackerType::kKlt), clock_(rig.frame_rate) {
+  const bool video = !video_path.empty();
+  if (klt_ || video) {
+    RenderConfig rc;
+    rc.noise_std = e.tracker.image_noise;
+    rc.noise_seed = e.seed;
+    rc.frame_rate = rig.frame_rate;
+    renderer_.emplace(rig.pinhole, rc);
+  }
+  if (video) {
+    VideoConfig vc;
+    vc.frame_rate = e.outputs.video_fps;
+    for (const FeatureSpec& f : e.features) {
+      for (std::size_t j = 1; j < f.markers.size(); ++j) {
+        vc.style.lines.emplace_back(f.markers[j - 1], f.markers[j]);
+      }
+    }
+    const CameraIntrinsics& K = rig.pinhole.intrinsics();
+    video_.emplace(video_path, cv::Size(K.width, K.height), vc);
+    video_clock_.emplace(e.outputs.video_fps);
+    target_pixels_ = target_pixels;
+  }
+}
+
+RunImages::Due RunImages::due(double t) {
+  Due d;
+  d.tracker = clock_.due(t);
+  d.video = video_clock_ && video_clock_->due(t);
+  return d;
+}
+
+void RunImages::render(const Due& d, const std::vector<Vec3>& markers) {
+  if ((d.tracker && klt_) || d.video) renderer_->render(markers, image_);
+}
+
+void RunImages::writeVideo(const VecX& s, const MarkerMask& valid) {
+  if (video_) video_->write(image_, s, &valid, target_pixels_);
+}
+
 std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, int k) {
   const std::vector<double>& g = s.gamma;
   if (s.type == "perspective") {

@@ -112,7 +112,10 @@ class ExperimentPlant final : public ServoPlant {
  public:
   ExperimentPlant(const ExperimentSpec& e, std::unique_ptr<World> world, Rig rig,
                   const VecX& target_pixels, const std::string& video_path)
-      : e_(e), world_(std::move(world)), rig_(std::move(rig)), clock_(rig_.frame_rate) {
+      : e_(e),
+        world_(std::move(world)),
+        rig_(std::move(rig)),
+        images_(e, rig_, target_pixels, video_path) {
     const int k = world_->markerCount();
     holdStill(*world_, e.hold, e.period);
     x_ = world_->x();
@@ -145,30 +148,7 @@ class ExperimentPlant final : public ServoPlant {
             describe("marker ", i, " is not in the camera's image at the start"));
       }
     }
-    const TrackerSettings ts = trackerSettings(e, rig_, truth_);
-    tracker_ = makeTracker(ts);
-    const bool images = ts.kind == TrackerKind::kKlt;
-    const bool video = !video_path.empty();
-    if (images || video) {
-      RenderConfig rc;
-      rc.noise_std = e.tracker.image_noise;
-      rc.noise_seed = e.seed;
-      rc.frame_rate = rig_.frame_rate;
-      renderer_.emplace(rig_.pinhole, rc);
-    }
-    if (video) {
-      VideoConfig vc;
-      vc.frame_rate = e.outputs.video_fps;
-      for (const FeatureSpec& f : e.features) {
-        for (std::size_t j = 1; j < f.markers.size(); ++j) {
-          vc.style.lines.emplace_back(f.markers[j - 1], f.markers[j]);
-        }
-      }
-      const CameraIntrinsics& K = rig_.pinhole.intrinsics();
-      video_.emplace(video_path, cv::Size(K.width, K.height), vc);
-      video_clock_.emplace(e.outputs.video_fps);
-      target_pixels_ = target_pixels;
-    }
+    tracker_ = makeTracker(trackerSettings(e, rig_, truth_));
     observe();
   }
 
@@ -226,29 +206,25 @@ class ExperimentPlant final : public ServoPlant {
   }
   const VecX& truthPixels() const { return truth_; }
   long rejectedCommands() const { return rejected_; }
-  long videoFrames() const { return video_ ? video_->frames() : 0; }
+  long videoFrames() const { return images_.videoFrames(); }
   const JointVector* jointPositions() const { return arm_ ? &arm_->arm().q() : nullptr; }
   const JointVector* jointVelocities() const { return arm_ ? &arm_->omega() : nullptr; }
-  void closeVideo() {
-    if (video_) video_->close();
-  }
+  void closeVideo() { images_.closeVideo(); }
 
  private:
   void observe() {
-    const bool frame = clock_.due(t_ + 1e-9);
-    const bool video_frame = video_clock_ && video_clock_->due(t_ + 1e-9);
-    if (!frame && !video_frame) return;
+    const RunImages::Due due = images_.due(t_ + 1e-9);
+    if (!due.any()) return;
     world_->markers(markers_);
     projectMarkers(rig_, markers_, truth_);
-    const bool need_image = (frame && e_.tracker.type == TrackerType::kKlt) || video_frame;
-    if (need_image) renderer_->render(markers_, image_);
-    if (frame) {
+    images_.render(due, markers_);
+    if (due.tracker) {
       for (std::size_t i = 0; i < truth_px_.size(); ++i) {
         truth_px_[i] = truth_.segment<2>(2 * static_cast<Eigen::Index>(i));
       }
       TrackerFrame f;
       f.time = t_;
-      f.image = e_.tracker.type == TrackerType::kKlt ? &image_ : nullptr;
+      f.image = e_.tracker.type == TrackerType::kKlt ? &images_.image() : nullptr;
       f.truth = &truth_px_;
       tracker_->track(f, meas_);
       if (!meas_.ready) {  // a delayed tracker: nothing measured yet, hold the truth of t = 0
@@ -258,13 +234,13 @@ class ExperimentPlant final : public ServoPlant {
         }
       }
     }
-    if (video_frame) video_->write(image_, meas_.s, &meas_.valid, target_pixels_);
+    if (due.video) images_.writeVideo(meas_.s, meas_.valid);
   }
 
   const ExperimentSpec& e_;
   std::unique_ptr<World> world_;
   Rig rig_;
-  FrameClock clock_;
+  RunImages images_;
   std::optional<CartesianArm> arm_;
   Vec3 x_ = Vec3::Zero();
   double t_ = 0.0;
@@ -273,11 +249,6 @@ class ExperimentPlant final : public ServoPlant {
   std::vector<Vec2> truth_px_;
   std::unique_ptr<MarkerTracker> tracker_;
   MarkerMeasurement meas_;
-  std::optional<MarkerRenderer> renderer_;
-  cv::Mat image_;
-  std::optional<VideoRecorder> video_;
-  std::optional<FrameClock> video_clock_;
-  VecX target_pixels_;
   long rejected_ = 0;
   bool oracle_requested_ = false, oracle_ready_ = false;
   PointJacobian Js_oracle_;

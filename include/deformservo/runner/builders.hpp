@@ -5,9 +5,15 @@
 // same experiment.
 
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
 
 #include <deformservo/camera/pinhole_camera.hpp>
+#include <deformservo/camera/renderer.hpp>
+#include <deformservo/camera/video_recorder.hpp>
 #include <deformservo/estimation/estimator.hpp>
 #include <deformservo/robot/resolver.hpp>
 #include <deformservo/runner/experiment.hpp>
@@ -51,6 +57,42 @@ ResolverConfig resolverConfig(const ExperimentSpec& e);
 /// The tracker of tracker.* for the rig. truth0: the markers' truth pixels at the start (2k),
 /// the KLT tracker's initial pixels.
 TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const VecX& truth0);
+
+/// The images of a run as the embedded runner renders them: the tracker's frames (KLT only) at
+/// the rig's rate and video.avi's at outputs.video_fps, from one renderer (one noise
+/// sequence), overlays as in docs/outputs.md (tracked markers and feature lines red, target
+/// pixels green). Rendering the same markers at the same times gives the same frames.
+class RunImages {
+ public:
+  /// target_pixels: 2k px or empty (no target marks); video_path: empty for no video.
+  RunImages(const ExperimentSpec& e, const Rig& rig, const VecX& target_pixels,
+            const std::string& video_path);
+  struct Due {
+    bool tracker = false;  ///< a camera frame for the tracker
+    bool video = false;    ///< a video frame
+    bool any() const { return tracker || video; }
+  };
+  /// Frames due at time t (s) of the run; marks them taken (FrameClock::due).
+  Due due(double t);
+  /// Renders the markers (world frame, m) when `due` needs an image; image() holds it.
+  void render(const Due& due, const std::vector<Vec3>& markers);
+  const cv::Mat& image() const { return image_; }
+  /// Writes image() with the tracked pixels s (2k px) and their valid flags over it.
+  void writeVideo(const VecX& s, const MarkerMask& valid);
+  long videoFrames() const { return video_ ? video_->frames() : 0; }
+  void closeVideo() {
+    if (video_) video_->close();
+  }
+
+ private:
+  bool klt_;
+  FrameClock clock_;
+  std::optional<MarkerRenderer> renderer_;
+  std::optional<VideoRecorder> video_;
+  std::optional<FrameClock> video_clock_;
+  VecX target_pixels_;
+  cv::Mat image_;
+};
 
 /// Runs tools/plot_run.py on out.dir when outputs.plots is on, adding the PNGs it wrote to
 /// out.files (or a note when it failed or no Python is configured).
