@@ -1,7 +1,8 @@
 // deformservo-sim: the arm, the deformable object and the camera (Sim) on LCM.
 //   deformservo-sim [system flags] [--experiment FILE [--set KEY=VALUE]...] [--wait-peers 0|1]
 //                   [--record PATH]
-// Publishes CAMERA_IMAGE (when due), MARKERS_TRUTH, ROBOT_STATE and TICK for each tick, then
+// Publishes CAMERA_IMAGE (when due), MARKERS_TRUTH, ORACLE (when due: the experiment's
+// outputs.oracle_period), ROBOT_STATE and TICK for each tick, then
 // applies the COMMAND of that tick. Lockstep: waits for it up to --command-timeout-ms;
 // real-time: ticks on the wall clock every --period, a command arriving after its tick's
 // deadline is a deadline miss (STATUS.deadline_misses). Commands missing for --hold-ticks
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     Publisher<RobotState> state_pub(bus, std::string(channels::kRobotState));
     Publisher<CameraImage> image_pub(bus, std::string(channels::kCameraImage));
     Publisher<MarkersTruth> truth_pub(bus, std::string(channels::kMarkersTruth));
+    Publisher<JacobianEstimate> oracle_pub(bus, std::string(channels::kOracle));
     Subscriber<Command> commands(bus, std::string(channels::kCommand));
     Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation));
     std::unique_ptr<LogWriter> log;
@@ -84,6 +86,8 @@ int main(int argc, char** argv) {
       if (sim->image() != nullptr && !image_pub.publish(*sim->image(), &error))
         throw std::runtime_error(error);
       if (!truth_pub.publish(sim->truth(), &error) || !state_pub.publish(sim->state(), &error))
+        throw std::runtime_error(error);
+      if (sim->oracle() != nullptr && !oracle_pub.publish(*sim->oracle(), &error))
         throw std::runtime_error(error);
       tick.header.utime = utime;
       tick.tick = t;

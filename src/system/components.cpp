@@ -60,9 +60,20 @@ AffineObject::AffineObject(AffineDeformation model) : model_(std::move(model)) {
   model_.validate();
 }
 
+AffineObject::AffineObject(AnalyticPlant plant) : model_(plant.model()), plant_(std::move(plant)) {
+  model_.validate();
+}
+
 void AffineObject::step(const Vec3& x, const Pose&, double, Eigen::Matrix3Xd& r) {
+  x_ = x;
   if (r.cols() != markerCount()) r.resize(3, markerCount());
   for (int i = 0; i < markerCount(); ++i) r.col(i) = model_.point(i, x);
+}
+
+bool AffineObject::oracle(PointJacobian& Js) {
+  if (!plant_) return false;
+  Js = plant_->pointJacobian(x_);
+  return true;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -73,6 +84,8 @@ void SimConfig::validate() const {
   DS_REQUIRE(hold_ticks >= 1, "SimConfig.hold_ticks", describe("must be >= 1, got ", hold_ticks));
   DS_REQUIRE(std::isfinite(camera_fps) && camera_fps >= 0, "SimConfig.camera_fps",
              describe("must be >= 0, got ", camera_fps));
+  DS_REQUIRE(oracle_every >= 0 && oracle_first >= 0, "SimConfig.oracle_every/oracle_first",
+             describe("must be >= 0, got ", oracle_every, " and ", oracle_first));
   render.validate();
 }
 
@@ -135,6 +148,17 @@ void Sim::observe() {
     // A point behind the camera has no pixel; keep the message finite.
     truth_.s.segment<2>(2 * i) = in_front ? camera_.project(r) : Vec2::Zero();
     points_[static_cast<std::size_t>(i)] = r;
+  }
+
+  oracle_due_ = false;
+  if (config_.oracle_every > 0 && tick_ >= config_.oracle_first &&
+      tick_ % config_.oracle_every == 0 && object_->oracle(oracle_.point)) {
+    oracle_.header.utime = utime;
+    oracle_.tick = tick_;
+    oracle_.capture_utime = utime;
+    oracle_.estimator = "oracle";
+    oracle_.deformation.resize(0, kDof);
+    oracle_due_ = true;
   }
 
   image_due_ = false;

@@ -97,7 +97,8 @@ EmbeddedResult runEmbedded(const SystemConfig& config, const EmbeddedObserver& o
       rec->publish(tick, *sim, have_points ? &points : nullptr, have_points ? &jacobian : nullptr,
                    command, have_deformation ? &deformation : nullptr);
     }
-    if (observer) observer({sim->state(), points, jacobian, command, deformation});
+    if (observer)
+      observer({sim->state(), points, jacobian, command, deformation, sim->truth(), sim->oracle()});
     result.ticks = i + 1;
     if (t >= law->explorationTicks()) {
       result.final_error = law->error();

@@ -33,7 +33,32 @@ std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) 
   }
   const AnalyticScene scene = makeAnalyticScene(e.scene.name);
   *x0 = scene.x0;
-  return std::make_unique<AffineObject>(scene.plant.model());
+  return std::make_unique<AffineObject>(scene.plant);
+}
+
+/// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last.
+void writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
+                const std::string& path) {
+  VecX target_pixels;
+  runner::computeTarget(e, &target_pixels);
+  runner::RunImages images(e, runner::makeRig(e), target_pixels, path);
+  std::vector<Vec3> markers;
+  double t = 0.0;  // summed as runSingle's plant sums its time
+  for (long i = 0; i <= last; ++i, t += e.period) {
+    const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(i)];
+    const runner::RunImages::Due due = images.due(t + 1e-9);
+    if (!due.any()) continue;
+    if (!lt.have_truth) {
+      throw std::runtime_error(
+          describe(e.name, ": the run's log has no MARKERS_TRUTH for tick ", i, " (the video)"));
+    }
+    markers.resize(static_cast<std::size_t>(lt.truth.r.cols()));
+    for (Eigen::Index j = 0; j < lt.truth.r.cols(); ++j)
+      markers[static_cast<std::size_t>(j)] = lt.truth.r.col(j);
+    images.render(due, markers);
+    if (due.video) images.writeVideo(lt.points.s, lt.points.valid);
+  }
+  images.closeVideo();
 }
 
 }  // namespace
@@ -52,6 +77,12 @@ void BulletObject::step(const Vec3& x, const Pose&, double dt, Eigen::Matrix3Xd&
   if (dt > 0) plant_.step(x);
   if (r.cols() != markerCount()) r.resize(3, markerCount());
   for (int i = 0; i < markerCount(); ++i) r.col(i) = plant_.marker(i);
+}
+
+bool BulletObject::oracle(PointJacobian& Js) {
+  if (!plant_.healthy()) return false;
+  Js = plant_.oraclePixelJacobian();
+  return true;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -98,6 +129,12 @@ std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags)
   sc.render.noise_std = e.tracker.image_noise;
   sc.render.noise_seed = e.seed;
   sc.render.frame_rate = rig.frame_rate;
+  if (e.outputs.oracle_period > 0) {
+    // runSingle asks after each servo tick t for the next measurement when (t + 1) is a
+    // multiple: the first servo tick's successor is the first candidate.
+    sc.oracle_every = std::max(1L, std::lround(e.outputs.oracle_period / e.period));
+    sc.oracle_first = runner::explorationTicks(e) + 1;
+  }
   Vec3 x0;
   std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
   return std::make_unique<Sim>(std::move(object), rig.perspective(), rig.pinhole, x0, sc);
@@ -165,7 +202,8 @@ EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObse
     if (have_points) estimate->step(points, sim->state(), jacobian);
     law->step(t, &sim->state(), have_points ? &points : nullptr, have_points ? &jacobian : nullptr,
               command, deformation);
-    if (observer) observer({sim->state(), points, jacobian, command, deformation});
+    if (observer)
+      observer({sim->state(), points, jacobian, command, deformation, sim->truth(), sim->oracle()});
     result.ticks = i + 1;
     if (t >= law->explorationTicks()) {
       result.final_error = law->error();
@@ -218,6 +256,17 @@ RunChannels readRunChannels(const std::string& path) {
                                               if (s && !s->have_deformation)
                                                 s->deformation = m, s->have_deformation = true;
                                             });
+  Subscriber<MarkersTruth> truths(bus, std::string(channels::kMarkersTruth),
+                                  [&](const MarkersTruth& m) {
+                                    LoggedTick* s = slot(m.tick);
+                                    if (s && !s->have_truth) s->truth = m, s->have_truth = true;
+                                  });
+  Subscriber<JacobianEstimate> oracles(bus, std::string(channels::kOracle),
+                                       [&](const JacobianEstimate& m) {
+                                         LoggedTick* s = slot(m.tick);
+                                         if (s && !s->have_oracle)
+                                           s->oracle = m, s->have_oracle = true;
+                                       });
   Subscriber<ProcessStatus> status(bus, std::string(channels::kStatus),
                                    [&](const ProcessStatus& m) {
                                      if (m.process == "sim")
@@ -256,7 +305,10 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   const DampedPseudoInverse pinv(e.controller.pinv);
   Eigen::Matrix<double, kDof, Eigen::Dynamic> Jplus(kDof, h);
 
+  DeformationJacobian J_oracle = DeformationJacobian::Zero(h, kDof);
+  VecX y_oracle(h);
   bool invalid_commands = false;
+  long final_tick = 0;
   for (long t = 0;; ++t) {
     const auto n = static_cast<std::size_t>(t);
     if (n >= ch.ticks.size()) {
@@ -279,6 +331,7 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     const double t_phase = static_cast<double>(servo ? t - init_ticks : t) * dt;
     if (servo && (d.dy.norm() < e.small_val || t - init_ticks == max_servo)) {
       acc.addFinalMeasurement(t_phase, d.dy);  // Algorithm 1 step 10: no command follows
+      final_tick = t;
       break;
     }
     DS_REQUIRE(lt.have_command, e.name, describe("the run's log has no COMMAND for tick ", t));
@@ -294,8 +347,17 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
                        d.dy,        d.ydot,
                        d.m,         lt.jacobian.deformation,
                        saturated,   rank_deficient};
-    acc.add(r);
+    TickExtras extras;
+    if (lt.have_oracle && lt.oracle.point.rows() == 2 * k) {
+      features.evaluate(lt.points.s, lt.oracle.point, y_oracle, J_oracle);
+      extras.J_oracle = &J_oracle;
+    }
+    acc.add(r, extras);
     if (trace) trace->add(r);
+  }
+  if (e.outputs.video) {
+    writeVideo(e, ch, final_tick, o.out_dir + "/video.avi");
+    out.files.push_back("video.avi");
   }
   if (trace) trace->close();
   acc.addDeadlineMisses(ch.deadline_misses);

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
@@ -40,7 +42,21 @@ struct Recorded {
   std::vector<Vec3> x, v;
   std::vector<VecX> dy;
   RunChannels channels;  ///< every tick's messages, as the processes would log them
+  std::vector<long> oracle_ticks;
 };
+
+/// Frames of a video file, decoded.
+std::vector<cv::Mat> readFrames(const std::string& path) {
+  cv::VideoCapture cap(path);
+  std::vector<cv::Mat> frames;
+  cv::Mat f;
+  while (cap.isOpened() && cap.read(f)) frames.push_back(f.clone());
+  return frames;
+}
+
+/// Relative tolerance of jacobian_rel_error: J-hat agrees to kTolerance, the oracle is the
+/// same computation on the same state.
+constexpr double kOracleTolerance = 1e-9;
 
 Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* result) {
   Recorded rec;
@@ -50,12 +66,18 @@ Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* resul
     rec.dy.push_back(t.deformation.dy);
     LoggedTick lt;
     lt.have_state = lt.have_points = lt.have_jacobian = lt.have_command = lt.have_deformation =
-        true;
+        lt.have_truth = true;
     lt.state = t.state;
     lt.points = t.points;
     lt.jacobian = t.jacobian;
     lt.command = t.command;
     lt.deformation = t.deformation;
+    lt.truth = t.truth;
+    if (t.oracle != nullptr) {
+      lt.oracle = *t.oracle;
+      lt.have_oracle = true;
+      rec.oracle_ticks.push_back(static_cast<long>(t.state.tick));
+    }
     rec.channels.ticks.push_back(lt);
   });
   return rec;
@@ -122,6 +144,36 @@ void expectSameAsRunSingle(const std::string& file, const std::vector<std::strin
   }
   EXPECT_TRUE(fs::exists(mo.out_dir + "/summary.json"));
   EXPECT_TRUE(fs::exists(mo.out_dir + "/trace.csv"));
+
+  if (spec.outputs.oracle_period > 0) {
+    ASSERT_TRUE(single.summary.jacobian_rel_error.has_value());
+    ASSERT_TRUE(multi.summary.jacobian_rel_error.has_value());
+    std::printf("[  STATS   ] %s: jacobian_rel_error runSingle %.12g, components %.12g\n",
+                file.c_str(), *single.summary.jacobian_rel_error,
+                *multi.summary.jacobian_rel_error);
+    EXPECT_NEAR(*multi.summary.jacobian_rel_error, *single.summary.jacobian_rel_error,
+                kOracleTolerance * std::max(1.0, *single.summary.jacobian_rel_error));
+  }
+  if (spec.outputs.video) {
+    const std::vector<cv::Mat> a = readFrames(o.out_dir + "/video.avi");
+    const std::vector<cv::Mat> b = readFrames(mo.out_dir + "/video.avi");
+    ASSERT_GT(a.size(), 1u);
+    ASSERT_EQ(a.size(), b.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      worst = std::max(worst, cv::norm(a[i], b[i], cv::NORM_INF));
+    std::printf("[  STATS   ] %s: %zu video frames, max pixel difference %g\n", file.c_str(),
+                a.size(), worst);
+    // Same markers, overlays and noise: the same pixels.
+    EXPECT_EQ(worst, 0.0);
+  }
+}
+
+/// A run's outputs with the oracle and the video, for the comparison.
+std::vector<std::string> withOracleAndVideo(std::vector<std::string> o, const std::string& period) {
+  o.push_back("outputs.oracle_period=" + period);
+  o.push_back("outputs.video=true");
+  return o;
 }
 
 TEST(ExperimentComponents, AnalyticFoamRunIsRunSingle) {
@@ -157,6 +209,56 @@ TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
   tol.dy = 1e-4;
   tol.ticks = 60;
   expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", o, tol);
+}
+
+TEST(ExperimentComponents, AnalyticOracleAndVideoAreRunSingle) {
+  expectSameAsRunSingle("foam_three_angles_analytic.yaml",
+                        withOracleAndVideo(shortRun("3"), "0.5"));
+}
+
+TEST(ExperimentComponents, BulletOracleAndVideoAreRunSingle) {
+  std::vector<std::string> o = withOracleAndVideo(shortRun("1"), "0.2");
+  o.push_back("controller.exploration.period=0.5");
+  expectSameAsRunSingle("foam_three_angles.yaml", o);
+}
+
+// With KLT the renderer also draws the tracker's noisy frames: the video's noise is the
+// embedded run's only if the two draw in the same order.
+TEST(ExperimentComponents, KltVideoIsRunSingle) {
+  std::vector<std::string> o = withOracleAndVideo(shortRun("1"), "0.5");
+  o.push_back("tracker.type=klt");
+  o.push_back("tracker.image_noise=2");
+  expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
+}
+
+// The oracle perturbs the Bullet plant and restores it: the run must be the one without it,
+// bit for bit, and the oracle must come at runSingle's ticks (multiples of oracle_period / dt
+// after the first servo tick).
+TEST(ExperimentComponents, OracleLeavesTheTrajectoryAsItIs) {
+  std::vector<std::string> o = shortRun("1");
+  o.push_back("controller.exploration.period=0.5");
+  const runner::ExperimentSpec without =
+      runner::loadExperiment(configFile("foam_three_angles.yaml"), o);
+  o.push_back("outputs.oracle_period=0.1");
+  const runner::ExperimentSpec with =
+      runner::loadExperiment(configFile("foam_three_angles.yaml"), o);
+  EmbeddedResult ra, rb;
+  const Recorded a = runComponents(without, &ra);
+  const Recorded b = runComponents(with, &rb);
+  EXPECT_TRUE(a.oracle_ticks.empty());
+  ASSERT_EQ(a.x.size(), b.x.size());
+  for (std::size_t t = 0; t < a.x.size(); ++t) {
+    ASSERT_EQ(a.x[t], b.x[t]) << "tick " << t;
+    ASSERT_EQ(a.v[t], b.v[t]) << "tick " << t;
+    ASSERT_EQ(a.dy[t], b.dy[t]) << "tick " << t;
+  }
+  const long every = std::lround(0.1 / with.period);
+  const long first = runner::explorationTicks(with) + 1;
+  std::vector<long> expected;
+  for (long t = first; t < static_cast<long>(b.x.size()); ++t)
+    if (t % every == 0) expected.push_back(t);
+  EXPECT_FALSE(expected.empty());
+  EXPECT_EQ(b.oracle_ticks, expected);
 }
 
 TEST(ExperimentComponents, AdaptiveLawIsRejectedByName) {

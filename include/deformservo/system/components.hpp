@@ -38,17 +38,29 @@ class DeformableObject {
   /// Advances the object by dt (s) with the end effector at x (m, scene frame) and tool pose
   /// (base frame); then fills r (3 x k, m, world frame). No allocation once r has k columns.
   virtual void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) = 0;
+  /// The true pixel Jacobian ds/dx (2k x 3, px/m, the scene's camera) at the state of the
+  /// last step, for evaluation only; the object's state is left as it was. False (Js
+  /// untouched) when the object has none.
+  virtual bool oracle(PointJacobian& Js) {
+    static_cast<void>(Js);
+    return false;
+  }
 };
 
 /// r_i = C_i x + o_i (eq 3): the analytic model of core, quasi-static.
 class AffineObject final : public DeformableObject {
  public:
   explicit AffineObject(AffineDeformation model);
+  /// With its camera: the oracle is AnalyticPlant::pointJacobian at the last step's x.
+  explicit AffineObject(AnalyticPlant plant);
   int markerCount() const override { return model_.markerCount(); }
   void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) override;
+  bool oracle(PointJacobian& Js) override;
 
  private:
   AffineDeformation model_;
+  std::optional<AnalyticPlant> plant_;
+  Vec3 x_ = Vec3::Zero();
 };
 
 struct SimConfig {
@@ -62,6 +74,10 @@ struct SimConfig {
   bool render_images = false;
   double camera_fps = 0.0;  ///< 0 = a frame every tick
   RenderConfig render;
+  /// The object's oracle (evaluation only) at every tick t >= oracle_first with
+  /// t % oracle_every == 0; 0 = never.
+  long oracle_every = 0;
+  long oracle_first = 0;
   void validate() const;
 };
 
@@ -89,6 +105,9 @@ class Sim {
   const MarkersTruth& truth() const { return truth_; }
   /// The image of this tick, or nullptr when no frame is due (or images are off).
   const CameraImage* image() const { return image_due_ ? &image_ : nullptr; }
+  /// The oracle of this tick (ORACLE: point = ds/dx, 2k x 3 px/m, no deformation part,
+  /// estimator "oracle"), or nullptr when none is due or the object has none.
+  const JacobianEstimate* oracle() const { return oracle_due_ ? &oracle_ : nullptr; }
 
   /// Applies `command` (nullptr: none arrived) for one period and moves to the next tick.
   SimCommandUse step(const Command* command);
@@ -114,6 +133,8 @@ class Sim {
   MarkersTruth truth_;
   CameraImage image_;
   bool image_due_ = false;
+  JacobianEstimate oracle_;
+  bool oracle_due_ = false;
   std::optional<MarkerRenderer> renderer_;
   std::optional<FrameClock> clock_;
   std::vector<Vec3> points_;

@@ -29,6 +29,8 @@ struct EmbeddedTick {
   const JacobianEstimate& jacobian;
   const Command& command;
   const DeformationState& deformation;
+  const MarkersTruth& truth;
+  const JacobianEstimate* oracle;  ///< the sim's oracle of this tick, or nullptr (Sim::oracle)
 };
 using EmbeddedObserver = std::function<void(const EmbeddedTick&)>;
 

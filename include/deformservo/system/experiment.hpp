@@ -38,6 +38,9 @@ class BulletObject final : public DeformableObject {
   /// dt = 0 (the sim's first observation): no step; else one plant tick with the end
   /// effector at x. tool and dt are the plant's own (the scene's period).
   void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) override;
+  /// plant::SoftBodyPlant::oraclePixelJacobian (the plant restored after it); false once the
+  /// plant is unstable.
+  bool oracle(PointJacobian& Js) override;
   bool healthy() const { return plant_.healthy(); }
 
  private:
@@ -56,7 +59,9 @@ SystemConfig systemConfigFor(const runner::ExperimentSpec& spec, SystemConfig fl
 /// Ticks the sim runs at most: the exploratory motion, then duration / period + 1 servo ticks.
 long runTicks(const runner::ExperimentSpec& spec);
 
-/// The components of `spec`; `flags` gives stale_ticks and hold_ticks. Throw
+/// The components of `spec`; `flags` gives stale_ticks and hold_ticks. The sim computes the
+/// oracle when outputs.oracle_period > 0, at the ticks where runSingle does: every
+/// oracle_period / period ticks counted from tick 0, after the first servo tick. Throw
 /// std::invalid_argument (requireComponentLaw, or a spec the components reject).
 std::unique_ptr<Sim> makeSim(const runner::ExperimentSpec& spec, const SystemConfig& flags = {});
 std::unique_ptr<Track> makeTrack(const runner::ExperimentSpec& spec);
@@ -75,12 +80,14 @@ EmbeddedResult runExperimentEmbedded(const runner::ExperimentSpec& spec,
 /// One tick of a run as its channels carried it (the first message of each channel for it).
 struct LoggedTick {
   bool have_state = false, have_points = false, have_jacobian = false, have_command = false,
-       have_deformation = false;
+       have_deformation = false, have_truth = false, have_oracle = false;
   RobotState state;
   FeaturePoints points;
   JacobianEstimate jacobian;
   Command command;
   DeformationState deformation;
+  MarkersTruth truth;       ///< MARKERS_TRUTH (the video)
+  JacobianEstimate oracle;  ///< ORACLE (jacobian_rel_error)
 };
 
 /// The channels of an LCM log of a run, by tick.
@@ -90,17 +97,20 @@ struct RunChannels {
   long dropped = 0;               ///< events that did not decode
 };
 
-/// Reads ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION and the sim's STATUS of a
-/// log. Throws std::runtime_error naming the path when it cannot be read.
+/// Reads ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION, MARKERS_TRUTH, ORACLE and
+/// the sim's STATUS of a log. Throws std::runtime_error naming the path when it cannot be read.
 RunChannels readRunChannels(const std::string& path);
 
 /// Turns the channels of a run of `spec` into the outputs of an embedded run in options.out_dir:
 /// summary.json, trace.csv (outputs.trace) and the plots (outputs.plots), with the ticks before
 /// the end of the exploration as the initialisation phase. The run ends at the first servo
 /// tick with ||dy|| < small_val, or after duration: that tick is the final measurement (see
-/// the convention above). jacobian_rel_error is left empty (no oracle outside the plant).
-/// Throws std::runtime_error when the channels miss a tick of the run or an output cannot be
-/// written.
+/// the convention above). jacobian_rel_error: J-hat against each ORACLE, mapped to the
+/// deformation Jacobian at the tick's FEATURE_POINTS, as runSingle does. video.avi
+/// (outputs.video): rendered from MARKERS_TRUTH and FEATURE_POINTS at runSingle's frame
+/// times with its renderer and overlays (runner::RunImages), the same frames as runSingle's.
+/// Throws std::runtime_error when the channels miss a tick of the run (MARKERS_TRUTH for the
+/// video) or an output cannot be written.
 runner::RunOutcome outputsFromChannels(const runner::ExperimentSpec& spec,
                                        const RunChannels& channels,
                                        const runner::RunOptions& options, double wall_time_s);

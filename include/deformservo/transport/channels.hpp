@@ -16,6 +16,7 @@ inline constexpr std::string_view kJacobian = "JACOBIAN";             ///< jacob
 inline constexpr std::string_view kCommand = "COMMAND";               ///< command_t, command
 inline constexpr std::string_view kDeformation = "DEFORMATION";       ///< deformation_t, command
 inline constexpr std::string_view kStatus = "STATUS";                 ///< status_t, every process
+inline constexpr std::string_view kOracle = "ORACLE";                 ///< jacobian_t, sim
 
 /// A channel, the lcmtypes/ type it carries and who publishes it.
 struct ChannelInfo {
@@ -24,7 +25,7 @@ struct ChannelInfo {
   std::string_view publisher;
 };
 
-inline constexpr std::array<ChannelInfo, 9> kAll = {{
+inline constexpr std::array<ChannelInfo, 10> kAll = {{
     {kTick, "deformservo.tick_t", "sim"},
     {kRobotState, "deformservo.robot_state_t", "sim"},
     {kCameraImage, "deformservo.camera_image_t", "sim"},
@@ -34,6 +35,7 @@ inline constexpr std::array<ChannelInfo, 9> kAll = {{
     {kCommand, "deformservo.command_t", "command"},
     {kDeformation, "deformservo.deformation_t", "command"},
     {kStatus, "deformservo.status_t", "every process"},
+    {kOracle, "deformservo.jacobian_t", "sim"},
 }};
 
 }  // namespace deformservo::channels
