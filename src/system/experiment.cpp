@@ -36,8 +36,9 @@ std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) 
   return std::make_unique<AffineObject>(scene.plant);
 }
 
-/// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last.
-void writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
+/// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last. Returns
+/// the frames written.
+long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
                 const std::string& path) {
   VecX target_pixels;
   runner::computeTarget(e, &target_pixels);
@@ -59,6 +60,7 @@ void writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
     if (due.video) images.writeVideo(lt.points.s, lt.points.valid);
   }
   images.closeVideo();
+  return images.videoFrames();
 }
 
 }  // namespace
@@ -355,16 +357,17 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     acc.add(r, extras);
     if (trace) trace->add(r);
   }
-  if (e.outputs.video) {
-    writeVideo(e, ch, final_tick, o.out_dir + "/video.avi");
-    out.files.push_back("video.avi");
-  }
   if (trace) trace->close();
   acc.addDeadlineMisses(ch.deadline_misses);
   out.summary = acc.summary(wall_time_s);
   saveSummaryJson(out.summary, o.out_dir + "/summary.json");
   out.files.push_back("summary.json");
   if (trace) out.files.push_back("trace.csv");
+  if (e.outputs.video) {
+    if (writeVideo(e, ch, final_tick, o.out_dir + "/video.avi") == 0)
+      out.notes.push_back("the video has no frame");
+    out.files.push_back("video.avi");
+  }
   if (invalid_commands) out.notes.push_back("invalid inputs gave zero-velocity commands");
   if (ch.dropped > 0) {
     out.notes.push_back(describe(ch.dropped, " events of the run's log did not decode"));
