@@ -102,11 +102,6 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   } else {
     fs::remove(log);
   }
-  if (spec.outputs.video) out.notes.push_back("no video.avi: --multiprocess runs record no video");
-  if (spec.outputs.oracle_period > 0) {
-    out.notes.push_back(
-        "no jacobian_rel_error: the oracle Jacobian needs the plant, which only the sim holds");
-  }
   if (o.progress) {
     o.progress(
         {spec.name, "done", out.summary.sim_time_s, spec.duration + explorationTime(spec),

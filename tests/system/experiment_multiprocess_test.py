@@ -6,7 +6,9 @@ runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same fi
       deformservo-launch --experiment FILE in lockstep: per tick x, v and dy as in runSingle's
       run.lcmlog (to 1e-9), and exactly one tick more (runSingle's final measurement)
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT end-to-end FILE [KEY=VALUE...]
-      deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's
+      deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's;
+      with the oracle and the video on, jacobian_rel_error as runSingle's (to 1e-9, relative)
+      and a video.avi of as many frames as runSingle's
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-adaptive FILE
       deformservo run FILE --multiprocess and deformservo-launch --experiment FILE refuse an
       adaptive law, naming the file and controller.law, and start no process
@@ -28,6 +30,8 @@ import deformservo as ds
 # The same arithmetic in the same order gives the same bits; this leaves room for reordering.
 TOLERANCE = 1e-9
 QUICK = ["outputs.plots=false", "outputs.video=false", "outputs.oracle_period=0"]
+# end-to-end: the outputs that need the plant (the oracle) and the markers (the video).
+WITH_PLANT_OUTPUTS = ["outputs.video=true", "outputs.oracle_period=0.1"]
 
 
 def fail(what):
@@ -117,6 +121,16 @@ def read_trace(path):
         return list(csv.DictReader(f))
 
 
+def avi_frames(path):
+    """dwTotalFrames of an AVI file's main header (avih)."""
+    with open(path, "rb") as f:
+        data = f.read(65536)
+    i = data.find(b"avih")
+    if i < 0:
+        fail(f"{path}: no AVI main header")
+    return int.from_bytes(data[i + 8 + 16:i + 8 + 20], "little")
+
+
 def end_to_end(bin_dir, config, port, overrides):
     lcm_or_skip(port)
     with tempfile.TemporaryDirectory() as d:
@@ -128,7 +142,7 @@ def end_to_end(bin_dir, config, port, overrides):
         print(r.stdout, r.stderr)
         if r.returncode != rc:  # 0 converged, 1 not: as the embedded run
             fail(f"deformservo run --multiprocess exited with {r.returncode}, embedded {rc}")
-        for f in ["summary.json", "trace.csv", "run.lcmlog"]:
+        for f in ["summary.json", "trace.csv", "run.lcmlog", "video.avi"]:
             if not os.path.isfile(os.path.join(mp, f)):
                 fail(f"no {f} in {mp}")
         with open(os.path.join(mp, "summary.json")) as f:
@@ -140,6 +154,16 @@ def end_to_end(bin_dir, config, port, overrides):
                 fail(f"summary.json {key}: multiprocess {s[key]}, embedded {e[key]}")
         if not math.isclose(s["final_error_norm"], e["final_error_norm"], abs_tol=TOLERANCE):
             fail(f"final_error_norm {s['final_error_norm']} vs {e['final_error_norm']}")
+        jm, je = s["jacobian_rel_error"], e["jacobian_rel_error"]
+        if jm is None or je is None:
+            fail(f"jacobian_rel_error: multiprocess {jm}, embedded {je} (expected numbers)")
+        if not math.isclose(jm, je, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
+            fail(f"jacobian_rel_error: multiprocess {jm!r}, embedded {je!r}")
+        fm, fe = (avi_frames(os.path.join(x, "video.avi")) for x in (mp, emb))
+        if fm != fe or fm < 2:
+            fail(f"video.avi: multiprocess {fm} frames, embedded {fe}")
+        if "no video" in r.stdout + r.stderr or "no jacobian_rel_error" in r.stdout + r.stderr:
+            fail("the run still notes a missing output")
         tm, te = read_trace(os.path.join(mp, "trace.csv")), read_trace(os.path.join(emb,
                                                                                      "trace.csv"))
         if len(tm) != s["ticks"] + s["init_ticks"] or len(tm) != len(te):
@@ -152,7 +176,8 @@ def end_to_end(bin_dir, config, port, overrides):
                     for c in rm if c not in ("phase",) and c.startswith(("x_", "v_", "dy_")))
         if worst > TOLERANCE:
             fail(f"trace.csv differs from the embedded one by {worst:.3g}")
-        print(f"end to end: {len(tm)} trace rows as the embedded run's, converged {s['converged']}")
+        print(f"end to end: {len(tm)} trace rows as the embedded run's, converged {s['converged']}, "
+              f"jacobian_rel_error {jm:.9g}, {fm} video frames")
 
 
 def rejects_adaptive(bin_dir, config, port):
@@ -179,7 +204,7 @@ def rejects_adaptive(bin_dir, config, port):
 def main():
     bin_dir, config_dir, port, what = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     config = os.path.join(config_dir, sys.argv[5])
-    overrides = QUICK + sys.argv[6:]
+    overrides = QUICK + (WITH_PLANT_OUTPUTS if what == "end-to-end" else []) + sys.argv[6:]
     if what == "same-trajectory":
         same_trajectory(bin_dir, config, port, overrides)
     elif what == "end-to-end":
