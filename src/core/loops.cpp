@@ -179,6 +179,26 @@ void FeedForwardConfig::validate() const {
   (void)explore;
 }
 
+FeedForwardPath::FeedForwardPath(const FeedForwardConfig& config)
+    : explore_(config.v_slow, config.init_period, config.dt),
+      dt_(config.dt),
+      n_(tickCount(config.duration, config.dt)),
+      amplitude_(config.amplitude),
+      w_(kTwoPi * config.period.cwiseInverse()) {
+  config.validate();
+}
+
+Vec3 FeedForwardPath::velocity(long tick) const {
+  if (tick < explore_.ticks()) return explore_.velocity(tick);
+  const long i = tick - explore_.ticks();
+  if (i >= n_) return Vec3::Zero();
+  const double t = static_cast<double>(i) * dt_;
+  // The exact increment of the path over this tick.
+  const Vec3 a = (w_ * t).array().sin().matrix();
+  const Vec3 b = (w_ * (t + dt_)).array().sin().matrix();
+  return amplitude_.cwiseProduct(b - a) / dt_;
+}
+
 FeedForwardLoop::FeedForwardLoop(FeatureStack features, VecX y_star,
                                  PointJacobianEstimator& estimator, FeedForwardConfig config)
     : features_(std::move(features)),
@@ -226,23 +246,20 @@ ServoResult FeedForwardLoop::run(ServoPlant& plant, const TickObserver& observer
     v_prev = v;
     if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, false});
   };
-  const ExplorationMotion explore(config_.v_slow, config_.init_period, dt);
-  for (long i = 0; i < explore.ticks(); ++i) {
+  const FeedForwardPath path(config_);
+  const long n0 = path.explorationTicks();
+  for (long i = 0; i < n0; ++i) {
     sense();
-    v = explore.velocity(i);
+    v = path.velocity(i);
     act(ServoPhase::kInitialisation, static_cast<double>(i) * dt);
     ++result.init_ticks;
   }
-  const Vec3 w = kTwoPi * config_.period.cwiseInverse();
-  const long n = tickCount(config_.duration, dt);
+  const long n = path.ticks() - n0;
   for (long i = 0; i < n; ++i) {
     sense();
     const double t = static_cast<double>(i) * dt;
     if (i == 0) result.initial_error = dy;
-    // The exact increment of the path over this tick.
-    const Vec3 a = (w * t).array().sin().matrix();
-    const Vec3 b = (w * (t + dt)).array().sin().matrix();
-    v = config_.amplitude.cwiseProduct(b - a) / dt;
+    v = path.velocity(n0 + i);
     act(ServoPhase::kServo, t);
     result.max_speed = std::max(result.max_speed, v.norm());
     ++result.ticks;
@@ -271,9 +288,114 @@ void AdaptiveServoConfig::validate() const {
 
 AdaptiveServoLoop::AdaptiveServoLoop(int marker, Vec2 s_star, AdaptiveServoConfig config)
     : marker_(marker), s_star_(std::move(s_star)), config_(std::move(config)) {
+  AdaptiveServoStepper check(marker_, s_star_, config_);  // validates marker, s* and config
+  (void)check;
+}
+
+AdaptiveServoStepper::AdaptiveServoStepper(int marker, Vec2 s_star, AdaptiveServoConfig config)
+    : marker_(marker),
+      s_star_(std::move(s_star)),
+      config_(std::move(config)),
+      limiter_(config_.velocity_limits, config_.saturation),
+      ydiff_(2, 30.0),
+      y_(VecX::Zero(2)),
+      dy_(VecX::Zero(2)),
+      m_(VecX::Zero(2)),
+      J_(DeformationJacobian::Zero(2, kDof)) {
   DS_REQUIRE(marker >= 0, "AdaptiveServoLoop", describe("marker id must be >= 0, got ", marker));
   DS_REQUIRE(s_star_.allFinite(), "AdaptiveServoLoop", "target s* must be finite");
   config_.validate();
+  max_approach_ = tickCount(config_.approach_timeout, config_.dt);
+  max_servo_ = tickCount(config_.duration, config_.dt);
+  samples_.reserve(config_.sample_offsets.size());
+}
+
+void AdaptiveServoStepper::sense(const VecX& s) {
+  y_ = s.segment<2>(2 * marker_);
+  dy_ = y_ - s_star_;
+  ydiff_.update(y_, config_.dt);
+}
+
+const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
+                                               const MarkerMask& valid) {
+  DS_REQUIRE(s.size() >= 2 * (marker_ + 1), "AdaptiveServoLoop::run",
+             describe("marker ", marker_, " but the plant has ", s.size() / 2, " markers"));
+  const double dt = config_.dt;
+  v_.setZero();
+  if (stage_ == Stage::kDone) return tick_;
+  sense(s);
+  if (stage_ == Stage::kStart) {
+    // Algorithm 2 step 1: collect the P offline samples around x(0), then return to x(0).
+    x0_ = x;
+    samples_.clear();
+    stage_ = Stage::kSampling;
+    sense(s);  // each approach starts with its own measurement (same x, same s)
+  }
+  while (stage_ == Stage::kSampling || stage_ == Stage::kReturning) {
+    const bool sampling = stage_ == Stage::kSampling;
+    const Vec3 target = sampling ? Vec3(x0_ + config_.sample_offsets[sample_]) : x0_;
+    if ((target - x).norm() < config_.approach_tolerance) {
+      if (sampling) {
+        if (!markerValid(&valid, marker_)) {
+          throw std::runtime_error(describe("AdaptiveServoLoop: marker ", marker_,
+                                            " not visible at offline sample ", sample_));
+        }
+        samples_.push_back({x, y_});
+        if (++sample_ == config_.sample_offsets.size()) stage_ = Stage::kReturning;
+      } else {
+        controller_.emplace(samples_, config_.controller);  // step 2: theta-hat(0) = i
+        stage_ = Stage::kServo;
+      }
+      approach_ticks_ = 0;
+      sense(s);
+      continue;
+    }
+    if (approach_ticks_ == max_approach_) {
+      throw std::runtime_error(describe(
+          "AdaptiveServoLoop: could not reach ", sampling ? "offline sample" : "start position",
+          " ", sampling ? sample_ : 0, " within ", config_.approach_timeout, " s"));
+    }
+    v_ = config_.approach_gain * (target - x);
+    ++approach_ticks_;
+    tick_.phase = ServoPhase::kInitialisation;
+    tick_.t = static_cast<double>(result_.init_ticks) * dt;
+    tick_.final = false;
+    const auto lim = limiter_.apply(v_);
+    if (lim.non_finite) result_.non_finite_command = true;
+    tick_.saturated = lim.saturated;
+    m_.noalias() = J_.lazyProduct(v_);
+    ++result_.init_ticks;
+    return tick_;
+  }
+
+  // Steps 3-8.
+  const long i = servo_tick_;
+  const double t = static_cast<double>(i) * dt;
+  // The adaptive model's point Jacobian (T-hat / z-hat), for m = J-hat xdot and evaluation.
+  const Vec11& th = controller_->theta();
+  const double z = params::depth(th, x, config_.controller.a_fixed);
+  J_ = params::depthIndependentJacobian(th, y_) / (std::abs(z) > 1e-9 ? z : 1e-9);
+  tick_.phase = ServoPhase::kServo;
+  tick_.t = t;
+  tick_.saturated = false;
+  if (reachedTarget(result_, i, t, dy_, config_.small_val) || i == max_servo_) {
+    tick_.final = true;
+    stage_ = Stage::kDone;
+    return tick_;
+  }
+  if (!markerValid(&valid, marker_)) {
+    v_.setZero();  // marker not seen: hold still rather than act on a stale pixel
+  } else {
+    v_ = controller_->step(x, y_, s_star_, dt);
+  }
+  const auto lim = limiter_.apply(v_);
+  if (lim.non_finite) result_.non_finite_command = true;
+  tick_.saturated = lim.saturated;
+  m_.noalias() = J_.lazyProduct(v_);
+  result_.max_speed = std::max(result_.max_speed, v_.norm());
+  ++result_.ticks;
+  ++servo_tick_;
+  return tick_;
 }
 
 ServoResult AdaptiveServoLoop::run(ServoPlant& plant, const TickObserver& observer) {
@@ -281,78 +403,27 @@ ServoResult AdaptiveServoLoop::run(ServoPlant& plant, const TickObserver& observ
   DS_REQUIRE(marker_ < k, "AdaptiveServoLoop::run",
              describe("marker ", marker_, " but the plant has ", k, " markers"));
   const double dt = config_.dt;
-  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero();
-  VecX s = VecX::Zero(2 * k), y = VecX::Zero(2), dy = VecX::Zero(2), m = VecX::Zero(2);
+  Vec3 x = Vec3::Zero();
+  VecX s = VecX::Zero(2 * k);
   MarkerMask valid(static_cast<std::size_t>(k), 1);
-  DeformationJacobian J = DeformationJacobian::Zero(2, kDof);
-  FilteredDifferentiator ydiff(2, 30.0);
-  VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
-  ServoResult result;
-
   VecX s_held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
-  auto sense = [&]() {
+  AdaptiveServoStepper stepper(marker_, s_star_, config_);
+  controller_.reset();
+  for (;;) {
     plant.measure(x, s, valid);
     holdLostMarkers(s, valid, s_held);
-    y = s.segment<2>(2 * marker_);
-    dy = y - s_star_;
-    ydiff.update(y, dt);
-  };
-  auto act = [&](ServoPhase phase, double t) {
-    const auto lim = limiter.apply(v);
-    if (lim.non_finite) result.non_finite_command = true;
+    const AdaptiveTick& tick = stepper.step(x, s, valid);
+    if (tick.final) break;
+    const Vec3& v = stepper.velocity();
     plant.command(v, dt);
-    v_prev = v;
-    m.noalias() = J.lazyProduct(v);
-    if (observer) observer({t, phase, x, v, s, y, dy, ydiff.rate(), m, J, lim.saturated, false});
-  };
-  auto moveTo = [&](const Vec3& target, const char* what, std::size_t j) {
-    const long max_ticks = tickCount(config_.approach_timeout, dt);
-    for (long i = 0; i < max_ticks; ++i) {
-      sense();
-      if ((target - x).norm() < config_.approach_tolerance) return;
-      v = config_.approach_gain * (target - x);
-      act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt);
-      ++result.init_ticks;
+    if (observer) {
+      observer({tick.t, tick.phase, x, v, s, stepper.y(), stepper.error(), stepper.flow(),
+                stepper.modelFlow(), stepper.jacobian(), tick.saturated, false});
     }
-    throw std::runtime_error(describe("AdaptiveServoLoop: could not reach ", what, " ", j,
-                                      " within ", config_.approach_timeout, " s"));
-  };
-
-  // Algorithm 2 step 1: collect the P offline samples around x(0), then return to x(0).
-  sense();
-  const Vec3 x0 = x;
-  samples_.clear();
-  for (std::size_t j = 0; j < config_.sample_offsets.size(); ++j) {
-    moveTo(x0 + config_.sample_offsets[j], "offline sample", j);
-    if (!markerValid(&valid, marker_)) {
-      throw std::runtime_error(
-          describe("AdaptiveServoLoop: marker ", marker_, " not visible at offline sample ", j));
-    }
-    samples_.push_back({x, y});
   }
-  moveTo(x0, "start position", 0);
-  controller_.emplace(samples_, config_.controller);  // step 2: theta-hat(0) = i
-
-  const long max_ticks = tickCount(config_.duration, dt);
-  for (long i = 0; i <= max_ticks; ++i) {
-    sense();
-    const double t = static_cast<double>(i) * dt;
-    // The adaptive model's point Jacobian (T-hat / z-hat), for m = J-hat xdot and evaluation.
-    const Vec11& th = controller_->theta();
-    const double z = params::depth(th, x, config_.controller.a_fixed);
-    J = params::depthIndependentJacobian(th, y) / (std::abs(z) > 1e-9 ? z : 1e-9);
-    if (reachedTarget(result, i, t, dy, config_.small_val)) break;
-    if (i == max_ticks) break;
-    if (!markerValid(&valid, marker_)) {
-      v.setZero();  // marker not seen: hold still rather than act on a stale pixel
-    } else {
-      v = controller_->step(x, y, s_star_, dt);
-    }
-    act(ServoPhase::kServo, t);
-    result.max_speed = std::max(result.max_speed, v.norm());
-    ++result.ticks;
-  }
-  return result;
+  samples_ = stepper.samples();
+  controller_ = stepper.controller();
+  return stepper.result();
 }
 
 }  // namespace deformservo

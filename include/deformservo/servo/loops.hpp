@@ -131,6 +131,27 @@ struct FeedForwardConfig {
   void validate() const;
 };
 
+/// The commands of FeedForwardLoop tick by tick (Algorithm 1 step 1, then the path), for any
+/// driver that owns the tick: FeedForwardLoop and the command process.
+class FeedForwardPath {
+ public:
+  explicit FeedForwardPath(const FeedForwardConfig& config);
+  long explorationTicks() const { return explore_.ticks(); }
+  /// Ticks with a command: the exploration and the path (one measurement more ends the run).
+  long ticks() const { return explore_.ticks() + n_; }
+  ServoPhase phase(long tick) const {
+    return tick < explore_.ticks() ? ServoPhase::kInitialisation : ServoPhase::kServo;
+  }
+  /// Velocity (m/s, before eq 2) of `tick` counted from the run's start; zero past ticks().
+  Vec3 velocity(long tick) const;
+
+ private:
+  ExplorationMotion explore_;
+  double dt_;
+  long n_;
+  Vec3 amplitude_, w_;
+};
+
 class FeedForwardLoop {
  public:
   FeedForwardLoop(FeatureStack features, VecX y_star, PointJacobianEstimator& estimator,
@@ -158,6 +179,57 @@ struct AdaptiveServoConfig {
   SaturationMode saturation = SaturationMode::kScale;
   AdaptiveControllerConfig controller;
   void validate() const;
+};
+
+/// What AdaptiveServoStepper::step decided for one measurement.
+struct AdaptiveTick {
+  ServoPhase phase = ServoPhase::kInitialisation;
+  double t = 0.0;          ///< s since the start of the phase
+  bool final = false;      ///< converged or duration reached: no command for this measurement
+  bool saturated = false;  ///< eq 2 was active
+};
+
+/// Algorithm 2 one measurement at a time: AdaptiveServoLoop's state machine, for any driver
+/// that owns the tick (AdaptiveServoLoop and the command process).
+class AdaptiveServoStepper {
+ public:
+  /// Throws std::invalid_argument on an invalid marker, target or config.
+  AdaptiveServoStepper(int marker, Vec2 s_star, AdaptiveServoConfig config);
+  /// x: m (robot base frame); s: 2k px, lost markers holding their last pixel; valid: k flags.
+  /// Sets velocity() (m/s, after eq 2; zero when final). Throws std::runtime_error when a
+  /// sample is not reached within approach_timeout or the marker is not seen at a sample.
+  const AdaptiveTick& step(const Vec3& x, const VecX& s, const MarkerMask& valid);
+
+  const Vec3& velocity() const { return v_; }
+  const VecX& y() const { return y_; }                        ///< the marker's pixel (2)
+  const VecX& error() const { return dy_; }                   ///< y - s* (2 px)
+  const VecX& flow() const { return ydiff_.rate(); }          ///< filtered y-dot (2 px/s)
+  const VecX& modelFlow() const { return m_; }                ///< J-hat v (2 px/s)
+  const DeformationJacobian& jacobian() const { return J_; }  ///< 2 x 3, px/m; zero in step 1
+  /// Ticks, errors and speeds so far (AdaptiveServoLoop::run's result).
+  const ServoResult& result() const { return result_; }
+  const std::vector<AdaptiveSample>& samples() const { return samples_; }
+  const std::optional<AdaptiveController>& controller() const { return controller_; }
+
+ private:
+  enum class Stage { kStart, kSampling, kReturning, kServo, kDone };
+  void sense(const VecX& s);
+
+  int marker_;
+  Vec2 s_star_;
+  AdaptiveServoConfig config_;
+  VelocityLimiter limiter_;
+  FilteredDifferentiator ydiff_;
+  Stage stage_ = Stage::kStart;
+  std::size_t sample_ = 0;
+  long approach_ticks_ = 0, servo_tick_ = 0, max_approach_ = 0, max_servo_ = 0;
+  Vec3 x0_ = Vec3::Zero(), v_ = Vec3::Zero();
+  VecX y_, dy_, m_;
+  DeformationJacobian J_;
+  AdaptiveTick tick_;
+  ServoResult result_;
+  std::vector<AdaptiveSample> samples_;
+  std::optional<AdaptiveController> controller_;
 };
 
 /// Algorithm 2 for a point feature y = s_marker (eq 42): visits the P sample positions,
