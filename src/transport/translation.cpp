@@ -277,7 +277,14 @@ bool validate(const DeformationState& v, std::string* error) {
     if (!finite(*vec)) return fail(error, std::string("DeformationState.") + name + ": not finite");
   }
   if (!finite(v.y)) return fail(error, "DeformationState.y: not finite");
-  return true;
+  switch (v.phase) {
+    case RunPhase::kInit:
+    case RunPhase::kServo:
+    case RunPhase::kFinal:
+      return true;
+  }
+  return fail(error, "DeformationState.phase must be INIT (0), SERVO (1) or FINAL (2), got " +
+                         std::to_string(static_cast<int>(v.phase)));
 }
 
 bool validate(const Tick& v, std::string* error) {
@@ -407,6 +414,7 @@ bool toMessage(const DeformationState& in, deformation_t* out, std::string* erro
   toVector(in.dy, &out->dy);
   toVector(in.m, &out->m);
   toVector(in.ydot, &out->ydot);
+  out->phase = static_cast<int8_t>(in.phase);
   return true;
 }
 
@@ -566,6 +574,7 @@ bool fromMessage(const deformation_t& in, DeformationState* out, std::string* er
   fromVector(in.dy, &out->dy);
   fromVector(in.m, &out->m);
   fromVector(in.ydot, &out->ydot);
+  out->phase = static_cast<RunPhase>(in.phase);
   return validate(*out, error);
 }
 

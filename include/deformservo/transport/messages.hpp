@@ -90,6 +90,13 @@ struct Command {
   CommandStatus status = CommandStatus::kOk;
 };
 
+/// Phase of a run at a tick (deformation_t constants).
+enum class RunPhase : std::int8_t {
+  kInit = 0,   ///< Algorithm 1 / Algorithm 2 step 1
+  kServo = 1,  ///< the law's loop
+  kFinal = 2,  ///< the last measurement (converged or duration reached): no command follows
+};
+
 /// Deformation features and errors (DEFORMATION); all vectors have size h.
 struct DeformationState {
   Header header;
@@ -99,6 +106,7 @@ struct DeformationState {
   VecX dy;         ///< y - y*
   VecX m;          ///< J-hat xdot, per s
   VecX ydot;       ///< measured ydot, per s
+  RunPhase phase = RunPhase::kInit;
 };
 
 /// Timing mode of a run (tick_t constants).
