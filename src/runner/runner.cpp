@@ -283,39 +283,6 @@ class ExperimentPlant final : public ServoPlant {
   PointJacobian Js_oracle_;
 };
 
-// --- Configurations of the core's drivers ----------------------------------------------------
-
-AdaptiveServoConfig adaptiveConfig(const ExperimentSpec& e) {
-  const ControllerSpec& c = e.controller;
-  AdaptiveServoConfig cfg = paperAdaptiveConfig();
-  cfg.dt = e.period;
-  cfg.duration = e.duration;
-  cfg.small_val = e.small_val;
-  cfg.sample_offsets = c.samples;
-  cfg.approach_gain = c.approach_gain;
-  cfg.velocity_limits = e.robot.velocity_limits;
-  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
-  cfg.controller.ks = c.ks;
-  cfg.controller.K2 = VecX::Constant(1, c.K2);
-  cfg.controller.Gamma2 = c.Gamma2;
-  return cfg;
-}
-
-FeedForwardConfig feedForwardConfig(const ExperimentSpec& e) {
-  const ControllerSpec& c = e.controller;
-  FeedForwardConfig cfg;
-  cfg.dt = e.period;
-  cfg.duration = e.duration;
-  cfg.v_slow = c.exploration_speed;
-  cfg.init_period = c.exploration_period;
-  cfg.flow_gamma = c.flow_gamma;
-  cfg.velocity_limits = e.robot.velocity_limits;
-  cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
-  cfg.amplitude = c.amplitude;
-  cfg.period = c.path_period;
-  return cfg;
-}
-
 }  // namespace
 
 VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {

@@ -40,6 +40,11 @@ std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, in
 /// timing, exploration and eq 2 limits.
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& features);
 
+/// The configurations of AdaptiveServoLoop (law adaptive) and FeedForwardLoop (feedforward):
+/// the paper's, with the experiment's gains, samples, path, timing and eq 2 limits.
+AdaptiveServoConfig adaptiveConfig(const ExperimentSpec& e);
+FeedForwardConfig feedForwardConfig(const ExperimentSpec& e);
+
 /// Ticks of Algorithm 1 step 1 (the exploratory motion).
 long explorationTicks(const ExperimentSpec& e);
 
