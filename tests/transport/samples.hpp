@@ -95,6 +95,7 @@ inline DeformationState sampleDeformation() {
   v.dy = Vec2(-1.0, -1.01);
   v.m = Vec2(3.1, 3.2);
   v.ydot = Vec2(4.1, 4.2);
+  v.phase = RunPhase::kServo;
   return v;
 }
 

@@ -235,6 +235,7 @@ TEST(Translation, DeformationState) {
   EXPECT_EQ(m.dy, (std::vector<double>{-1.0, -1.01}));
   EXPECT_EQ(m.m, (std::vector<double>{3.1, 3.2}));
   EXPECT_EQ(m.ydot, (std::vector<double>{4.1, 4.2}));
+  EXPECT_EQ(m.phase, deformation_t::SERVO);
 
   DeformationState back;
   ASSERT_TRUE(fromMessage(m, &back, &error)) << error;
@@ -246,7 +247,12 @@ TEST(Translation, DeformationState) {
     EXPECT_EQ(b.dy, v.dy);
     EXPECT_EQ(b.m, v.m);
     EXPECT_EQ(b.ydot, v.ydot);
+    EXPECT_EQ(b.phase, RunPhase::kServo);
   }
+  // A phase outside INIT, SERVO, FINAL does not decode.
+  m.phase = 7;
+  EXPECT_FALSE(fromMessage(m, &back, &error));
+  EXPECT_NE(error.find("phase"), std::string::npos) << error;
 }
 
 TEST(Translation, Tick) {
