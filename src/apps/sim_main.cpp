@@ -8,8 +8,9 @@
 // ticks: the arm is held still. --record writes every message on the network, as this
 // process receives it, to an LCM log: in lockstep nothing is produced while the sim is not
 // reading, so that log is complete even when lcm-logger falls behind on a loaded machine.
-// With an experiment the run ends, as the embedded runner's, at the first servo tick whose
-// DEFORMATION has ||dy|| < small_val (Algorithm 1 step 10): that tick's command is not applied.
+// With an experiment the run ends, as the embedded runner's, at the tick whose DEFORMATION is
+// FINAL (converged, Algorithm 1 step 10 / Algorithm 2 step 8, or the duration reached): that
+// tick's command is not applied.
 
 #include <set>
 #include <thread>
@@ -67,10 +68,9 @@ int main(int argc, char** argv) {
     proc.setState(ProcessState::kRunning, std::string("ticking, ") + toString(cfg.mode));
 
     const long ticks = args.experiment ? runTicks(*args.experiment) : runTicks(cfg);
-    // Algorithm 1 step 10 (experiments only): the servo phase and its threshold.
-    const long servo_from = args.experiment ? runner::explorationTicks(*args.experiment) : -1;
-    const double small_val = args.experiment ? args.experiment->small_val : 0.0;
-    bool converged = false;
+    // Algorithm 1 step 10 / Algorithm 2 step 8 (experiments only): the command law says FINAL.
+    const bool stops = args.experiment.has_value();
+    bool final_tick = false;  // the law ended the run (FINAL)
     const auto period = std::chrono::microseconds(std::llround(cfg.period * 1e6));
     Tick tick;
     tick.period_us = static_cast<std::int32_t>(period.count());
@@ -101,16 +101,15 @@ int main(int argc, char** argv) {
         bus.handle(std::chrono::milliseconds(left.count() >= 1000 ? left.count() / 1000 : 0));
       }
       if (!fresh()) ++misses;
-      if (servo_from >= 0 && t >= servo_from && fresh() &&
-          commands.latest()->status == CommandStatus::kOk) {
+      if (stops && fresh() && commands.latest()->status == CommandStatus::kOk) {
         // The command process publishes the tick's DEFORMATION right after its COMMAND.
         auto answered = [&]() {
           return deformations.latest() != nullptr && deformations.latest()->tick == t;
         };
         while (!answered() && !apps::g_stop && Clock::now() < deadline)
           bus.handle(std::chrono::milliseconds(1));
-        if (answered() && deformations.latest()->dy.norm() < small_val) {
-          converged = true;
+        if (answered() && deformations.latest()->phase == RunPhase::kFinal) {
+          final_tick = true;
           proc.status().tick = t;
           break;
         }
@@ -133,10 +132,10 @@ int main(int argc, char** argv) {
     proc.setState(ProcessState::kStopping, "done: " + std::to_string(misses) +
                                                " deadline misses, " + "held still " +
                                                std::to_string(holds) + " ticks");
-    std::fprintf(stderr,
-                 "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks%s\n",
-                 static_cast<long>(sim->tick()), static_cast<long long>(misses),
-                 static_cast<long long>(holds), converged ? ", converged" : "");
+    std::fprintf(
+        stderr, "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks%s\n",
+        static_cast<long>(sim->tick()), static_cast<long long>(misses),
+        static_cast<long long>(holds), final_tick ? ", ended at the law's final tick" : "");
     return 0;
   });
 }

@@ -283,6 +283,15 @@ CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
              describe("y* has ", y_star_.size(), " entries, the features have h = ", h));
   DS_REQUIRE(config_.stale_ticks >= 1, "CommandConfig.stale_ticks", "must be >= 1");
   config_.flow.validate(h);
+  max_servo_ticks_ = std::llround(config_.flow.duration / config_.flow.dt);
+  if (config_.kind == CommandLawKind::kFeedForward) {
+    path_.emplace(config_.feedforward);
+    max_servo_ticks_ = path_->ticks() - path_->explorationTicks();
+  } else if (config_.kind == CommandLawKind::kAdaptive) {
+    DS_REQUIRE(h == 2, "CommandLaw",
+               describe("the adaptive law servoes one pixel (h = 2), got ", h));
+    adaptive_.emplace(config_.adaptive_marker, y_star_.head<2>(), config_.adaptive);
+  }
   if (config_.flow.law == FlowLaw::kDynamic) {
     dynamic_.emplace(h, config_.flow.dynamic);
   } else {
@@ -305,6 +314,11 @@ void CommandLaw::zero(std::int64_t tick, CommandStatus status, Command& out) {
   out.omega.setZero();
   out.omega_saturated.assign(static_cast<std::size_t>(g), 0);
   out.status = status;
+}
+
+long CommandLaw::explorationTicks() const {
+  if (adaptive_) return 0;
+  return path_ ? path_->explorationTicks() : explore_.ticks();
 }
 
 void CommandLaw::stale(std::int64_t tick, Command& out) {
@@ -332,37 +346,69 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
     zero(tick, CommandStatus::kInvalidInput, out);
     return out.status;
   }
-  const double dt = config_.flow.dt;
-  const VecX& sdot = sdiff_.update(points->s, dt);
-  const Vec3 xdot = xdot_filter_.update(state->xdot, dt);
-  features_.evaluate(points->s, jacobian->point, y_, J_);
-  features_.error(y_, y_star_, dy_);
-  features_.flow(points->s, sdot, ydot_);
-  m_.noalias() = J_.lazyProduct(xdot);  // eq 71
+  if (!have_hold_) {
+    R_hold_ = state->ee_orientation.toRotationMatrix();
+    have_hold_ = true;
+  }
+  Vec3 v = Vec3::Zero();
+  bool saturated = false;
+  if (adaptive_) {
+    const AdaptiveTick& a = adaptive_->step(state->x, points->s, points->valid);
+    v = adaptive_->velocity();  // after eq 2
+    saturated = a.saturated;
+    y_ = adaptive_->y();
+    dy_ = adaptive_->error();
+    ydot_ = adaptive_->flow();
+    m_ = adaptive_->modelFlow();
+    phase_ = a.final ? RunPhase::kFinal
+                     : (a.phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit);
+    if (a.phase == ServoPhase::kServo) error_norm_ = dy_.norm();
+    if (a.final && adaptive_->result().converged && !converged_) {
+      converged_ = true;
+      converged_ticks_ = adaptive_->result().ticks;
+    }
+  } else {
+    const double dt = config_.flow.dt;
+    const VecX& sdot = sdiff_.update(points->s, dt);
+    const Vec3 xdot = xdot_filter_.update(state->xdot, dt);
+    features_.evaluate(points->s, jacobian->point, y_, J_);
+    features_.error(y_, y_star_, dy_);
+    features_.flow(points->s, sdot, ydot_);
+    m_.noalias() = J_.lazyProduct(xdot);  // eq 71
+    const long n0 = explorationTicks();
+    const long i = static_cast<long>(tick) - n0;  // servo tick
+    if (i < 0) {
+      v = path_ ? path_->velocity(static_cast<long>(tick)) : explore_.velocity(tick);  // step 1
+      phase_ = RunPhase::kInit;
+    } else if (path_) {
+      v = path_->velocity(static_cast<long>(tick));  // section 6.6: no feedback
+      phase_ = i >= max_servo_ticks_ ? RunPhase::kFinal : RunPhase::kServo;
+    } else {
+      error_norm_ = dy_.norm();
+      phase_ = RunPhase::kServo;
+      if (error_norm_ < config_.flow.small_val) {
+        phase_ = RunPhase::kFinal;
+        if (!converged_) {
+          converged_ = true;
+          converged_ticks_ = i;
+        }
+      }
+      if (i >= max_servo_ticks_) phase_ = RunPhase::kFinal;
+      const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt) : static_->step(dy_, J_);
+      v = o.v;
+    }
+    if (path_ && i >= 0) error_norm_ = dy_.norm();
+  }
   deformation.tick = tick;
   deformation.y = y_;
   deformation.y_desired = y_star_;
   deformation.dy = dy_;
   deformation.m = m_;
   deformation.ydot = ydot_;
-  if (!have_hold_) {
-    R_hold_ = state->ee_orientation.toRotationMatrix();
-    have_hold_ = true;
-  }
+  deformation.phase = phase_;
 
-  Vec3 v = Vec3::Zero();
-  if (tick < explore_.ticks()) {
-    v = explore_.velocity(tick);  // Algorithm 1 step 1
-  } else {
-    error_norm_ = dy_.norm();
-    if (!converged_ && error_norm_ < config_.flow.small_val) {
-      converged_ = true;
-      converged_ticks_ = static_cast<long>(tick - explore_.ticks());
-    }
-    const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt) : static_->step(dy_, J_);
-    v = o.v;
-  }
-  const VelocityLimiter::Result lim = limiter_.apply(v);  // eq 2 on v
+  VelocityLimiter::Result lim = limiter_.apply(v);  // eq 2 on v
+  if (adaptive_) lim.saturated = saturated;         // the stepper applied eq 2 already
   if (lim.non_finite) {
     non_finite_ = true;
     zero(tick, CommandStatus::kInvalidInput, out);

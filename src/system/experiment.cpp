@@ -6,6 +6,7 @@
 
 #include <deformservo/control/pseudo_inverse.hpp>
 #include <deformservo/core/check.hpp>
+#include <deformservo/estimation/flow_estimator.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 #include <deformservo/experiment/trace_writer.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
@@ -56,19 +57,27 @@ void BulletObject::step(const Vec3& x, const Pose&, double dt, Eigen::Matrix3Xd&
 
 // ---------------------------------------------------------------------------------------------
 void requireComponentLaw(const ExperimentSpec& e) {
-  if (e.controller.law == runner::LawKind::kDynamic || e.controller.law == runner::LawKind::kStatic)
-    return;
-  throw config::ConfigError(
-      e.file, 0, "controller.law",
-      std::string("'") + runner::toString(e.controller.law) +
-          "' does not run on the processes; --multiprocess runs the flow-based laws (dynamic, "
-          "static)");
+  switch (e.controller.law) {
+    case runner::LawKind::kDynamic:
+    case runner::LawKind::kStatic:
+    case runner::LawKind::kAdaptive:
+    case runner::LawKind::kFeedForward:
+      return;
+  }
+  throw config::ConfigError(e.file, 0, "controller.law",
+                            "does not run on the processes (dynamic, static, adaptive and "
+                            "feedforward do)");
 }
 
 SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
   requireComponentLaw(e);
-  c.law = runner::toString(e.controller.law);
-  c.estimator = e.estimator.type;
+  // SystemConfig's law and estimator name the analytic flags' choices (flow laws, an
+  // estimator); the feed-forward and adaptive runs keep the flags' there, the processes build
+  // their law from the experiment.
+  const bool flow =
+      e.controller.law == runner::LawKind::kDynamic || e.controller.law == runner::LawKind::kStatic;
+  if (flow) c.law = runner::toString(e.controller.law);
+  if (e.estimator.type != "none") c.estimator = e.estimator.type;
   c.tracker = e.tracker.type == runner::TrackerType::kKlt ? "klt" : "ideal";
   c.arm = armMode(e);
   c.period = e.period;
@@ -81,7 +90,15 @@ SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
 }
 
 long runTicks(const ExperimentSpec& e) {
-  return runner::explorationTicks(e) + static_cast<long>(std::llround(e.duration / e.period)) + 1;
+  const long servo = static_cast<long>(std::llround(e.duration / e.period)) + 1;
+  if (e.controller.law == runner::LawKind::kAdaptive) {
+    // Step 1 has no fixed length: each of the P samples and the return to x(0) at most
+    // approach_timeout; the run's FINAL tick ends it earlier.
+    const AdaptiveServoConfig a = runner::adaptiveConfig(e);
+    const long approach = static_cast<long>(std::llround(a.approach_timeout / e.period));
+    return static_cast<long>(a.sample_offsets.size() + 1) * approach + servo;
+  }
+  return runner::explorationTicks(e) + servo;
 }
 
 std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags) {
@@ -130,6 +147,14 @@ std::unique_ptr<Estimate> makeEstimate(const ExperimentSpec& e) {
   ec.estimator = e.estimator.type;
   ec.period = e.period;
   ec.flow_gamma = e.controller.flow_gamma;
+  if (e.controller.law == runner::LawKind::kAdaptive) {
+    // Algorithm 2 has its own model (estimator: none); the estimate process still runs, with
+    // the default perspective estimator, and its JACOBIAN is not used by the law.
+    ec.estimator = "perspective";
+    return std::make_unique<Estimate>(
+        features, std::make_unique<FlowEstimator>(features.markerCount(), FlowEstimatorConfig{}),
+        ec);
+  }
   return std::make_unique<Estimate>(features,
                                     runner::makeEstimator(e.estimator, features.markerCount()), ec);
 }
@@ -140,6 +165,14 @@ std::unique_ptr<CommandLaw> makeCommandLaw(const ExperimentSpec& e, const System
   const FeatureStack features = e.featureStack();
   CommandConfig cc;
   cc.flow = runner::flowConfig(e, features);
+  if (e.controller.law == runner::LawKind::kAdaptive) {
+    cc.kind = CommandLawKind::kAdaptive;
+    cc.adaptive = runner::adaptiveConfig(e);
+    cc.adaptive_marker = e.features[0].markers[0];
+  } else if (e.controller.law == runner::LawKind::kFeedForward) {
+    cc.kind = CommandLawKind::kFeedForward;
+    cc.feedforward = runner::feedForwardConfig(e);
+  }
   cc.stale_ticks = flags.stale_ticks;
   cc.arm = armMode(e);
   cc.kinematics = runner::armKinematics(e);
@@ -154,7 +187,6 @@ EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObse
   std::unique_ptr<CommandLaw> law = makeCommandLaw(e);
   const long max_ticks = runTicks(e);
   EmbeddedResult result;
-  result.init_ticks = law->explorationTicks();
   FeaturePoints points;
   JacobianEstimate jacobian;
   Command command;
@@ -167,11 +199,13 @@ EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObse
               command, deformation);
     if (observer) observer({sim->state(), points, jacobian, command, deformation});
     result.ticks = i + 1;
-    if (t >= law->explorationTicks()) {
+    if (law->phase() == RunPhase::kInit) {
+      result.init_ticks = i + 1;
+    } else {
       result.final_error = law->error();
       result.final_error_norm = law->errorNorm();
     }
-    if (law->converged()) break;
+    if (law->phase() == RunPhase::kFinal) break;
     sim->step(&command);
   }
   result.converged = law->converged();
@@ -240,8 +274,10 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   const int k = features.markerCount();
   const int h = features.dimension();
   const double dt = e.period;
-  const long init_ticks = runner::explorationTicks(e);
   const long max_servo = static_cast<long>(std::llround(e.duration / dt));
+  const long max_ticks = runTicks(e);
+  long init_ticks = -1;  // the first tick whose DEFORMATION is not INIT
+  const bool adaptive = e.controller.law == runner::LawKind::kAdaptive;
 
   RunSummaryConfig sc;
   sc.experiment = e.name;
@@ -261,8 +297,7 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     const auto n = static_cast<std::size_t>(t);
     if (n >= ch.ticks.size()) {
       throw std::runtime_error(describe(e.name, ": the run's log ends at tick ", t,
-                                        " before the run did (", init_ticks + max_servo,
-                                        " ticks at most)"));
+                                        " before the run did (", max_ticks, " ticks at most)"));
     }
     const LoggedTick& lt = ch.ticks[n];
     const char* missing = !lt.have_state         ? "ROBOT_STATE"
@@ -275,9 +310,10 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
           describe(e.name, ": the run's log has no ", missing, " for tick ", t));
     }
     const DeformationState& d = lt.deformation;
-    const bool servo = t >= init_ticks;
+    const bool servo = d.phase != RunPhase::kInit;
+    if (servo && init_ticks < 0) init_ticks = t;
     const double t_phase = static_cast<double>(servo ? t - init_ticks : t) * dt;
-    if (servo && (d.dy.norm() < e.small_val || t - init_ticks == max_servo)) {
+    if (d.phase == RunPhase::kFinal || (servo && t - init_ticks == max_servo)) {
       acc.addFinalMeasurement(t_phase, d.dy);  // Algorithm 1 step 10: no command follows
       break;
     }
@@ -286,8 +322,9 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     const Command& c = lt.command;
     const bool saturated =
         std::any_of(c.v_saturated.begin(), c.v_saturated.end(), [](bool b) { return b; });
+    // Algorithm 2's J is the command's own, never damped (AdaptiveServoLoop reports none).
     const bool rank_deficient =
-        servo && pinv.compute(lt.jacobian.deformation, Jplus).rank_deficient;
+        servo && !adaptive && pinv.compute(lt.jacobian.deformation, Jplus).rank_deficient;
     const TickRecord r{t_phase,     servo ? ServoPhase::kServo : ServoPhase::kInitialisation,
                        lt.state.x,  c.v,
                        lt.points.s, d.y,
@@ -308,7 +345,9 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     out.notes.push_back(describe(ch.dropped, " events of the run's log did not decode"));
   }
   runner::writePlots(e, o, out);
-  out.ok = out.summary.converged && !invalid_commands;
+  // A feed-forward run has no convergence to judge: it is done when its path is.
+  out.ok = (e.controller.law == runner::LawKind::kFeedForward || out.summary.converged) &&
+           !invalid_commands;
   return out;
 }
 

@@ -38,7 +38,7 @@ std::string tempDir(const std::string& name) {
 
 struct Recorded {
   std::vector<Vec3> x, v;
-  std::vector<VecX> dy;
+  std::vector<VecX> dy, m, ydot;
   RunChannels channels;  ///< every tick's messages, as the processes would log them
 };
 
@@ -48,6 +48,8 @@ Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* resul
     rec.x.push_back(t.state.x);
     rec.v.push_back(t.command.v);
     rec.dy.push_back(t.deformation.dy);
+    rec.m.push_back(t.deformation.m);
+    rec.ydot.push_back(t.deformation.ydot);
     LoggedTick lt;
     lt.have_state = lt.have_points = lt.have_jacobian = lt.have_command = lt.have_deformation =
         true;
@@ -69,13 +71,12 @@ constexpr double kTolerance = 1e-9;
 /// How close the components' run must be to runSingle's: per tick (m, m/s, feature units)
 /// and in ticks run.
 struct Tolerance {
-  double x = kTolerance, v = kTolerance, dy = kTolerance;
+  double x = kTolerance, v = kTolerance, dy = kTolerance, flow = kTolerance;
   long ticks = 0;
 };
 
-void expectSameAsRunSingle(const std::string& file, const std::vector<std::string>& overrides,
+void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string& file,
                            const Tolerance& tol = {}) {
-  const runner::ExperimentSpec spec = runner::loadExperiment(configFile(file), overrides);
   runner::RunOptions o;
   o.out_dir = tempDir(spec.name + "_embedded");
   const runner::RunOutcome single = runner::runSingle(spec, o);
@@ -88,22 +89,27 @@ void expectSameAsRunSingle(const std::string& file, const std::vector<std::strin
   const long ticks_components = static_cast<long>(rec.x.size()) - 1;
   ASSERT_EQ(single.summary.ticks + single.summary.init_ticks, ticks_single);
   EXPECT_LE(std::abs(ticks_components - ticks_single), tol.ticks);
-  double dx = 0, dv = 0, ddy = 0;
+  double dx = 0, dv = 0, ddy = 0, dflow = 0;
   for (std::size_t t = 0; t < std::min(logged.ticks.size(), rec.x.size()); ++t) {
     const LoggedTick& l = logged.ticks[t];
     ASSERT_TRUE(l.have_state && l.have_command && l.have_deformation) << "tick " << t;
     dx = std::max(dx, (l.state.x - rec.x[t]).cwiseAbs().maxCoeff());
     dv = std::max(dv, (l.command.v - rec.v[t]).cwiseAbs().maxCoeff());
     ddy = std::max(ddy, (l.deformation.dy - rec.dy[t]).cwiseAbs().maxCoeff());
+    // m = J-hat xdot and the measured flow, as DEFORMATION carries them.
+    dflow = std::max({dflow, (l.deformation.m - rec.m[t]).cwiseAbs().maxCoeff(),
+                      (l.deformation.ydot - rec.ydot[t]).cwiseAbs().maxCoeff()});
+    ASSERT_EQ(l.deformation.phase, rec.channels.ticks[t].deformation.phase) << "tick " << t;
   }
   std::printf(
-      "[  STATS   ] %s: %zu ticks, max |dx| %.3g m, |dv| %.3g m/s, |ddy| %.3g; "
-      "runSingle |dy| %.6g, components %.6g\n",
-      file.c_str(), logged.ticks.size(), dx, dv, ddy, single.summary.final_error_norm,
+      "[  STATS   ] %s: %zu ticks, max |dx| %.3g m, |dv| %.3g m/s, |ddy| %.3g, |dm, dydot| "
+      "%.3g; runSingle |dy| %.6g, components %.6g\n",
+      file.c_str(), logged.ticks.size(), dx, dv, ddy, dflow, single.summary.final_error_norm,
       result.final_error_norm);
   EXPECT_LE(dx, tol.x);
   EXPECT_LE(dv, tol.v);
   EXPECT_LE(ddy, tol.dy);
+  EXPECT_LE(dflow, tol.flow);
   // Some servo motion was compared, not only the exploration.
   EXPECT_GT(single.summary.ticks, 10);
 
@@ -122,6 +128,24 @@ void expectSameAsRunSingle(const std::string& file, const std::vector<std::strin
   }
   EXPECT_TRUE(fs::exists(mo.out_dir + "/summary.json"));
   EXPECT_TRUE(fs::exists(mo.out_dir + "/trace.csv"));
+  // The phase split: the same rows of init and servo as runSingle's trace.
+  EXPECT_EQ(multi.summary.init_ticks, result.init_ticks);
+  EXPECT_EQ(multi.ok, single.ok);
+}
+
+void expectSameAsRunSingle(const std::string& file, const std::vector<std::string>& overrides,
+                           const Tolerance& tol = {}) {
+  expectSameAsRunSingle(runner::loadExperiment(configFile(file), overrides), file, tol);
+}
+
+/// One member of a comparison file, with the overrides on top.
+runner::ExperimentSpec member(const std::string& file, const std::string& name,
+                              const std::vector<std::string>& overrides) {
+  const runner::ExperimentSpec base = runner::loadExperiment(configFile(file), overrides);
+  for (const runner::MemberSpec& m : base.members)
+    if (m.name == name) return runner::loadMember(base, m);
+  ADD_FAILURE() << file << " has no member " << name;
+  return base;
 }
 
 TEST(ExperimentComponents, AnalyticFoamRunIsRunSingle) {
@@ -155,23 +179,64 @@ TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
   tol.x = 1e-5;
   tol.v = 1e-5;
   tol.dy = 1e-4;
+  tol.flow = 1e-4;  // measured 1.4e-5 (feature units per s)
   tol.ticks = 60;
   expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", o, tol);
 }
 
-TEST(ExperimentComponents, AdaptiveLawIsRejectedByName) {
-  const runner::ExperimentSpec spec = runner::loadExperiment(configFile("point_adaptive.yaml"));
-  try {
-    makeCommandLaw(spec);
-    FAIL() << "an adaptive law built a command component";
-  } catch (const std::invalid_argument& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("point_adaptive.yaml"), std::string::npos) << what;
-    EXPECT_NE(what.find("controller.law"), std::string::npos) << what;
-    EXPECT_NE(what.find("flow-based"), std::string::npos) << what;
+// Algorithm 2 on the components: the sample visits and the return (init), then eqs 53 and 58
+// until ||ds|| < small_val, as AdaptiveServoLoop under runSingle.
+TEST(ExperimentComponents, AnalyticAdaptiveRunIsRunSingle) {
+  std::vector<std::string> o = shortRun("20");
+  o.push_back("plant=analytic");
+  expectSameAsRunSingle("point_adaptive.yaml", o);
+}
+
+TEST(ExperimentComponents, BulletAdaptiveRunIsRunSingle) {
+  expectSameAsRunSingle("point_adaptive.yaml", shortRun("2"));
+}
+
+TEST(ExperimentComponents, AdaptiveInitIsTheSampleVisits) {
+  std::vector<std::string> o = shortRun("2");
+  o.push_back("plant=analytic");
+  const runner::ExperimentSpec spec = runner::loadExperiment(configFile("point_adaptive.yaml"), o);
+  EmbeddedResult result;
+  const Recorded rec = runComponents(spec, &result);
+  // Each of the six samples and the return take ticks of P-control at 2/s from >= 1 cm away.
+  ASSERT_GT(result.init_ticks, 6 * 100);
+  // The run starts and its init phase ends at x(0) (within the approach tolerance, 0.1 mm).
+  const Vec3 x0 = rec.x.front();
+  EXPECT_LT((rec.x[static_cast<std::size_t>(result.init_ticks)] - x0).norm(), 1e-4);
+  EXPECT_GT((rec.x[static_cast<std::size_t>(result.init_ticks / 2)] - x0).norm(), 5e-3);
+  for (std::size_t t = 0; t < rec.channels.ticks.size(); ++t) {
+    const RunPhase p = rec.channels.ticks[t].deformation.phase;
+    ASSERT_EQ(p == RunPhase::kInit, static_cast<long>(t) < result.init_ticks) << "tick " << t;
   }
-  EXPECT_THROW(makeSim(spec), std::invalid_argument);
-  EXPECT_THROW(systemConfigFor(spec), std::invalid_argument);
+}
+
+TEST(ExperimentComponents, AnalyticFeedForwardRunIsRunSingle) {
+  std::vector<std::string> o = shortRun("2");
+  o.push_back("plant=analytic");
+  o.push_back("controller.exploration.period=0.5");
+  expectSameAsRunSingle(member("point_estimators_comparison.yaml", "broyden", o),
+                        "point_estimators_comparison.yaml (broyden)");
+}
+
+TEST(ExperimentComponents, BulletFeedForwardRunIsRunSingle) {
+  std::vector<std::string> o = shortRun("1");
+  o.push_back("controller.exploration.period=0.5");
+  expectSameAsRunSingle(member("point_estimators_comparison.yaml", "affine", o),
+                        "point_estimators_comparison.yaml (affine)");
+}
+
+TEST(ExperimentComponents, EveryLawBuildsComponents) {
+  for (const char* file : {"point_adaptive.yaml", "beam_curvature_angle_analytic.yaml"}) {
+    const runner::ExperimentSpec spec = runner::loadExperiment(configFile(file));
+    EXPECT_NO_THROW(requireComponentLaw(spec)) << file;
+    EXPECT_NO_THROW(systemConfigFor(spec)) << file;
+    EXPECT_NE(makeCommandLaw(spec), nullptr) << file;
+    EXPECT_NE(makeEstimate(spec), nullptr) << file;
+  }
 }
 
 TEST(ExperimentComponents, OutputsRefuseATruncatedLog) {

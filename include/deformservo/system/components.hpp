@@ -171,16 +171,33 @@ class Estimate {
   VecX y_;
 };
 
+/// The driver a command component runs (core's loops.hpp, tick by tick).
+enum class CommandLawKind {
+  kFlow,         ///< FlowServoLoop: Algorithm 1 with the dynamic or static law
+  kFeedForward,  ///< FeedForwardLoop: exploration, then the path, no feedback
+  kAdaptive,     ///< AdaptiveServoLoop: Algorithm 2 (its own J; JACOBIAN is not used)
+};
+
 struct CommandConfig {
-  FlowServoConfig flow;  ///< law, gains, exploration, eq 2 limits on v, small_val
-  int stale_ticks = 5;   ///< inputs older than this: zero velocity
+  CommandLawKind kind = CommandLawKind::kFlow;
+  /// Law, gains, exploration, eq 2 limits on v, small_val; for kFeedForward the sensing
+  /// (flow_gamma, dt) and eq 2, as feedforward's.
+  FlowServoConfig flow;
+  FeedForwardConfig feedforward;  ///< kFeedForward
+  AdaptiveServoConfig adaptive;   ///< kAdaptive
+  int adaptive_marker = 0;        ///< kAdaptive: y = s_marker (eq 42); y* is its target pixel
+  int stale_ticks = 5;            ///< inputs older than this: zero velocity
   ArmMode arm = ArmMode::kTx60;
   ArmKinematics kinematics{};  ///< used with kTx60: resolves v into omega
   ResolverConfig resolver;
 };
 
 /// Algorithm 1 steps 1-3 and 6-9: the exploration, y(s), dy, the law, eq 2 on v, and (TX-60)
-/// the resolver v -> omega with eq 2 on omega. Every output is finite.
+/// the resolver v -> omega with eq 2 on omega. Every output is finite. With kFeedForward the
+/// velocity is FeedForwardPath's; with kAdaptive the whole tick is AdaptiveServoStepper's
+/// (DEFORMATION: its y, dy, filtered y-dot and m = J-hat v). DEFORMATION's phase says which
+/// tick is the run's last (FINAL: converged or the duration reached; its command is not for
+/// applying).
 class CommandLaw {
  public:
   CommandLaw(FeatureStack features, VecX y_star, CommandConfig config);
@@ -192,7 +209,11 @@ class CommandLaw {
   /// Zero velocity for `tick`, status kStaleInput (the inputs stopped arriving).
   void stale(std::int64_t tick, Command& out);
 
-  long explorationTicks() const { return explore_.ticks(); }
+  /// Ticks of Algorithm 1 step 1 (flow, feed-forward); the adaptive law's step 1 has no fixed
+  /// length: 0 (DEFORMATION's phase tells).
+  long explorationTicks() const;
+  /// The phase of the last step.
+  RunPhase phase() const { return phase_; }
   /// ||dy|| < small_val was reached in the servo phase.
   bool converged() const { return converged_; }
   /// Servo ticks commanded before convergence (FlowServoLoop's ServoResult::ticks).
@@ -212,6 +233,10 @@ class CommandLaw {
   std::optional<VelocityResolver> resolver_;
   std::optional<DynamicStateController> dynamic_;
   std::optional<StaticStateController> static_;
+  std::optional<FeedForwardPath> path_;
+  std::optional<AdaptiveServoStepper> adaptive_;
+  long max_servo_ticks_ = 0;
+  RunPhase phase_ = RunPhase::kInit;
   FilteredDifferentiator sdiff_;
   LowPassFilter xdot_filter_;
   VecX y_, dy_, ydot_, m_;

@@ -1,12 +1,12 @@
 #pragma once
 // The four components built from an experiment file (runner/experiment.hpp) instead of the
 // flags of SystemConfig: the Bullet soft body or the analytic stand-in, the rig's camera, the
-// experiment's tracker, estimator, gains and target. Only the flow-based laws (dynamic,
-// static) run as components.
+// experiment's tracker, estimator, gains and target. Every law runs as components: the flow
+// laws (dynamic, static), the feed-forward path and Algorithm 2 (adaptive).
 //
-// Per tick the components run Algorithm 1 as the embedded runner (runSingle) does, with one
+// Per tick the components run the law as the embedded runner (runSingle) does, with one
 // convention apart: runSingle senses once more after its last command (the final measurement,
-// FlowServoLoop's break) and commands nothing there, while the components answer every tick
+// the loops' break) and commands nothing there, while the components answer every tick
 // with a command. A run of the components therefore has one tick more (the last, or the one
 // where ||dy|| < small_val): its COMMAND is not applied by runSingle, and outputsFromChannels
 // takes that tick as the final measurement only. With the ideal arm the trajectories are
@@ -44,8 +44,8 @@ class BulletObject final : public DeformableObject {
   plant::SoftBodyPlant plant_;
 };
 
-/// Throws std::invalid_argument naming the file and controller.law unless the law is dynamic
-/// or static (the only laws the components run).
+/// Throws std::invalid_argument naming the file and controller.law for a law the components do
+/// not run (none today: dynamic, static, adaptive and feedforward all run).
 void requireComponentLaw(const runner::ExperimentSpec& spec);
 
 /// `flags` with the experiment's period, duration, law, estimator, tracker, arm, camera rate
@@ -53,7 +53,8 @@ void requireComponentLaw(const runner::ExperimentSpec& spec);
 /// timeouts stay as given).
 SystemConfig systemConfigFor(const runner::ExperimentSpec& spec, SystemConfig flags = {});
 
-/// Ticks the sim runs at most: the exploratory motion, then duration / period + 1 servo ticks.
+/// Ticks the sim runs at most: the exploratory motion (adaptive: P + 1 approach timeouts), then
+/// duration / period + 1 servo ticks.
 long runTicks(const runner::ExperimentSpec& spec);
 
 /// The components of `spec`; `flags` gives stale_ticks and hold_ticks. Throw
