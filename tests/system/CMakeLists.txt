@@ -37,7 +37,10 @@ set(_xmp_cases
   "same-trajectory-converges|same-trajectory|beam_curvature_angle_analytic.yaml|duration=30"
   "end-to-end|end-to-end|beam_curvature_angle_analytic.yaml|duration=30"
   "end-to-end-bullet|end-to-end|foam_three_angles.yaml|duration=0.5|controller.exploration.period=0.5"
-  "rejects-adaptive|rejects-adaptive|point_adaptive.yaml")
+  "same-trajectory-adaptive|same-trajectory|point_adaptive.yaml|duration=5|plant=analytic"
+  "end-to-end-adaptive|end-to-end|point_adaptive.yaml|duration=1"
+  "same-trajectory-feedforward|same-trajectory|point_estimators_comparison.yaml|no-compare|duration=1|controller.exploration.period=0.5|estimator.type=affine"
+  "rejects-comparison|rejects-comparison|point_estimators_comparison.yaml")
 set(_port 7811)
 foreach(_case IN LISTS _xmp_cases)
   string(REPLACE "|" ";" _args "${_case}")

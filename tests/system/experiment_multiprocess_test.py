@@ -7,9 +7,9 @@ runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same fi
       run.lcmlog (to 1e-9), and exactly one tick more (runSingle's final measurement)
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT end-to-end FILE [KEY=VALUE...]
       deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's
-  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-adaptive FILE
-      deformservo run FILE --multiprocess and deformservo-launch --experiment FILE refuse an
-      adaptive law, naming the file and controller.law, and start no process
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-comparison FILE
+      deformservo run FILE --multiprocess refuses a comparison, naming the file and compare,
+      and starts no process
 
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
 """
@@ -155,37 +155,53 @@ def end_to_end(bin_dir, config, port, overrides):
         print(f"end to end: {len(tm)} trace rows as the embedded run's, converged {s['converged']}")
 
 
-def rejects_adaptive(bin_dir, config, port):
+def rejects_comparison(bin_dir, config, port):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "run")
-        for cmd in ([f"{bin_dir}/deformservo", "run", config, "--multiprocess", "--lcm-url",
-                     url(port), "--out", out],
-                    [f"{bin_dir}/deformservo-launch", "--lcm-url", url(port), "--experiment",
-                     config]):
-            r = subprocess.run(cmd, timeout=120, capture_output=True, text=True)
-            name = os.path.basename(cmd[0])
-            if r.returncode != 2:
-                fail(f"{name} exited with {r.returncode}, expected 2 (bad input): {r.stderr}")
-            for word in [os.path.basename(config), "controller.law", "adaptive", "flow-based"]:
-                if word not in r.stderr:
-                    fail(f"{name}'s error does not say '{word}': {r.stderr}")
-            if "started" in r.stderr:
-                fail(f"{name} started processes: {r.stderr}")
-            print(f"{name}: {r.stderr.strip()}")
+        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, "--multiprocess", "--lcm-url",
+                            url(port), "--out", out], timeout=120, capture_output=True, text=True)
+        if r.returncode != 2:
+            fail(f"deformservo exited with {r.returncode}, expected 2 (bad input): {r.stderr}")
+        for word in [os.path.basename(config), "compare"]:
+            if word not in r.stderr:
+                fail(f"the error does not say '{word}': {r.stderr}")
         if os.path.exists(os.path.join(out, "run.lcmlog")):
             fail("a log was written")
+        print(f"deformservo: {r.stderr.strip()}")
+
+
+def without_compare(config, d):
+    """A copy of a comparison file without its compare section (the base run), in d; the
+    scene's path made absolute."""
+    lines = []
+    with open(config) as f:
+        for line in f:
+            if line.startswith("compare:"):
+                break
+            if line.startswith("scene:"):
+                scene = line.split(":", 1)[1].split("#")[0].strip()
+                line = f"scene: {os.path.join(os.path.dirname(config), scene)}\n"
+            lines.append(line)
+    path = os.path.join(d, os.path.basename(config))
+    with open(path, "w") as f:
+        f.writelines(lines)
+    return path
 
 
 def main():
     bin_dir, config_dir, port, what = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     config = os.path.join(config_dir, sys.argv[5])
     overrides = QUICK + sys.argv[6:]
+    if "no-compare" in overrides:  # one member of a comparison: its overrides on the base
+        overrides.remove("no-compare")
+        tmp = tempfile.TemporaryDirectory()
+        config = without_compare(config, tmp.name)
     if what == "same-trajectory":
         same_trajectory(bin_dir, config, port, overrides)
     elif what == "end-to-end":
         end_to_end(bin_dir, config, port, overrides)
-    elif what == "rejects-adaptive":
-        rejects_adaptive(bin_dir, config, port)
+    elif what == "rejects-comparison":
+        rejects_comparison(bin_dir, config, port)
     else:
         fail(f"unknown test {what}")
 
