@@ -56,7 +56,7 @@ void usage(std::FILE* out) {
                "  check    validates the experiment file and prints what it would run\n"
                "  --set    overrides a key by its dotted path, e.g. --set controller.Ky=5\n"
                "  --multiprocess  runs the four LCM processes (udpm, lockstep) instead of one\n"
-               "           process (flow-based laws; no video)\n"
+               "           process (one experiment, not a comparison; no video)\n"
                "  --lcm-url  the processes' LCM URL (default: udpm on 239.255.76.67:7667)\n");
 }
 
