@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <support/alloc_counter.hpp>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -236,6 +237,52 @@ TEST(ExperimentComponents, EveryLawBuildsComponents) {
     EXPECT_NO_THROW(systemConfigFor(spec)) << file;
     EXPECT_NE(makeCommandLaw(spec), nullptr) << file;
     EXPECT_NE(makeEstimate(spec), nullptr) << file;
+  }
+}
+
+// The command's step allocates nothing in either phase of the adaptive and feed-forward laws
+// (the adaptive model is built once, at the end of step 1, and that tick is not counted).
+TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
+  std::vector<std::string> o = shortRun("2");
+  o.push_back("plant=analytic");
+  const std::vector<runner::ExperimentSpec> specs = {
+      runner::loadExperiment(configFile("point_adaptive.yaml"), o),
+      member("point_estimators_comparison.yaml", "perspective", o)};
+  for (const runner::ExperimentSpec& spec : specs) {
+    std::unique_ptr<Sim> sim = makeSim(spec);
+    std::unique_ptr<Track> track = makeTrack(spec);
+    std::unique_ptr<Estimate> est = makeEstimate(spec);
+    std::unique_ptr<CommandLaw> law = makeCommandLaw(spec);
+    FeaturePoints p;
+    JacobianEstimate J;
+    Command c;
+    DeformationState d;
+    long counted[2] = {0, 0}, allocs[2] = {0, 0};
+    RunPhase last = RunPhase::kInit;
+    for (long i = 0; i < runTicks(spec) && last != RunPhase::kFinal; ++i) {
+      const std::int64_t t = sim->tick();
+      ASSERT_TRUE(track->step(t, &sim->truth(), sim->image(), p));
+      est->step(p, sim->state(), J);
+      long n = 0;
+      {
+        testing::AllocationCounter count;
+        law->step(t, &sim->state(), &p, &J, c, d);
+        n = count.count();
+      }
+      // Skip the first ticks of each phase (first use) and the tick the phase changes.
+      const int phase = d.phase == RunPhase::kInit ? 0 : 1;
+      if (d.phase == last && i > 3 && d.phase != RunPhase::kFinal) {
+        allocs[phase] += n;
+        ++counted[phase];
+      }
+      last = d.phase;
+      sim->step(&c);
+    }
+    EXPECT_GT(counted[0], 100) << spec.name;
+    EXPECT_GT(counted[1], 100) << spec.name;
+    EXPECT_EQ(allocs[0], 0) << spec.name << ": init";
+    EXPECT_EQ(allocs[1], 0) << spec.name << ": servo";
   }
 }
 
