@@ -382,6 +382,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
       phase_ = RunPhase::kInit;
     } else if (path_) {
       v = path_->velocity(static_cast<long>(tick));  // section 6.6: no feedback
+      error_norm_ = dy_.norm();
       phase_ = i >= max_servo_ticks_ ? RunPhase::kFinal : RunPhase::kServo;
     } else {
       error_norm_ = dy_.norm();
@@ -397,7 +398,6 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
       const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt) : static_->step(dy_, J_);
       v = o.v;
     }
-    if (path_ && i >= 0) error_norm_ = dy_.norm();
   }
   deformation.tick = tick;
   deformation.y = y_;
