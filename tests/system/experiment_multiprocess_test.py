@@ -9,9 +9,9 @@ runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same fi
       deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's;
       with the oracle and the video on, jacobian_rel_error as runSingle's (to 1e-9, relative)
       and a video.avi of as many frames as runSingle's
-  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-adaptive FILE
-      deformservo run FILE --multiprocess and deformservo-launch --experiment FILE refuse an
-      adaptive law, naming the file and controller.law, and start no process
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-comparison FILE
+      deformservo run FILE --multiprocess refuses a comparison, naming the file and compare,
+      and starts no process
 
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
 """
@@ -155,9 +155,12 @@ def end_to_end(bin_dir, config, port, overrides):
         if not math.isclose(s["final_error_norm"], e["final_error_norm"], abs_tol=TOLERANCE):
             fail(f"final_error_norm {s['final_error_norm']} vs {e['final_error_norm']}")
         jm, je = s["jacobian_rel_error"], e["jacobian_rel_error"]
-        if jm is None or je is None:
+        if s["controller"] == "adaptive":  # its J is no estimate of the deformation Jacobian
+            if jm is not None or je is not None:
+                fail(f"jacobian_rel_error of an adaptive run: multiprocess {jm}, embedded {je}")
+        elif jm is None or je is None:
             fail(f"jacobian_rel_error: multiprocess {jm}, embedded {je} (expected numbers)")
-        if not math.isclose(jm, je, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
+        elif not math.isclose(jm, je, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
             fail(f"jacobian_rel_error: multiprocess {jm!r}, embedded {je!r}")
         fm, fe = (avi_frames(os.path.join(x, "video.avi")) for x in (mp, emb))
         if fm != fe or fm < 2:
@@ -177,40 +180,56 @@ def end_to_end(bin_dir, config, port, overrides):
         if worst > TOLERANCE:
             fail(f"trace.csv differs from the embedded one by {worst:.3g}")
         print(f"end to end: {len(tm)} trace rows as the embedded run's, converged {s['converged']}, "
-              f"jacobian_rel_error {jm:.9g}, {fm} video frames")
+              f"jacobian_rel_error {jm}, {fm} video frames")
 
 
-def rejects_adaptive(bin_dir, config, port):
+def rejects_comparison(bin_dir, config, port):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "run")
-        for cmd in ([f"{bin_dir}/deformservo", "run", config, "--multiprocess", "--lcm-url",
-                     url(port), "--out", out],
-                    [f"{bin_dir}/deformservo-launch", "--lcm-url", url(port), "--experiment",
-                     config]):
-            r = subprocess.run(cmd, timeout=120, capture_output=True, text=True)
-            name = os.path.basename(cmd[0])
-            if r.returncode != 2:
-                fail(f"{name} exited with {r.returncode}, expected 2 (bad input): {r.stderr}")
-            for word in [os.path.basename(config), "controller.law", "adaptive", "flow-based"]:
-                if word not in r.stderr:
-                    fail(f"{name}'s error does not say '{word}': {r.stderr}")
-            if "started" in r.stderr:
-                fail(f"{name} started processes: {r.stderr}")
-            print(f"{name}: {r.stderr.strip()}")
+        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, "--multiprocess", "--lcm-url",
+                            url(port), "--out", out], timeout=120, capture_output=True, text=True)
+        if r.returncode != 2:
+            fail(f"deformservo exited with {r.returncode}, expected 2 (bad input): {r.stderr}")
+        for word in [os.path.basename(config), "compare"]:
+            if word not in r.stderr:
+                fail(f"the error does not say '{word}': {r.stderr}")
         if os.path.exists(os.path.join(out, "run.lcmlog")):
             fail("a log was written")
+        print(f"deformservo: {r.stderr.strip()}")
+
+
+def without_compare(config, d):
+    """A copy of a comparison file without its compare section (the base run), in d; the
+    scene's path made absolute."""
+    lines = []
+    with open(config) as f:
+        for line in f:
+            if line.startswith("compare:"):
+                break
+            if line.startswith("scene:"):
+                scene = line.split(":", 1)[1].split("#")[0].strip()
+                line = f"scene: {os.path.join(os.path.dirname(config), scene)}\n"
+            lines.append(line)
+    path = os.path.join(d, os.path.basename(config))
+    with open(path, "w") as f:
+        f.writelines(lines)
+    return path
 
 
 def main():
     bin_dir, config_dir, port, what = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     config = os.path.join(config_dir, sys.argv[5])
     overrides = QUICK + (WITH_PLANT_OUTPUTS if what == "end-to-end" else []) + sys.argv[6:]
+    if "no-compare" in overrides:  # one member of a comparison: its overrides on the base
+        overrides.remove("no-compare")
+        tmp = tempfile.TemporaryDirectory()
+        config = without_compare(config, tmp.name)
     if what == "same-trajectory":
         same_trajectory(bin_dir, config, port, overrides)
     elif what == "end-to-end":
         end_to_end(bin_dir, config, port, overrides)
-    elif what == "rejects-adaptive":
-        rejects_adaptive(bin_dir, config, port)
+    elif what == "rejects-comparison":
+        rejects_comparison(bin_dir, config, port)
     else:
         fail(f"unknown test {what}")
 
