@@ -1,5 +1,6 @@
 #include "multiprocess.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -44,6 +45,8 @@ int runToEnd(const std::string& exe, const std::vector<std::string>& args) {
 namespace {
 /// s of Algorithm 1 step 1 (ExplorationMotion: 3 x period).
 double explorationTime(const ExperimentSpec& spec) {
+  // The adaptive law's sampling phase has no fixed length: known only once it has run.
+  if (spec.controller.law == LawKind::kAdaptive) return 0.0;
   return static_cast<double>(ExplorationMotion(spec.controller.exploration_speed,
                                                spec.controller.exploration_period, spec.period)
                                  .ticks()) *
@@ -104,7 +107,8 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   }
   if (o.progress) {
     o.progress(
-        {spec.name, "done", out.summary.sim_time_s, spec.duration + explorationTime(spec),
+        {spec.name, "done", out.summary.sim_time_s,
+         std::max(out.summary.sim_time_s, spec.duration + explorationTime(spec)),
          out.summary.final_error_norm,
          wall > 0 ? static_cast<double>(out.summary.ticks + out.summary.init_ticks) / wall : 0.0});
   }

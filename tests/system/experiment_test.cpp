@@ -32,8 +32,12 @@ std::vector<std::string> shortRun(const std::string& duration) {
           "outputs.oracle_period=0"};
 }
 
+/// A directory of the current test's own: ctest runs the tests of this file in parallel, and
+/// several run the same experiment.
 std::string tempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("deformservo_experiment_test_" + name);
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string test = info ? std::string(info->name()) + "_" : std::string();
+  const fs::path d = fs::temp_directory_path() / ("deformservo_experiment_test_" + test + name);
   fs::remove_all(d);
   fs::create_directories(d);
   return d.string();
