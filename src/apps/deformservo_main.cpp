@@ -56,7 +56,7 @@ void usage(std::FILE* out) {
                "  check    validates the experiment file and prints what it would run\n"
                "  --set    overrides a key by its dotted path, e.g. --set controller.Ky=5\n"
                "  --multiprocess  runs the four LCM processes (udpm, lockstep) instead of one\n"
-               "           process (one experiment, not a comparison)\n"
+               "           process (a comparison runs its members one after the other)\n"
                "  --lcm-url  the processes' LCM URL (default: udpm on 239.255.76.67:7667)\n");
 }
 
@@ -187,11 +187,8 @@ void printTable(const std::vector<RunOutcome>& outs) {
 int run(const Options& o) {
   const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
   if (o.multiprocess) {
-    if (spec.isComparison()) {
-      throw config::ConfigError(spec.file, 0, "compare",
-                                "--multiprocess runs one experiment, not a comparison");
-    }
     requireComponentLaw(spec);
+    for (const MemberSpec& m : spec.members) requireComponentLaw(loadMember(spec, m));
   }
   if (o.command == "check") {
     std::printf(
@@ -230,7 +227,12 @@ int run(const Options& o) {
   }
   std::vector<RunOutcome> outs;
   std::vector<std::string> files;
-  if (o.multiprocess) {
+  if (o.multiprocess && spec.isComparison()) {
+    const std::string bin = selfDir();
+    outs = runComparison(spec, ro, &files, [&](const ExperimentSpec& m, const RunOptions& mo) {
+      return runMemberMultiprocess(m, mo, bin);
+    });
+  } else if (o.multiprocess) {
     outs.push_back(runMultiprocess(spec, ro, selfDir()));
   } else if (spec.isComparison()) {
     outs = runComparison(spec, ro, &files);

@@ -5,12 +5,14 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <spawn.h>
 #include <stdexcept>
 #include <sys/wait.h>
 #include <vector>
 
+#include <deformservo/config/yaml.hpp>
 #include <deformservo/core/check.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
@@ -112,6 +114,32 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
          out.summary.final_error_norm,
          wall > 0 ? static_cast<double>(out.summary.ticks + out.summary.init_ticks) / wall : 0.0});
   }
+  return out;
+}
+
+RunOutcome runMemberMultiprocess(const ExperimentSpec& member, const RunOptions& o,
+                                 const std::string& bin_dir) {
+  YAML::Node root = config::loadFile(member.file);
+  for (const std::string& a : member.overrides) config::applyOverride(root, a);
+  root.remove("compare");
+  // The written file lives elsewhere: its scene by absolute path; a plain name for the file.
+  root["scene"] = fs::absolute(member.scene_file).string();
+  std::string plain = member.name;
+  std::replace(plain.begin(), plain.end(), '/', '.');
+  root["name"] = plain;
+  fs::create_directories(o.out_dir);
+  const std::string path = o.out_dir + "/experiment.yaml";
+  {
+    std::ofstream f(path);
+    YAML::Emitter em;
+    em << root;
+    f << em.c_str() << "\n";
+    if (!f) throw std::runtime_error(path + ": cannot write the member's experiment file");
+  }
+  ExperimentSpec spec = loadExperiment(path);
+  spec.name = member.name;  // the summary names the comparison and the member
+  RunOutcome out = runMultiprocess(spec, o, bin_dir);
+  out.files.push_back("experiment.yaml");
   return out;
 }
 

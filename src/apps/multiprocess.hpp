@@ -16,4 +16,10 @@ namespace deformservo::runner {
 RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& options,
                            const std::string& bin_dir);
 
+/// One member of a comparison on the processes: the processes read an experiment file, so the
+/// member (the base file with its overrides and the command line's, without `compare`) is
+/// written to <options.out_dir>/experiment.yaml first and run from there.
+RunOutcome runMemberMultiprocess(const ExperimentSpec& member, const RunOptions& options,
+                                 const std::string& bin_dir);
+
 }  // namespace deformservo::runner

@@ -433,7 +433,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
 }
 
 std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions& o,
-                                      std::vector<std::string>* files) {
+                                      std::vector<std::string>* files, const MemberRunner& run) {
   DS_REQUIRE(e.isComparison(), "runComparison", "the experiment has no compare section");
   fs::create_directories(o.out_dir);
   std::vector<RunOutcome> outs;
@@ -443,7 +443,7 @@ std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions&
     const ExperimentSpec member = loadMember(e, m);
     RunOptions mo = o;
     mo.out_dir = o.out_dir + "/" + m.name;
-    outs.push_back(runSingle(member, mo));
+    outs.push_back(run ? run(member, mo) : runSingle(member, mo));
     summaries.push_back(outs.back().summary);
     dirs += " " + shellQuote(mo.out_dir);
   }

@@ -9,9 +9,9 @@ runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same fi
       deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's;
       with the oracle and the video on, jacobian_rel_error as runSingle's (to 1e-9, relative)
       and a video.avi of as many frames as runSingle's
-  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT rejects-comparison FILE
-      deformservo run FILE --multiprocess refuses a comparison, naming the file and compare,
-      and starts no process
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT comparison FILE [KEY=VALUE...]
+      deformservo run FILE --multiprocess on a comparison: every member on the processes, one
+      after the other, summary.md and summary.csv, each member's summary as the embedded run's
 
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
 """
@@ -183,19 +183,35 @@ def end_to_end(bin_dir, config, port, overrides):
               f"jacobian_rel_error {jm}, {fm} video frames")
 
 
-def rejects_comparison(bin_dir, config, port):
+def comparison(bin_dir, config, port, overrides):
+    lcm_or_skip(port)
     with tempfile.TemporaryDirectory() as d:
-        out = os.path.join(d, "run")
-        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, "--multiprocess", "--lcm-url",
-                            url(port), "--out", out], timeout=120, capture_output=True, text=True)
-        if r.returncode != 2:
-            fail(f"deformservo exited with {r.returncode}, expected 2 (bad input): {r.stderr}")
-        for word in [os.path.basename(config), "compare"]:
-            if word not in r.stderr:
-                fail(f"the error does not say '{word}': {r.stderr}")
-        if os.path.exists(os.path.join(out, "run.lcmlog")):
-            fail("a log was written")
-        print(f"deformservo: {r.stderr.strip()}")
+        emb, mp = os.path.join(d, "embedded"), os.path.join(d, "multiprocess")
+        rc = run_embedded(bin_dir, config, overrides, emb)
+        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, *sets(overrides),
+                            "--multiprocess", "--lcm-url", url(port), "--out", mp],
+                           timeout=900, capture_output=True, text=True)
+        print(r.stdout, r.stderr)
+        if r.returncode != rc:
+            fail(f"deformservo run --multiprocess exited with {r.returncode}, embedded {rc}")
+        for f in ["summary.md", "summary.csv"]:
+            if not os.path.isfile(os.path.join(mp, f)):
+                fail(f"no {f} in {mp}")
+        members = sorted(n for n in os.listdir(emb) if os.path.isdir(os.path.join(emb, n)))
+        if len(members) < 2:
+            fail(f"the embedded comparison has members {members}")
+        for m in members:
+            with open(os.path.join(mp, m, "summary.json")) as f:
+                s = json.load(f)
+            with open(os.path.join(emb, m, "summary.json")) as f:
+                e = json.load(f)
+            for key in ["experiment", "controller", "estimator", "converged", "ticks",
+                        "init_ticks"]:
+                if s[key] != e[key]:
+                    fail(f"{m}: summary.json {key}: multiprocess {s[key]}, embedded {e[key]}")
+            if not math.isclose(s["final_error_norm"], e["final_error_norm"], abs_tol=TOLERANCE):
+                fail(f"{m}: final_error_norm {s['final_error_norm']} vs {e['final_error_norm']}")
+        print(f"comparison: members {members} as the embedded run's")
 
 
 def without_compare(config, d):
@@ -228,8 +244,8 @@ def main():
         same_trajectory(bin_dir, config, port, overrides)
     elif what == "end-to-end":
         end_to_end(bin_dir, config, port, overrides)
-    elif what == "rejects-comparison":
-        rejects_comparison(bin_dir, config, port)
+    elif what == "comparison":
+        comparison(bin_dir, config, port, overrides)
     else:
         fail(f"unknown test {what}")
 

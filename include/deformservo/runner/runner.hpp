@@ -48,10 +48,14 @@ struct RunOutcome {
 /// an output cannot be written, std::invalid_argument on a spec the components reject.
 RunOutcome runSingle(const ExperimentSpec& spec, const RunOptions& options);
 
+/// How one member of a comparison is run (runSingle by default).
+using MemberRunner = std::function<RunOutcome(const ExperimentSpec&, const RunOptions&)>;
+
 /// Runs a comparison: every member in out_dir/<member>, then summary.md / summary.csv and the
 /// combined plots in out_dir.
 std::vector<RunOutcome> runComparison(const ExperimentSpec& spec, const RunOptions& options,
-                                      std::vector<std::string>* files = nullptr);
+                                      std::vector<std::string>* files = nullptr,
+                                      const MemberRunner& run = {});
 
 /// y* of the experiment's target: given, the analytic scene's, or read on a copy of the plant
 /// moved by the displacement. target_pixels: the copy's marker pixels (2k, px), empty when y*
