@@ -6,16 +6,20 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <spawn.h>
 #include <stdexcept>
 #include <sys/wait.h>
+#include <unistd.h>
 #include <vector>
 
 #include <deformservo/config/yaml.hpp>
 #include <deformservo/core/check.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
+#include <deformservo/transport/channels.hpp>
 
 extern char** environ;
 
@@ -26,7 +30,9 @@ namespace fs = std::filesystem;
 namespace {
 
 /// Starts exe with args and waits for it; returns its wait status.
-int runToEnd(const std::string& exe, const std::vector<std::string>& args) {
+/// Runs exe to its end; `poll` is called about every 100 ms meanwhile (it may block that long).
+int runToEnd(const std::string& exe, const std::vector<std::string>& args,
+             const std::function<void()>& poll) {
   std::vector<char*> argv;
   argv.push_back(const_cast<char*>(exe.c_str()));
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -35,11 +41,18 @@ int runToEnd(const std::string& exe, const std::vector<std::string>& args) {
   const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
   if (rc != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR)
+  for (;;) {
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) return status;
+    if (r < 0 && errno != EINTR) {
       throw std::runtime_error("waiting for " + exe + ": " + std::strerror(errno));
+    }
+    if (poll) {
+      poll();
+    } else {
+      usleep(100000);
+    }
   }
-  return status;
 }
 
 }  // namespace
@@ -89,8 +102,35 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
     args.push_back("--set");
     args.push_back(s);
   }
+  // Progress from the command's DEFORMATION messages, listened to on the run's own bus (the
+  // lockstep sim waits for COMMAND only, so a listener does not change the run).
+  std::optional<LcmBus> listen;
+  std::optional<Subscriber<DeformationState>> deformation;
+  if (o.progress) {
+    listen.emplace(o.lcm_url.empty() ? defaultUdpmUrl() : o.lcm_url);
+    deformation.emplace(*listen, std::string(channels::kDeformation));
+  }
+  std::int64_t reported = -1;
+  const double total = spec.duration + explorationTime(spec);
+  auto poll = [&] {
+    if (!listen) {
+      usleep(100000);
+      return;
+    }
+    listen->handle(std::chrono::milliseconds(100));
+    const DeformationState* d = deformation->latest();
+    if (d == nullptr || d->tick - reported < std::lround(0.25 / spec.period)) return;
+    reported = d->tick;
+    const double t = static_cast<double>(d->tick) * spec.period;
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    const bool init = d->phase == RunPhase::kInit;
+    o.progress({spec.name, init ? "init" : "servo", t, std::max(total, t),
+                init ? std::numeric_limits<double>::quiet_NaN() : d->dy.norm(),
+                wall > 0 ? static_cast<double>(d->tick) / wall : 0.0});
+  };
   const std::string launcher = bin_dir + "/deformservo-launch";
-  const int status = runToEnd(launcher, args);
+  const int status = runToEnd(launcher, args, poll);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     throw std::runtime_error(WIFEXITED(status)
                                  ? describe(launcher, " exited with status ", WEXITSTATUS(status),

@@ -167,6 +167,10 @@ def end_to_end(bin_dir, config, port, overrides):
             fail(f"video.avi: multiprocess {fm} frames, embedded {fe}")
         if "no video" in r.stdout + r.stderr or "no jacobian_rel_error" in r.stdout + r.stderr:
             fail("the run still notes a missing output")
+        # Progress while the processes run, not only at the start and the end.
+        if not any(" servo  |dy| = " in line or " init   |dy| = " in line
+                   for line in r.stderr.splitlines()[1:-1]):
+            fail("no progress line while the processes ran")
         tm, te = read_trace(os.path.join(mp, "trace.csv")), read_trace(os.path.join(emb,
                                                                                      "trace.csv"))
         if len(tm) != s["ticks"] + s["init_ticks"] or len(tm) != len(te):
