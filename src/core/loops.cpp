@@ -43,6 +43,71 @@ void holdLostMarkers(VecX& s, MarkerMask& valid, VecX& held) {
     }
   }
 }
+
+/// Algorithm 1's tick as FlowServoLoop and FeedForwardLoop share it: sense() measures, filters
+/// the flows (eq 70), updates the estimator and evaluates y, dy, ydot and m (steps 4-6); act()
+/// limits v by eq 2, applies it and reports the tick. Buffers are sized once.
+class FlowTick {
+ public:
+  FlowTick(const FeatureStack& features, const VecX& y_star, PointJacobianEstimator& estimator,
+           double dt, double flow_gamma, const Vec3& limits, SaturationMode saturation)
+      : features_(features),
+        y_star_(y_star),
+        estimator_(estimator),
+        dt_(dt),
+        s(VecX::Zero(2 * features.markerCount())),
+        y(VecX::Zero(features.dimension())),
+        dy(VecX::Zero(features.dimension())),
+        ydot(VecX::Zero(features.dimension())),
+        m(VecX::Zero(features.dimension())),
+        valid(static_cast<std::size_t>(features.markerCount()), 1),
+        J(DeformationJacobian::Zero(features.dimension(), kDof)),
+        sdiff_(2 * features.markerCount(), flow_gamma),
+        xdot_filter_(kDof, flow_gamma),  // same lag as s-dot (Algorithm 1 step 5)
+        limiter_(limits, saturation),
+        s_held_(
+            VecX::Constant(2 * features.markerCount(), std::numeric_limits<double>::quiet_NaN())) {}
+
+  void sense(ServoPlant& plant) {
+    plant.measure(x, s, valid);
+    holdLostMarkers(s, valid, s_held_);
+    const VecX& sdot = sdiff_.update(s, dt_);
+    xdot = xdot_filter_.update(v_prev_, dt_);
+    estimator_.update({dt_, x, xdot, s, sdot, &valid});
+    features_.evaluate(s, estimator_.pointJacobian(), y, J);
+    features_.error(y, y_star_, dy);
+    features_.flow(s, sdot, ydot);
+    m.noalias() = J.lazyProduct(xdot);  // eq 71
+  }
+
+  void act(ServoPlant& plant, ServoPhase phase, double t, bool rank_deficient, ServoResult& result,
+           const TickObserver& observer) {
+    const auto lim = limiter_.apply(v);
+    if (lim.non_finite) result.non_finite_command = true;
+    plant.command(v, dt_);
+    v_prev_ = v;
+    if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, rank_deficient});
+  }
+
+ private:
+  const FeatureStack& features_;
+  const VecX& y_star_;
+  PointJacobianEstimator& estimator_;
+  double dt_;
+
+ public:
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), xdot = Vec3::Zero();
+  VecX s, y, dy, ydot, m;
+  MarkerMask valid;
+  DeformationJacobian J;
+
+ private:
+  FilteredDifferentiator sdiff_;
+  LowPassFilter xdot_filter_;
+  VelocityLimiter limiter_;
+  VecX s_held_;
+  Vec3 v_prev_ = Vec3::Zero();  ///< the previous command: x-dot of section 4.4
+};
 }  // namespace
 
 ExplorationMotion::ExplorationMotion(const Vec3& v_slow, double period, double dt)
@@ -101,14 +166,8 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
   DS_REQUIRE(plant.markerCount() == k, "FlowServoLoop::run",
              describe("plant has ", plant.markerCount(), " markers, features expect ", k));
   const double dt = config_.dt;
-  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero(), xdot = Vec3::Zero();
-  VecX s = VecX::Zero(2 * k), y = VecX::Zero(h), dy = VecX::Zero(h), ydot = VecX::Zero(h),
-       m = VecX::Zero(h);
-  MarkerMask valid(static_cast<std::size_t>(k), 1);
-  DeformationJacobian J = DeformationJacobian::Zero(h, kDof);
-  FilteredDifferentiator sdiff(2 * k, config_.flow_gamma);
-  LowPassFilter xdot_filter(kDof, config_.flow_gamma);  // same lag as s-dot (Algorithm 1 step 5)
-  VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
+  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.velocity_limits,
+                config_.saturation);
   std::optional<DynamicStateController> dynamic;
   std::optional<StaticStateController> stat;
   if (config_.law == FlowLaw::kDynamic) {
@@ -118,47 +177,28 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
   }
   ServoResult result;
 
-  // Measure, filter, estimate, evaluate: Algorithm 1 steps 4-6 and the features.
-  VecX s_held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
-  auto sense = [&]() {
-    plant.measure(x, s, valid);
-    holdLostMarkers(s, valid, s_held);
-    const VecX& sdot = sdiff.update(s, dt);
-    xdot = xdot_filter.update(v_prev, dt);
-    estimator_.update({dt, x, xdot, s, sdot, &valid});
-    features_.evaluate(s, estimator_.pointJacobian(), y, J);
-    features_.error(y, y_star_, dy);
-    features_.flow(s, sdot, ydot);
-    m.noalias() = J.lazyProduct(xdot);  // eq 71
-  };
-  auto act = [&](ServoPhase phase, double t, bool rank_deficient) {
-    const auto lim = limiter.apply(v);
-    if (lim.non_finite) result.non_finite_command = true;
-    plant.command(v, dt);
-    v_prev = v;
-    if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, rank_deficient});
-  };
-
   // Step 1: slow exploratory motion around x(0).
   const ExplorationMotion explore(config_.v_slow, config_.init_period, dt);
   for (long i = 0; i < explore.ticks(); ++i) {
-    sense();
-    v = explore.velocity(i);
-    act(ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false);
+    tick.sense(plant);
+    tick.v = explore.velocity(i);
+    tick.act(plant, ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false,
+             result, observer);
     ++result.init_ticks;
   }
 
   // Steps 2-10.
   const long max_ticks = tickCount(config_.duration, dt);
   for (long i = 0; i <= max_ticks; ++i) {
-    sense();
+    tick.sense(plant);
     const double t = static_cast<double>(i) * dt;
-    if (reachedTarget(result, i, t, dy, config_.small_val)) break;
+    if (reachedTarget(result, i, t, tick.dy, config_.small_val)) break;
     if (i == max_ticks) break;
-    const ControlOutput out = dynamic ? dynamic->step(dy, J, dt) : stat->step(dy, J);
-    v = out.v;
-    act(ServoPhase::kServo, t, out.pinv.rank_deficient);
-    result.max_speed = std::max(result.max_speed, v.norm());
+    const ControlOutput out =
+        dynamic ? dynamic->step(tick.dy, tick.J, dt) : stat->step(tick.dy, tick.J);
+    tick.v = out.v;
+    tick.act(plant, ServoPhase::kServo, t, out.pinv.rank_deficient, result, observer);
+    result.max_speed = std::max(result.max_speed, tick.v.norm());
     ++result.ticks;
   }
   return result;
@@ -213,60 +253,35 @@ FeedForwardLoop::FeedForwardLoop(FeatureStack features, VecX y_star,
 
 ServoResult FeedForwardLoop::run(ServoPlant& plant, const TickObserver& observer) {
   const int k = features_.markerCount();
-  const int h = features_.dimension();
   DS_REQUIRE(plant.markerCount() == k, "FeedForwardLoop::run",
              describe("plant has ", plant.markerCount(), " markers, features expect ", k));
   const double dt = config_.dt;
-  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), v_prev = Vec3::Zero(), xdot = Vec3::Zero();
-  VecX s = VecX::Zero(2 * k), y = VecX::Zero(h), dy = VecX::Zero(h), ydot = VecX::Zero(h),
-       m = VecX::Zero(h);
-  MarkerMask valid(static_cast<std::size_t>(k), 1);
-  DeformationJacobian J = DeformationJacobian::Zero(h, kDof);
-  FilteredDifferentiator sdiff(2 * k, config_.flow_gamma);
-  LowPassFilter xdot_filter(kDof, config_.flow_gamma);
-  VelocityLimiter limiter(config_.velocity_limits, config_.saturation);
-  VecX s_held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
+  // The same tick as FlowServoLoop's, so that m and ydot compare across the two.
+  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.velocity_limits,
+                config_.saturation);
   ServoResult result;
-  // The same sensing as FlowServoLoop, so that m and ydot compare across the two.
-  auto sense = [&]() {
-    plant.measure(x, s, valid);
-    holdLostMarkers(s, valid, s_held);
-    const VecX& sdot = sdiff.update(s, dt);
-    xdot = xdot_filter.update(v_prev, dt);
-    estimator_.update({dt, x, xdot, s, sdot, &valid});
-    features_.evaluate(s, estimator_.pointJacobian(), y, J);
-    features_.error(y, y_star_, dy);
-    features_.flow(s, sdot, ydot);
-    m.noalias() = J.lazyProduct(xdot);
-  };
-  auto act = [&](ServoPhase phase, double t) {
-    const auto lim = limiter.apply(v);
-    if (lim.non_finite) result.non_finite_command = true;
-    plant.command(v, dt);
-    v_prev = v;
-    if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, false});
-  };
   const FeedForwardPath path(config_);
   const long n0 = path.explorationTicks();
   for (long i = 0; i < n0; ++i) {
-    sense();
-    v = path.velocity(i);
-    act(ServoPhase::kInitialisation, static_cast<double>(i) * dt);
+    tick.sense(plant);
+    tick.v = path.velocity(i);
+    tick.act(plant, ServoPhase::kInitialisation, static_cast<double>(i) * dt, false, result,
+             observer);
     ++result.init_ticks;
   }
   const long n = path.ticks() - n0;
   for (long i = 0; i < n; ++i) {
-    sense();
+    tick.sense(plant);
     const double t = static_cast<double>(i) * dt;
-    if (i == 0) result.initial_error = dy;
-    v = path.velocity(n0 + i);
-    act(ServoPhase::kServo, t);
-    result.max_speed = std::max(result.max_speed, v.norm());
+    if (i == 0) result.initial_error = tick.dy;
+    tick.v = path.velocity(n0 + i);
+    tick.act(plant, ServoPhase::kServo, t, false, result, observer);
+    result.max_speed = std::max(result.max_speed, tick.v.norm());
     ++result.ticks;
   }
-  sense();
-  result.final_error = dy;
-  result.final_error_norm = dy.norm();
+  tick.sense(plant);
+  result.final_error = tick.dy;
+  result.final_error_norm = tick.dy.norm();
   result.settle_time = static_cast<double>(n) * dt;
   return result;
 }
