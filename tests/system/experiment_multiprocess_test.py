@@ -33,22 +33,8 @@ QUICK = ["outputs.plots=false", "outputs.video=false", "outputs.oracle_period=0"
 # end-to-end: the outputs that need the plant (the oracle) and the markers (the video).
 WITH_PLANT_OUTPUTS = ["outputs.video=true", "outputs.oracle_period=0.1"]
 
-
-def fail(what):
-    print("FAIL:", what)
-    sys.exit(1)
-
-
-def url(port):
-    return f"udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304"
-
-
-def lcm_or_skip(port):
-    try:
-        return lcm.LCM(url(port))
-    except Exception as e:  # no multicast route: say how to add one
-        print(f"SKIPPED: LCM udpm unavailable ({e}); add a route: ip route add 224.0.0.0/4 dev lo")
-        sys.exit(77)
+# The failure, URL and multicast-route conventions of the process tests beside this file.
+from multiprocess_test import fail, lcm_or_skip, url  # noqa: E402
 
 
 def sets(overrides):
