@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
             : period * cfg.stale_ticks;
     auto next_stale = Clock::now();
     while (!apps::g_stop) {
-      if (bus.handle(std::chrono::milliseconds(std::max<long>(1, period.count() / 1000))) < 0 &&
+      if (proc.handle(std::chrono::milliseconds(std::max<long>(1, period.count() / 1000))) < 0 &&
           !apps::g_stop)
         throw std::runtime_error("LCM failed");
       const auto now = Clock::now();
@@ -83,7 +83,6 @@ int main(int argc, char** argv) {
         next_stale = now + period;
         proc.status().detail = "stale inputs: " + std::to_string(stale_sent) + " zero commands";
       }
-      proc.heartbeat();
     }
     proc.setState(ProcessState::kStopping, "stopped");
     return 0;

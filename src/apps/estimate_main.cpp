@@ -38,9 +38,8 @@ int main(int argc, char** argv) {
                                                          [&](const FeaturePoints&) { tryStep(); });
     proc.setState(ProcessState::kRunning, std::string("estimator ") + cfg.estimator);
     while (!apps::g_stop) {
-      if (bus.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
+      if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
         throw std::runtime_error("LCM failed");
-      proc.heartbeat();
     }
     proc.setState(ProcessState::kStopping, "stopped");
     return 0;

@@ -3,6 +3,7 @@
 // --experiment FILE [--set KEY=VALUE]...), the bus, Ctrl-C / SIGTERM, and the STATUS heartbeat
 // (10 Hz) that the launcher waits for.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -53,10 +54,22 @@ class Process {
   ProcessStatus& status() { return status_; }
   const std::string& name() const { return name_; }
 
+  /// Handles the bus for up to `timeout` (LcmBus::handle's result) and sends the due heartbeat
+  /// in the quiet part of a tick: once nothing has arrived for 1 ms, so that STATUS does not add
+  /// to the latency of the tick in flight (bench/RESULTS.md, "System"), or after 500 ms on a
+  /// bus that is never quiet.
+  int handle(std::chrono::milliseconds timeout) {
+    const auto since = Clock::now() - last_;
+    const bool due = since >= kBeat;
+    const int n = bus_.handle(due ? std::min(timeout, std::chrono::milliseconds(1)) : timeout);
+    if (due && (n == 0 || since >= kBeatLatest)) heartbeat(true);
+    return n;
+  }
+
   /// Publishes STATUS when 100 ms have passed since the last one (or when forced).
   void heartbeat(bool force = false) {
     const auto now = Clock::now();
-    if (!force && now - last_ < std::chrono::milliseconds(100)) return;
+    if (!force && now - last_ < kBeat) return;
     last_ = now;
     status_.header.utime = wallClockUtime();
     status_.messages_dropped = bus_.droppedCount();
@@ -69,6 +82,8 @@ class Process {
   }
 
  private:
+  static constexpr std::chrono::milliseconds kBeat{100}, kBeatLatest{500};
+
   std::string name_;
   LcmBus bus_;
   Publisher<ProcessStatus> status_pub_;

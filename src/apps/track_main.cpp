@@ -37,9 +37,8 @@ int main(int argc, char** argv) {
         });
     proc.setState(ProcessState::kRunning, std::string("tracker ") + cfg.tracker);
     while (!apps::g_stop) {
-      if (bus.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
+      if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
         throw std::runtime_error("LCM failed");
-      proc.heartbeat();
     }
     proc.setState(ProcessState::kStopping, "stopped");
     return 0;

@@ -9,6 +9,9 @@
   multiprocess_test.py BIN_DIR PORT realtime         wall-clock ticks, misses in STATUS
   multiprocess_test.py BIN_DIR PORT launcher-failure  the launcher names a process that died
                                                      and stops the others
+  multiprocess_test.py BIN_DIR PORT heartbeat       STATUS at 10 Hz when idle, never within
+                                                     1 ms of a tick's input, and at least every
+                                                     0.5 s on a bus that is never quiet
   multiprocess_test.py BIN_DIR PORT decode LOG       every event of a run's log decodes
 
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
@@ -19,6 +22,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 import lcm
@@ -258,6 +262,78 @@ def realtime(bin_dir, port):
         print(f"realtime: {ticks} ticks in {wall:.2f} s, {misses} deadline misses reported")
 
 
+def heartbeat(bin_dir, port):
+    """deformservo-estimate's STATUS: idle, on a 250 Hz tick pattern and under a flood."""
+    lcm_or_skip(port)
+    state = ds.robot_state_t()
+    state.header = ds.header_t()
+    state.num_joints, state.q, state.qdot = 0, [], []
+    state.num_dof, state.x, state.xdot = 3, [0.0] * 3, [0.0] * 3
+    state.ee_position, state.ee_orientation = [0.0] * 3, [1.0, 0.0, 0.0, 0.0]
+    beats, stop = [], threading.Event()
+
+    def receive():  # STATUS receipt times, on an LCM instance of its own
+        lc = lcm.LCM(url(port))
+        lc.subscribe("STATUS", lambda c, d: beats.append(time.monotonic())
+                     if ds.status_t.decode(d).process == "estimate" else None)
+        while not stop.is_set():
+            lc.handle_timeout(5)
+
+    def publish(seconds, period):
+        """ROBOT_STATE every period for `seconds`; returns the publish times and the beats."""
+        lc, sent, n0 = lcm.LCM(url(port)), [], len(beats)
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            state.tick = len(sent)
+            sent.append(time.monotonic())
+            lc.publish("ROBOT_STATE", state.encode())
+            time.sleep(max(0.0, sent[-1] + period - time.monotonic()))
+        time.sleep(0.05)
+        return sent, beats[n0:]
+
+    proc = subprocess.Popen([f"{bin_dir}/deformservo-estimate", "--lcm-url", url(port)])
+    rx = threading.Thread(target=receive)
+    rx.start()
+    try:
+        end = time.monotonic() + 10.0
+        while not beats and time.monotonic() < end:
+            time.sleep(0.05)
+        if not beats:
+            fail("no STATUS from deformservo-estimate within 10 s")
+        n0 = len(beats)
+        time.sleep(1.0)
+        idle = len(beats) - n0
+        if idle < 5:
+            fail(f"{idle} heartbeats in 1 s idle (expected about 10)")
+
+        # 250 Hz: the heartbeat waits for 1 ms without input. One can still cross an input in
+        # flight; sent right after each input, as without the rule, they all would.
+        sent, ticking = publish(2.0, 0.004)
+        after = [b - max(t for t in sent if t <= b) for b in ticking if sent[0] <= b]
+        close = [d for d in after if d < 0.001]
+        if len(ticking) < 8:
+            fail(f"{len(ticking)} heartbeats in 2 s of 250 Hz ticks (expected about 20)")
+        if len(close) > len(ticking) // 4:
+            fail(f"{len(close)} of {len(ticking)} heartbeats within 1 ms of an input "
+                 f"({sorted(round(d * 1e6) for d in close)} us after it)")
+
+        # A bus that is never quiet for 1 ms still gets a heartbeat every 0.5 s.
+        sent, flooded = publish(2.0, 0.0002)
+        gaps = [b - a for a, b in zip(flooded, flooded[1:])]
+        if len(flooded) < 3 or max(gaps, default=0.0) > 0.8:
+            fail(f"{len(flooded)} heartbeats in 2 s of a flood of {len(sent)} messages, "
+                 f"largest gap {max(gaps, default=0.0):.2f} s (expected one at least every 0.5 s)")
+        print(f"heartbeat: {idle} in 1 s idle; {len(ticking)} in 2 s of 250 Hz ticks, "
+              f"{len(close)} within 1 ms of an input (median "
+              f"{sorted(after)[len(after) // 2] * 1e3:.2f} ms after one); {len(flooded)} in 2 s "
+              f"of a flood of {len(sent)} messages")
+    finally:
+        stop.set()
+        rx.join()
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
 def main():
     bin_dir, port, what = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     if what == "same-trajectory":
@@ -270,6 +346,8 @@ def main():
         realtime(bin_dir, port)
     elif what == "launcher-failure":
         launcher_reports_failure(bin_dir, port)
+    elif what == "heartbeat":
+        heartbeat(bin_dir, port)
     elif what == "decode":
         decode(sys.argv[4])
     else:
