@@ -1,6 +1,7 @@
+#include <algorithm>
 #include <cmath>
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include <deformservo/core/check.hpp>
 #include <deformservo/robot/resolver.hpp>
@@ -60,9 +61,15 @@ ResolveReport VelocityResolver::resolveTwist(const JointVector& q, const Twist& 
     GeometricJacobian Jr = J;
     for (int i = 0; i < kArmJoints; ++i)
       if (locked(i)) Jr.col(i).setZero();
-    const Eigen::JacobiSVD<GeometricJacobian> svd(Jr, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Vec6& sigma = svd.singularValues();
-    rep.sigma_min = sigma(kArmJoints - 1);
+    // Jr = U S V^T: the eigenvectors of Jr Jr^T are U and its eigenvalues S^2 (ascending), and
+    // V S g = Jr^T U g, so omega = V S (S^2 + lambda^2)^-1 U^T twist costs a 6x6 symmetric
+    // eigensolve (a third of a JacobiSVD's time). The squared spectrum loses nothing here: an
+    // eigenvalue's error, ~1e-16 sigma_max^2, is far below the threshold's square.
+    Mat6 A;
+    A.noalias() = Jr * Jr.transpose();
+    const Eigen::SelfAdjointEigenSolver<Mat6> eig(A);
+    const Vec6& s2 = eig.eigenvalues();
+    rep.sigma_min = std::sqrt(std::max(0.0, s2(0)));
     double lambda2 = 0.0;
     if (rep.sigma_min < config_.singular_threshold) {
       const double r = rep.sigma_min / config_.singular_threshold;
@@ -70,13 +77,12 @@ ResolveReport VelocityResolver::resolveTwist(const JointVector& q, const Twist& 
     }
     rep.damping = std::sqrt(lambda2);
     rep.damped = lambda2 > 0.0;
-    Vec6 g = svd.matrixU().transpose() * twist;
+    Vec6 g = eig.eigenvectors().transpose() * twist;
     for (int i = 0; i < kArmJoints; ++i) {
-      const double s = sigma(i);
-      const double den = s * s + lambda2;
-      g(i) = den > 1e-300 ? g(i) * s / den : 0.0;
+      const double den = std::max(0.0, s2(i)) + lambda2;
+      g(i) = den > 1e-300 ? g(i) / den : 0.0;
     }
-    omega = svd.matrixV() * g;
+    omega.noalias() = Jr.transpose() * (eig.eigenvectors() * g);
     bool relocked = false;
     for (int i = 0; i < kArmJoints; ++i) {
       if (locked(i)) {

@@ -131,6 +131,49 @@ TEST(VelocityResolver, StaysFiniteAndBoundedAtSingularities) {
   }
 }
 
+// Damped least squares from an independent SVD of J: sigma_min, lambda and omega = V S (S^2 +
+// lambda^2)^-1 U^T twist, on random, near-singular and singular postures (unsaturated twists).
+TEST(VelocityResolver, IsTheDampedLeastSquaresOfTheSvd) {
+  DS_SEEDED_RNG(rng);
+  const ArmKinematics kin;
+  ResolverConfig cfg;
+  cfg.joint_velocity_limits.setConstant(1e6);  // eq 2 out of the way
+  const VelocityResolver res(kin, cfg);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  int damped = 0;
+  for (int c = 0; c < testing::testCases(300); ++c) {
+    JointVector q = workPosture();
+    for (int i = 0; i < kArmJoints; ++i) q(i) += 0.6 * u(rng);
+    if (c % 3 == 1) q(4) = 1e-3 * u(rng);  // near the wrist singularity (axes 4 and 6)
+    if (c % 3 == 2) q(2) = 1e-2 * u(rng);  // near the elbow singularity (arm stretched)
+    if (!kin.withinLimits(q)) continue;
+    Twist twist;
+    for (int i = 0; i < 6; ++i) twist(i) = 0.05 * n(rng);
+    JointVector omega;
+    const ResolveReport rep = res.resolveTwist(q, twist, omega);
+    ASSERT_EQ(rep.locked_joints, 0);
+    const GeometricJacobian J = kin.jacobian(q);
+    const Eigen::JacobiSVD<GeometricJacobian> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Vec6& s = svd.singularValues();
+    const double smin = s(5);
+    ASSERT_NEAR(rep.sigma_min, smin, 1e-9 + 1e-12 / std::max(smin, 1e-6)) << q.transpose();
+    const double r = std::min(1.0, smin / cfg.singular_threshold);
+    const double lambda2 = smin < cfg.singular_threshold
+                               ? (1.0 - r * r) * cfg.max_damping * cfg.max_damping
+                               : 0.0;
+    ASSERT_EQ(rep.damped, lambda2 > 0.0);
+    ASSERT_NEAR(rep.damping, std::sqrt(lambda2), 1e-9);
+    damped += rep.damped;
+    Vec6 g = svd.matrixU().transpose() * twist;
+    for (int i = 0; i < 6; ++i) g(i) *= s(i) / (s(i) * s(i) + lambda2);
+    const JointVector expected = svd.matrixV() * g;
+    ASSERT_NEAR((omega - expected).norm(), 0.0, 1e-9 * std::max(1.0, expected.norm()))
+        << "q " << q.transpose() << " sigma_min " << smin;
+  }
+  EXPECT_GT(damped, testing::testCases(300) / 10);  // the singular cases were reached
+}
+
 TEST(VelocityResolver, NonFiniteInputGivesZero) {
   const ArmKinematics kin;
   const VelocityResolver res(kin);
