@@ -39,7 +39,7 @@ deformservo_strict(bench_plant)
 add_executable(bench_outputs bench_outputs.cpp)
 target_link_libraries(bench_outputs PRIVATE deformservo::experiment benchmark::benchmark)
 deformservo_strict(bench_outputs)
-# System: the multi-process loop at 250 Hz beside a raw LCM ring of the same 4 hops.
+# System: the multi-process loop at 250 Hz beside raw LCM carrying the same traffic and 4-hop rings.
 add_executable(bench_system bench_system.cpp)
 target_link_libraries(bench_system PRIVATE deformservo::system benchmark::benchmark Threads::Threads)
 target_compile_definitions(bench_system PRIVATE

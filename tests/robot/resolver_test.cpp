@@ -159,9 +159,8 @@ TEST(VelocityResolver, IsTheDampedLeastSquaresOfTheSvd) {
     const double smin = s(5);
     ASSERT_NEAR(rep.sigma_min, smin, 1e-9 + 1e-12 / std::max(smin, 1e-6)) << q.transpose();
     const double r = std::min(1.0, smin / cfg.singular_threshold);
-    const double lambda2 = smin < cfg.singular_threshold
-                               ? (1.0 - r * r) * cfg.max_damping * cfg.max_damping
-                               : 0.0;
+    const double lambda2 =
+        smin < cfg.singular_threshold ? (1.0 - r * r) * cfg.max_damping * cfg.max_damping : 0.0;
     ASSERT_EQ(rep.damped, lambda2 > 0.0);
     ASSERT_NEAR(rep.damping, std::sqrt(lambda2), 1e-9);
     damped += rep.damped;
