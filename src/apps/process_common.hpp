@@ -55,14 +55,16 @@ class Process {
   const std::string& name() const { return name_; }
 
   /// Handles the bus for up to `timeout` (LcmBus::handle's result) and sends the due heartbeat
-  /// in the quiet part of a tick: once nothing has arrived for 1 ms, so that STATUS does not add
-  /// to the latency of the tick in flight (bench/RESULTS.md, "System"), or after 500 ms on a
-  /// bus that is never quiet.
+  /// in the quiet part of a tick: once none of this process's channels has had a message for
+  /// 1 ms, so that STATUS does not add to the latency of the tick in flight (bench/RESULTS.md,
+  /// "System"), or after 500 ms on a bus that is never quiet (then 2 Hz instead of 10 Hz).
   int handle(std::chrono::milliseconds timeout) {
+    constexpr std::chrono::milliseconds kQuiet{1};
     const auto since = Clock::now() - last_;
     const bool due = since >= kBeat;
-    const int n = bus_.handle(due ? std::min(timeout, std::chrono::milliseconds(1)) : timeout);
-    if (due && (n == 0 || since >= kBeatLatest)) heartbeat(true);
+    const auto wait = due ? std::min(timeout, kQuiet) : timeout;
+    const int n = bus_.handle(wait);
+    if (due && ((n == 0 && wait >= kQuiet) || since >= kBeatLatest)) heartbeat(true);
     return n;
   }
 
