@@ -10,12 +10,15 @@
 //                  channels; this program publishes MARKERS_TRUTH, ROBOT_STATE and TICK of the
 //                  loop's sizes. The same messages, subscriptions and hops, no decoding and no
 //                  work: what LCM itself costs the loop.
-//   BM_Paired      BM_SystemLoop and BM_RawLoop at once, each at 250 Hz, 2 ms apart, so that
-//                  both see the same machine (load changes between runs of minutes here).
+//   BM_Paired      BM_SystemLoop and BM_RawLoop at once, each at 250 Hz, 2 ms apart (which one
+//                  goes first alternates), so that both see the same machine (load changes
+//                  between runs of minutes here).
 //   BM_RawRing     a ring of 4 hops with one 64-byte message each (bench_transport's ring:
 //                  3 relay threads in this process, each on its own LCM instance).
 //   BM_RawRingProcesses  the same ring with each relay a stage process of its own.
-// Counters: p50, p99, p99.9, max in microseconds; lost = ticks without an answer in 200 ms.
+//   BM_ComponentWork  the loop's components in this process without LCM: their CPU work.
+// Each starts timing after 250 untimed ticks. Counters: p50, p99, p99.9, max in microseconds;
+// lost = ticks without an answer in 200 ms (counted in the percentiles as 200 ms).
 
 #include <algorithm>
 #include <atomic>
@@ -51,6 +54,7 @@ using namespace deformservo;
 using Clock = std::chrono::steady_clock;
 constexpr auto kPeriod = 4000us;  // 250 Hz
 constexpr auto kTimeout = 200ms;  // a tick without an answer by then is lost
+constexpr int kWarmUp = 250;      // untimed ticks (1 s) before the timed ones
 
 using Message = std::pair<std::string, std::vector<std::uint8_t>>;  // channel, bytes
 
@@ -89,6 +93,15 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args) {
   return pid;
 }
 
+/// Spawns exe into children; false (nothing added) when it cannot be started.
+bool spawnInto(std::vector<pid_t>& children, const std::string& exe,
+               const std::vector<std::string>& args) {
+  const pid_t pid = spawn(exe, args);
+  if (pid <= 0) return false;
+  children.push_back(pid);
+  return true;
+}
+
 void stop(std::vector<pid_t>& children) {
   for (pid_t p : children) kill(p, SIGTERM);
   for (pid_t p : children) waitpid(p, nullptr, 0);
@@ -121,13 +134,14 @@ class ProcessLoop {
  public:
   ProcessLoop() : cfg_(loopConfig()), sim_(makeSim(cfg_)), bus_(cfg_.lcm_url) {
     for (const char* n : {"track", "estimate", "command"})
-      children_.push_back(
-          spawn(std::string(DEFORMSERVO_BIN_DIR) + "/deformservo-" + n, toFlags(cfg_)));
+      spawned_ &= spawnInto(children_, std::string(DEFORMSERVO_BIN_DIR) + "/deformservo-" + n,
+                            toFlags(cfg_));
   }
   ~ProcessLoop() { stop(children_); }
 
-  /// Waits until the three processes are running.
-  bool ready() {
+  /// Waits until the three processes are running, then runs `warm_up` untimed ticks.
+  bool ready(int warm_up) {
+    if (!spawned_) return false;
     std::set<std::string> running;
     Subscriber<ProcessStatus> peers(bus_, std::string(channels::kStatus),
                                     [&](const ProcessStatus& s) {
@@ -136,7 +150,10 @@ class ProcessLoop {
                                     });
     const auto give_up = Clock::now() + 10s;
     while (running.size() < 3 && Clock::now() < give_up) bus_.handle(20ms);
-    return running.size() == 3;
+    if (running.size() < 3) return false;
+    Latencies untimed;
+    for (int i = 0; i < warm_up; ++i) tick(untimed);
+    return untimed.lost == 0;
   }
 
   /// One tick: the sim's messages, the COMMAND back (timed), the step.
@@ -156,6 +173,7 @@ class ProcessLoop {
   SystemConfig cfg_;
   std::unique_ptr<Sim> sim_;
   std::vector<pid_t> children_;
+  bool spawned_ = true;
   LcmBus bus_;
   Publisher<RobotState> state_pub_{bus_, std::string(channels::kRobotState)};
   Publisher<MarkersTruth> truth_pub_{bus_, std::string(channels::kMarkersTruth)};
@@ -193,21 +211,25 @@ class RawSystem {
       for (const std::string& c : st.inputs) in += (in.empty() ? "" : ",") + c;
       for (const auto& [c, n] : st.outputs)
         out += (out.empty() ? "" : ",") + c + ":" + std::to_string(n);
-      children_.push_back(spawn("/proc/self/exe", {"--raw-stage", url, in, out}));
+      spawned_ &= spawnInto(children_, "/proc/self/exe", {"--raw-stage", url, in, out});
     }
     bus_.subscribe(
         answer, [this](const ReceivedMessage& m) { std::memcpy(&got_, m.data + m.size - 8, 8); });
   }
   ~RawSystem() { stop(children_); }
 
-  /// Pings until the stages answer (each has subscribed).
-  bool ready() {
+  /// Pings until the stages answer (each has subscribed), then runs `warm_up` untimed ticks.
+  bool ready(int warm_up) {
+    if (!spawned_) return false;
     const auto give_up = Clock::now() + 10s;
     while (got_ != seq_ && Clock::now() < give_up) {
       publish();  // a new tag each time: a stage that missed one message steps on the next
       bus_.handle(50ms);
     }
-    return got_ == seq_;
+    if (got_ != seq_) return false;
+    Latencies untimed;
+    for (int i = 0; i < warm_up; ++i) tick(untimed);
+    return untimed.lost == 0;
   }
 
   void tick(Latencies& lat) {
@@ -229,6 +251,7 @@ class RawSystem {
   LcmBus bus_;
   std::vector<Message> sends_;
   std::vector<pid_t> children_;
+  bool spawned_ = true;
   std::int64_t seq_ = 0, got_ = -1;
 };
 
@@ -289,7 +312,7 @@ void paced(benchmark::State& state, Tick&& tick) {
 
 void BM_SystemLoop(benchmark::State& state) {
   ProcessLoop loop;
-  if (!loop.ready()) state.SkipWithError("the processes did not start");
+  if (!loop.ready(kWarmUp)) state.SkipWithError("the processes did not start");
   Latencies lat;
   paced(state, [&](Clock::time_point) { loop.tick(lat); });
   lat.report(state);
@@ -298,7 +321,7 @@ BENCHMARK(BM_SystemLoop)->Iterations(5000)->UseRealTime()->Unit(benchmark::kMicr
 
 void BM_RawLoop(benchmark::State& state) {
   std::unique_ptr<RawSystem> raw = rawLoop();
-  if (!raw->ready()) state.SkipWithError("the raw stage processes did not answer");
+  if (!raw->ready(kWarmUp)) state.SkipWithError("the raw stage processes did not answer");
   Latencies lat;
   paced(state, [&](Clock::time_point) { raw->tick(lat); });
   lat.report(state);
@@ -308,12 +331,21 @@ BENCHMARK(BM_RawLoop)->Iterations(5000)->UseRealTime()->Unit(benchmark::kMicrose
 void BM_Paired(benchmark::State& state) {
   ProcessLoop loop;
   std::unique_ptr<RawSystem> raw = rawLoop();
-  if (!loop.ready() || !raw->ready()) state.SkipWithError("the processes did not start");
+  if (!loop.ready(kWarmUp) || !raw->ready(kWarmUp))
+    state.SkipWithError("the processes did not start");
   Latencies lat_loop, lat_raw;
+  bool loop_first = true;  // alternate, so that neither always follows the other's tick
   paced(state, [&](Clock::time_point start) {
-    loop.tick(lat_loop);
+    if (loop_first)
+      loop.tick(lat_loop);
+    else
+      raw->tick(lat_raw);
     std::this_thread::sleep_until(start + kPeriod / 2);
-    raw->tick(lat_raw);
+    if (loop_first)
+      raw->tick(lat_raw);
+    else
+      loop.tick(lat_loop);
+    loop_first = !loop_first;
   });
   lat_loop.report(state, "loop_");
   lat_raw.report(state, "raw_");
@@ -335,14 +367,17 @@ void BM_RawRing(benchmark::State& state) {
                 [&](const ReceivedMessage& m) { std::memcpy(&got, m.data + m.size - 8, 8); });
   std::this_thread::sleep_for(100ms);
   Message first{name(0), std::vector<std::uint8_t>(64, 0)};
-  Latencies lat;
-  paced(state, [&](Clock::time_point) {
+  auto tick = [&](Latencies& lat) {
     tag(first, ++seq);
     const auto t0 = Clock::now();
     bus.publish(first.first, first.second.data(), first.second.size());
     await(
         bus, t0, [&] { return got == seq; }, lat);
-  });
+  };
+  Latencies untimed, lat;
+  for (int i = 0; i < kWarmUp; ++i) tick(untimed);
+  if (untimed.lost > 0) state.SkipWithError("the relay threads did not answer");
+  paced(state, [&](Clock::time_point) { tick(lat); });
   lat.report(state);
 }
 BENCHMARK(BM_RawRing)->Iterations(5000)->UseRealTime()->Unit(benchmark::kMicrosecond);
@@ -352,7 +387,7 @@ void BM_RawRingProcesses(benchmark::State& state) {
   std::vector<StageSpec> stages;
   for (int i = 0; i < 3; ++i) stages.push_back({{name(i)}, {{name(i + 1), 64}}});
   RawSystem ring(benchUrl(7903), stages, {{name(0), std::vector<std::uint8_t>(64, 0)}}, name(3));
-  if (!ring.ready()) state.SkipWithError("the relay processes did not answer");
+  if (!ring.ready(kWarmUp)) state.SkipWithError("the relay processes did not answer");
   Latencies lat;
   paced(state, [&](Clock::time_point) { ring.tick(lat); });
   lat.report(state);
