@@ -43,6 +43,7 @@
 #include <deformservo/transport/channels.hpp>
 #include <deformservo/transport/translation.hpp>
 
+#include "latency.hpp"
 #include "ring_relay.hpp"
 
 extern char** environ;
@@ -62,12 +63,7 @@ std::string benchUrl(int port) {
   return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
-  return v[k];
-}
+using bench::percentile;
 
 /// Latencies of one system in a run.
 struct Latencies {
@@ -76,10 +72,7 @@ struct Latencies {
 
   Latencies() { us.reserve(100000); }
   void report(benchmark::State& state, const std::string& prefix = {}) const {
-    state.counters[prefix + "p50_us"] = percentile(us, 0.5);
-    state.counters[prefix + "p99_us"] = percentile(us, 0.99);
-    state.counters[prefix + "p999_us"] = percentile(us, 0.999);
-    state.counters[prefix + "max_us"] = us.empty() ? 0.0 : *std::max_element(us.begin(), us.end());
+    bench::reportLatency(state, us, prefix);
     state.counters[prefix + "lost"] = static_cast<double>(lost);
   }
 };

@@ -24,6 +24,7 @@
 
 #include <deformservo/transport/bus.hpp>
 
+#include "latency.hpp"
 #include "ring_relay.hpp"
 
 namespace {
@@ -48,20 +49,8 @@ std::string channel(const char* name) {
   return std::string("BENCH_") + name + "_" + std::to_string(::getpid());
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
-  return v[k];
-}
-
-void report(benchmark::State& state, const std::vector<double>& us, const char* prefix) {
-  state.counters[std::string(prefix) + "p50_us"] = percentile(us, 0.5);
-  state.counters[std::string(prefix) + "p99_us"] = percentile(us, 0.99);
-  state.counters[std::string(prefix) + "p999_us"] = percentile(us, 0.999);
-  state.counters[std::string(prefix) + "max_us"] =
-      us.empty() ? 0.0 : *std::max_element(us.begin(), us.end());
-}
+using deformservo::bench::percentile;
+using deformservo::bench::reportLatency;
 
 deformservo::CameraImage makeImage() {
   deformservo::CameraImage img;
@@ -143,7 +132,7 @@ void BM_PingPong(benchmark::State& state) {
     }
     rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   }
-  report(state, rtt, "rtt_");
+  reportLatency(state, rtt, "rtt_");
   state.counters["bytes"] = static_cast<double>(bytes.size());
   state.counters["lost"] = static_cast<double>(lost);
 }
@@ -186,7 +175,7 @@ void BM_Ring(benchmark::State& state) {
     }
     rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
   }
-  report(state, rtt, "loop_");
+  reportLatency(state, rtt, "loop_");
   state.counters["lost"] = static_cast<double>(lost);
 }
 BENCHMARK(BM_Ring)
@@ -248,7 +237,7 @@ void BM_ImageStream(benchmark::State& state) {
     state.counters["sent"] = count;
     state.counters["received"] = received.load();
     state.counters["lost"] = count - received.load();
-    report(state, latency, "lat_");
+    reportLatency(state, latency, "lat_");
   }
 }
 BENCHMARK(BM_ImageStream)
