@@ -7,6 +7,9 @@ option(DEFORMSERVO_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(DEFORMSERVO_BUILD_EXAMPLES "Build the examples" ON)
 option(DEFORMSERVO_WERROR "Treat warnings as errors in deformservo's own targets" ON)
 option(DEFORMSERVO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(DEFORMSERVO_DEBUG_INFO lines CACHE STRING
+    "Debug info in builds that have it (Debug, RelWithDebInfo): lines or full")
+set_property(CACHE DEFORMSERVO_DEBUG_INFO PROPERTY STRINGS lines full)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
