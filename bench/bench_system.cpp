@@ -415,34 +415,29 @@ void translate(const T& value, int receivers, Timer& t) {
 // hops do beyond BM_RawLoop's (the step of each component, and encoding each message once and
 // decoding it once per subscriber). Counters in microseconds per tick.
 void BM_ComponentWork(benchmark::State& state) {
-  const SystemConfig cfg = loopConfig();
-  std::unique_ptr<Sim> sim = makeSim(cfg);
-  std::unique_ptr<Track> track = makeTrack(cfg);
-  std::unique_ptr<Estimate> estimate = makeEstimate(cfg);
-  std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
-  FeaturePoints points;
-  JacobianEstimate J;
-  Command cmd;
-  DeformationState def;
+  ComponentLoop loop = makeLoop(loopConfig());
+  Sim& sim = *loop.sim;
   Tick tick;
   Timer t_track, t_estimate, t_law, t_messages;
   for (auto _ : state) {
-    const std::int64_t t = sim->tick();
+    const std::int64_t t = sim.tick();
     tick.tick = t;
-    translate(sim->truth(), 1, t_messages);
-    translate(sim->state(), 3, t_messages);
+    translate(sim.truth(), 1, t_messages);
+    translate(sim.state(), 3, t_messages);
     translate(tick, 0, t_messages);
     bool have = false;
-    t_track.time([&] { have = track->step(t, &sim->truth(), sim->image(), points); });
-    translate(points, 2, t_messages);
-    if (have) t_estimate.time([&] { estimate->step(points, sim->state(), J); });
-    translate(J, 1, t_messages);
+    t_track.time([&] { have = loop.track->step(t, &sim.truth(), sim.image(), loop.points); });
+    translate(loop.points, 2, t_messages);
+    if (have)
+      t_estimate.time([&] { loop.estimate->step(loop.points, sim.state(), loop.jacobian); });
+    translate(loop.jacobian, 1, t_messages);
     t_law.time([&] {
-      law->step(t, &sim->state(), have ? &points : nullptr, have ? &J : nullptr, cmd, def);
+      loop.law->step(t, &sim.state(), have ? &loop.points : nullptr,
+                     have ? &loop.jacobian : nullptr, loop.command, loop.deformation);
     });
-    translate(cmd, 1, t_messages);
-    translate(def, 0, t_messages);
-    sim->step(&cmd);
+    translate(loop.command, 1, t_messages);
+    translate(loop.deformation, 0, t_messages);
+    loop.advance();
   }
   const auto n = static_cast<double>(state.iterations());
   state.counters["track_us"] = t_track.us / n;

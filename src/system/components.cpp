@@ -540,4 +540,27 @@ std::unique_ptr<CommandLaw> makeCommandLaw(const SystemConfig& config) {
   return std::make_unique<CommandLaw>(scene.features, scene.y_star, cc);
 }
 
+// ---------------------------------------------------------------------------------------------
+CommandStatus ComponentLoop::compute() {
+  const std::int64_t t = sim->tick();
+  const RobotState& state = sim->state();
+  const std::int64_t utime = state.header.utime;
+  have_points = track->step(t, &sim->truth(), sim->image(), points);
+  if (have_points) {
+    points.header.utime = utime;
+    estimate->step(points, state, jacobian);
+    jacobian.header.utime = utime;
+  }
+  status = law->step(t, &state, pointsOrNull(), jacobianOrNull(), command, deformation);
+  command.header.utime = utime;
+  deformation.header.utime = utime;
+  return status;
+}
+
+ComponentLoop makeLoop(const SystemConfig& config) {
+  // Braced initialisation: built in this order.
+  return ComponentLoop{makeSim(config), makeTrack(config), makeEstimate(config),
+                       makeCommandLaw(config)};
+}
+
 }  // namespace deformservo

@@ -55,12 +55,26 @@ struct Recorder {
 
 }  // namespace
 
+EmbeddedTick observedTick(const ComponentLoop& loop) {
+  const Sim& sim = *loop.sim;
+  return {sim.state(),      loop.points, loop.jacobian, loop.command,
+          loop.deformation, sim.truth(), sim.oracle()};
+}
+
+void finishResult(const ComponentLoop& loop, EmbeddedResult& result) {
+  const CommandLaw& law = *loop.law;
+  result.converged = law.converged();
+  result.servo_ticks =
+      law.converged() ? law.servoTicksToConvergence() : result.ticks - result.init_ticks - 1;
+  result.final_x = loop.sim->state().x;
+  result.non_finite_command = law.nonFinite();
+}
+
 EmbeddedResult runEmbedded(const SystemConfig& config, const EmbeddedObserver& observer) {
   config.validate();
-  std::unique_ptr<Sim> sim = makeSim(config);
-  std::unique_ptr<Track> track = makeTrack(config);
-  std::unique_ptr<Estimate> estimate = makeEstimate(config);
-  std::unique_ptr<CommandLaw> law = makeCommandLaw(config);
+  ComponentLoop loop = makeLoop(config);
+  const Sim& sim = *loop.sim;
+  const CommandLaw& law = *loop.law;
 
   std::int64_t utime = 0;
   std::unique_ptr<Recorder> rec;
@@ -68,50 +82,31 @@ EmbeddedResult runEmbedded(const SystemConfig& config, const EmbeddedObserver& o
 
   const long max_ticks = runTicks(config);
   EmbeddedResult result;
-  result.init_ticks = law->explorationTicks();
-  FeaturePoints points;
-  JacobianEstimate jacobian;
-  Command command;
-  DeformationState deformation;
+  result.init_ticks = law.explorationTicks();
   Tick tick;
   tick.period_us = static_cast<std::int32_t>(std::llround(config.period * 1e6));
   tick.mode = TimingMode::kLockstep;
   for (long i = 0; i < max_ticks; ++i) {
-    const std::int64_t t = sim->tick();
-    utime = sim->state().header.utime;
-    const bool have_points = track->step(t, &sim->truth(), sim->image(), points);
-    points.header.utime = utime;
-    if (have_points) {
-      estimate->step(points, sim->state(), jacobian);
-      jacobian.header.utime = utime;
-    }
-    const CommandStatus status = law->step(t, &sim->state(), have_points ? &points : nullptr,
-                                           have_points ? &jacobian : nullptr, command, deformation);
-    command.header.utime = utime;
-    deformation.header.utime = utime;
-    const bool have_deformation = status == CommandStatus::kOk;
+    const std::int64_t t = sim.tick();
+    utime = sim.state().header.utime;
+    loop.compute();
     if (rec) {
       tick.tick = t;
       tick.sim_utime = utime;
       tick.header.utime = utime;
-      rec->publish(tick, *sim, have_points ? &points : nullptr, have_points ? &jacobian : nullptr,
-                   command, have_deformation ? &deformation : nullptr);
+      rec->publish(tick, sim, loop.pointsOrNull(), loop.jacobianOrNull(), loop.command,
+                   loop.status == CommandStatus::kOk ? &loop.deformation : nullptr);
     }
-    if (observer)
-      observer({sim->state(), points, jacobian, command, deformation, sim->truth(), sim->oracle()});
+    if (observer) observer(observedTick(loop));
     result.ticks = i + 1;
-    if (t >= law->explorationTicks()) {
-      result.final_error = law->error();
-      result.final_error_norm = law->errorNorm();
+    if (t >= law.explorationTicks()) {
+      result.final_error = law.error();
+      result.final_error_norm = law.errorNorm();
     }
-    if (config.stop_on_convergence && law->converged()) break;
-    sim->step(&command);
+    if (config.stop_on_convergence && law.converged()) break;
+    loop.advance();
   }
-  result.converged = law->converged();
-  result.servo_ticks =
-      law->converged() ? law->servoTicksToConvergence() : result.ticks - result.init_ticks - 1;
-  result.final_x = sim->state().x;
-  result.non_finite_command = law->nonFinite();
+  finishResult(loop, result);
   if (rec) {
     rec->log.flush();
     result.log_events = rec->log.eventCount();

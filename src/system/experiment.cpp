@@ -220,40 +220,30 @@ std::unique_ptr<CommandLaw> makeCommandLaw(const ExperimentSpec& e, const System
   return std::make_unique<CommandLaw>(features, y_star ? *y_star : runner::computeTarget(e), cc);
 }
 
+ComponentLoop makeLoop(const ExperimentSpec& e) {
+  // Braced initialisation: built in this order.
+  return ComponentLoop{makeSim(e), makeTrack(e), makeEstimate(e), makeCommandLaw(e)};
+}
+
 EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObserver& observer) {
-  std::unique_ptr<Sim> sim = makeSim(e);
-  std::unique_ptr<Track> track = makeTrack(e);
-  std::unique_ptr<Estimate> estimate = makeEstimate(e);
-  std::unique_ptr<CommandLaw> law = makeCommandLaw(e);
+  ComponentLoop loop = makeLoop(e);
+  const CommandLaw& law = *loop.law;
   const long max_ticks = runTicks(e);
   EmbeddedResult result;
-  FeaturePoints points;
-  JacobianEstimate jacobian;
-  Command command;
-  DeformationState deformation;
   for (long i = 0; i < max_ticks; ++i) {
-    const std::int64_t t = sim->tick();
-    const bool have_points = track->step(t, &sim->truth(), sim->image(), points);
-    if (have_points) estimate->step(points, sim->state(), jacobian);
-    law->step(t, &sim->state(), have_points ? &points : nullptr, have_points ? &jacobian : nullptr,
-              command, deformation);
-    if (observer)
-      observer({sim->state(), points, jacobian, command, deformation, sim->truth(), sim->oracle()});
+    loop.compute();
+    if (observer) observer(observedTick(loop));
     result.ticks = i + 1;
-    if (law->phase() == RunPhase::kInit) {
+    if (law.phase() == RunPhase::kInit) {
       result.init_ticks = i + 1;
     } else {
-      result.final_error = law->error();
-      result.final_error_norm = law->errorNorm();
+      result.final_error = law.error();
+      result.final_error_norm = law.errorNorm();
     }
-    if (law->phase() == RunPhase::kFinal) break;
-    sim->step(&command);
+    if (law.phase() == RunPhase::kFinal) break;
+    loop.advance();
   }
-  result.converged = law->converged();
-  result.servo_ticks =
-      law->converged() ? law->servoTicksToConvergence() : result.ticks - result.init_ticks - 1;
-  result.final_x = sim->state().x;
-  result.non_finite_command = law->nonFinite();
+  finishResult(loop, result);
   return result;
 }
 

@@ -101,16 +101,15 @@ TEST(Sim, HoldsStillWhenCommandsStop) {
 TEST(CommandLaw, ZeroVelocityOnStaleInputs) {
   SystemConfig cfg = kinematicConfig("point");
   cfg.stale_ticks = 2;
-  std::unique_ptr<Sim> sim = makeSim(cfg);
-  std::unique_ptr<Track> track = makeTrack(cfg);
-  std::unique_ptr<Estimate> est = makeEstimate(cfg);
-  std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
-  FeaturePoints p;
-  JacobianEstimate J;
-  Command c;
-  DeformationState d;
-  ASSERT_TRUE(track->step(0, &sim->truth(), nullptr, p));
-  est->step(p, sim->state(), J);
+  ComponentLoop loop = makeLoop(cfg);
+  Sim* sim = loop.sim.get();
+  CommandLaw* law = loop.law.get();
+  FeaturePoints& p = loop.points;
+  JacobianEstimate& J = loop.jacobian;
+  Command& c = loop.command;
+  DeformationState& d = loop.deformation;
+  ASSERT_TRUE(loop.track->step(0, &sim->truth(), nullptr, p));
+  loop.estimate->step(p, sim->state(), J);
   EXPECT_EQ(law->step(1, &sim->state(), &p, &J, c, d), CommandStatus::kOk);  // exploration
   EXPECT_GT(c.v.norm(), 0.0);
   EXPECT_EQ(law->step(2, &sim->state(), &p, &J, c, d), CommandStatus::kOk);
@@ -200,20 +199,10 @@ TEST(Components, TickAllocatesNothing) {
     SystemConfig cfg;
     cfg.scene = "foam";
     cfg.arm = arm;
-    std::unique_ptr<Sim> sim = makeSim(cfg);
-    std::unique_ptr<Track> track = makeTrack(cfg);
-    std::unique_ptr<Estimate> est = makeEstimate(cfg);
-    std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
-    FeaturePoints p;
-    JacobianEstimate J;
-    Command c;
-    DeformationState d;
+    ComponentLoop loop = makeLoop(cfg);
     auto tick = [&]() {
-      const std::int64_t t = sim->tick();
-      track->step(t, &sim->truth(), sim->image(), p);
-      est->step(p, sim->state(), J);
-      law->step(t, &sim->state(), &p, &J, c, d);
-      sim->step(&c);
+      loop.compute();
+      loop.advance();
     };
     for (int i = 0; i < 3; ++i) tick();
     long n = 0;
@@ -223,27 +212,30 @@ TEST(Components, TickAllocatesNothing) {
       n = count.count();
     }
     EXPECT_EQ(n, 0) << toString(arm);
+    // Each component on its own, to name the one that allocates.
+    Sim& sim = *loop.sim;
     long parts[4] = {0, 0, 0, 0};
     for (int i = 0; i < 10; ++i) {
-      const std::int64_t t = sim->tick();
+      const std::int64_t t = sim.tick();
       {
         testing::AllocationCounter a;
-        track->step(t, &sim->truth(), sim->image(), p);
+        loop.track->step(t, &sim.truth(), sim.image(), loop.points);
         parts[0] += a.count();
       }
       {
         testing::AllocationCounter a;
-        est->step(p, sim->state(), J);
+        loop.estimate->step(loop.points, sim.state(), loop.jacobian);
         parts[1] += a.count();
       }
       {
         testing::AllocationCounter a;
-        law->step(t, &sim->state(), &p, &J, c, d);
+        loop.law->step(t, &sim.state(), &loop.points, &loop.jacobian, loop.command,
+                       loop.deformation);
         parts[2] += a.count();
       }
       {
         testing::AllocationCounter a;
-        sim->step(&c);
+        loop.advance();
         parts[3] += a.count();
       }
     }
@@ -256,24 +248,16 @@ TEST(Components, TickAllocatesNothing) {
   SystemConfig cfg;
   cfg.scene = "point";
   cfg.arm = ArmMode::kKinematic;
-  std::unique_ptr<Sim> sim = makeSim(cfg);
-  std::unique_ptr<Track> track = makeTrack(cfg);
-  std::unique_ptr<Estimate> est = makeEstimate(cfg);
-  std::unique_ptr<CommandLaw> law = makeCommandLaw(cfg);
-  FeaturePoints p;
-  JacobianEstimate J;
-  Command c;
-  DeformationState d;
+  ComponentLoop loop = makeLoop(cfg);
+  const long init = loop.law->explorationTicks();
   long n = 0;
-  for (long i = 0; i < law->explorationTicks() + 60; ++i) {
+  for (long i = 0; i < init + 60; ++i) {
     testing::AllocationCounter count;
-    const std::int64_t t = sim->tick();
-    track->step(t, &sim->truth(), sim->image(), p);
-    est->step(p, sim->state(), J);
-    law->step(t, &sim->state(), &p, &J, c, d);
-    sim->step(&c);
-    if (i > law->explorationTicks() + 3) n += count.count();
+    loop.compute();
+    loop.advance();
+    if (i > init + 3) n += count.count();
   }
+  EXPECT_NE(loop.law->phase(), RunPhase::kInit);  // the servo phase was counted
   EXPECT_EQ(n, 0);
 }
 

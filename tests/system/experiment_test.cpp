@@ -356,34 +356,30 @@ TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
       runner::loadExperiment(configFile("point_adaptive.yaml"), o),
       member("point_estimators_comparison.yaml", "perspective", o)};
   for (const runner::ExperimentSpec& spec : specs) {
-    std::unique_ptr<Sim> sim = makeSim(spec);
-    std::unique_ptr<Track> track = makeTrack(spec);
-    std::unique_ptr<Estimate> est = makeEstimate(spec);
-    std::unique_ptr<CommandLaw> law = makeCommandLaw(spec);
-    FeaturePoints p;
-    JacobianEstimate J;
-    Command c;
-    DeformationState d;
+    ComponentLoop loop = makeLoop(spec);
+    const Sim& sim = *loop.sim;
     long counted[2] = {0, 0}, allocs[2] = {0, 0};
     RunPhase last = RunPhase::kInit;
     for (long i = 0; i < runTicks(spec) && last != RunPhase::kFinal; ++i) {
-      const std::int64_t t = sim->tick();
-      ASSERT_TRUE(track->step(t, &sim->truth(), sim->image(), p));
-      est->step(p, sim->state(), J);
+      const std::int64_t t = sim.tick();
+      ASSERT_TRUE(loop.track->step(t, &sim.truth(), sim.image(), loop.points));
+      loop.estimate->step(loop.points, sim.state(), loop.jacobian);
       long n = 0;
       {
         testing::AllocationCounter count;
-        law->step(t, &sim->state(), &p, &J, c, d);
+        loop.law->step(t, &sim.state(), &loop.points, &loop.jacobian, loop.command,
+                       loop.deformation);
         n = count.count();
       }
       // Skip the first ticks of each phase (first use) and the tick the phase changes.
-      const int phase = d.phase == RunPhase::kInit ? 0 : 1;
-      if (d.phase == last && i > 3 && d.phase != RunPhase::kFinal) {
+      const RunPhase phase_now = loop.deformation.phase;
+      const int phase = phase_now == RunPhase::kInit ? 0 : 1;
+      if (phase_now == last && i > 3 && phase_now != RunPhase::kFinal) {
         allocs[phase] += n;
         ++counted[phase];
       }
-      last = d.phase;
-      sim->step(&c);
+      last = phase_now;
+      loop.advance();
     }
     EXPECT_GT(counted[0], 100) << spec.name;
     EXPECT_GT(counted[1], 100) << spec.name;

@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -271,12 +272,47 @@ class CommandLaw {
   JointVector omega_ = JointVector::Zero();
 };
 
+/// The four components of one run and the values they pass each other, in one process: what
+/// the embedded runners, the allocation tests and the benchmarks drive. One tick is compute()
+/// then advance(); neither allocates once the components are warm.
+struct ComponentLoop {
+  ComponentLoop(std::unique_ptr<Sim> sim_, std::unique_ptr<Track> track_,
+                std::unique_ptr<Estimate> estimate_, std::unique_ptr<CommandLaw> law_)
+      : sim(std::move(sim_)),
+        track(std::move(track_)),
+        estimate(std::move(estimate_)),
+        law(std::move(law_)) {}
+
+  std::unique_ptr<Sim> sim;
+  std::unique_ptr<Track> track;
+  std::unique_ptr<Estimate> estimate;
+  std::unique_ptr<CommandLaw> law;
+  /// Outputs of the last compute(), each stamped (header.utime) with the sim's time of the
+  /// tick. points and jacobian hold a measurement of this tick only when have_points.
+  FeaturePoints points;
+  JacobianEstimate jacobian;
+  Command command;
+  DeformationState deformation;
+  bool have_points = false;  ///< the tracker had a measurement
+  CommandStatus status = CommandStatus::kOk;
+
+  /// Track, estimate (when the tracker has a measurement) and command for the sim's current
+  /// tick, with the sim's outputs of that tick; the sim does not move. Returns status.
+  CommandStatus compute();
+  /// Applies this tick's command for one period: the sim moves to its next tick.
+  SimCommandUse advance() { return sim->step(&command); }
+  const FeaturePoints* pointsOrNull() const { return have_points ? &points : nullptr; }
+  const JacobianEstimate* jacobianOrNull() const { return have_points ? &jacobian : nullptr; }
+};
+
 /// The four components of one experiment, built from a SystemConfig (analytic scene);
 /// system/experiment.hpp builds them from an experiment file.
 std::unique_ptr<Sim> makeSim(const SystemConfig& config);
 std::unique_ptr<Track> makeTrack(const SystemConfig& config);
 std::unique_ptr<Estimate> makeEstimate(const SystemConfig& config);
 std::unique_ptr<CommandLaw> makeCommandLaw(const SystemConfig& config);
+/// All four and their values.
+ComponentLoop makeLoop(const SystemConfig& config);
 /// The Algorithm 1 configuration the command law uses (paperFlowConfig with config's law,
 /// period and duration).
 FlowServoConfig flowConfigFor(const SystemConfig& config);

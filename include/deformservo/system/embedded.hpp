@@ -34,6 +34,12 @@ struct EmbeddedTick {
 };
 using EmbeddedObserver = std::function<void(const EmbeddedTick&)>;
 
+/// The tick loop has just computed, for an observer.
+EmbeddedTick observedTick(const ComponentLoop& loop);
+/// Fills what the end of a run gives: converged, servo_ticks (from result.ticks and
+/// init_ticks when not converged), final_x and non_finite_command.
+void finishResult(const ComponentLoop& loop, EmbeddedResult& result);
+
 /// Runs config (mode is ignored: embedded runs are lockstep by construction). Throws
 /// std::invalid_argument on an invalid config, std::runtime_error when the log cannot be
 /// written.

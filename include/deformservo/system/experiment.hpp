@@ -71,6 +71,8 @@ std::unique_ptr<Estimate> makeEstimate(const runner::ExperimentSpec& spec);
 std::unique_ptr<CommandLaw> makeCommandLaw(const runner::ExperimentSpec& spec,
                                            const SystemConfig& flags = {},
                                            const VecX* y_star = nullptr);
+/// All four of `spec` (default flags) and their values.
+ComponentLoop makeLoop(const runner::ExperimentSpec& spec);
 
 /// Runs the components of `spec` in one process in the per-tick order of components.hpp until
 /// ||dy|| < small_val in the servo phase or runTicks(spec) ticks (a check of the processes
