@@ -216,7 +216,12 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
                  describe("SceneView.radii must be positive (m), got ", r));
   const CameraIntrinsics& K = cam.intrinsics();
   image.create(K.height, K.width, CV_8UC1);
-  image.setTo(cv::Scalar(config_.background_level));
+  // By rows: cv::Mat::setTo allocates a scalar buffer on every call.
+  const std::uint8_t background = cv::saturate_cast<std::uint8_t>(config_.background_level);
+  for (int j = 0; j < image.rows; ++j) {
+    std::uint8_t* row = image.ptr<std::uint8_t>(j);
+    std::fill(row, row + image.cols, background);
+  }
   if (view.outline != nullptr && view.outline->size() >= 3) {
     constexpr int kShift = 8;  // sub-pixel vertices: 1/256 px
     polygon_.clear();
