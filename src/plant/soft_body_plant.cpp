@@ -11,6 +11,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <deformservo/core/check.hpp>
+#include <deformservo/plant/recycling_pool.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
 
 namespace deformservo::plant {
@@ -71,6 +72,7 @@ SoftBodyPlant::SoftBodyPlant(const config::SceneSpec& scene)
       x_(scene.x0()),
       target_(scene.x0()),
       bt_(std::make_unique<Bullet>()) {
+  static_cast<void>(bulletPoolInstalled());  // links in the pool's installer (before main)
   const Vec3& c = scene_.object.centre;
   auto fail = [&](const std::string& key, const std::string& what) {
     throw config::ConfigError(scene_.file, 0, key, what);

@@ -2,7 +2,7 @@
 # source with 60 s is test_plant_long, labelled `long` (ctest -L long; CI runs it, ctest -LE long
 # skips it).
 set(_scene_dir DEFORMSERVO_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
-deformservo_add_gtest(test_plant SOURCES plant_test.cpp LIBS deformservo::plant)
+deformservo_add_gtest(test_plant SOURCES plant_test.cpp pool_test.cpp LIBS deformservo::plant)
 target_compile_definitions(test_plant PRIVATE ${_scene_dir})
 deformservo_add_gtest(test_plant_servo SOURCES servo_test.cpp LIBS deformservo::plant)
 target_compile_definitions(test_plant_servo PRIVATE ${_scene_dir})

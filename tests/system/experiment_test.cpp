@@ -9,10 +9,12 @@
 #include <support/alloc_counter.hpp>
 #include <vector>
 
+#include <bullet/LinearMath/btAlignedAllocator.h>
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <deformservo/runner/builders.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
@@ -386,6 +388,64 @@ TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
     EXPECT_EQ(allocs[0], 0) << spec.name << ": init";
     EXPECT_EQ(allocs[1], 0) << spec.name << ": servo";
   }
+}
+
+// The whole default pipeline per tick once warm: the Bullet sheet (through the plant's
+// recycling pool), the TX-60, the rendered noisy 640 x 480 frames, the estimator and the law
+// allocate nothing. The KLT tracker's only allocations are cv::calcOpticalFlowPyrLK's own
+// (both pyramids, its solver object, derivative buffers: 39 per frame with OpenCV 4.6 on one
+// thread), the same number every frame.
+TEST(ExperimentComponents, DefaultPipelineAllocatesOnlyInsideOpenCvsKlt) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
+  // OpenCV's thread pool allocates a varying number of task blocks when the machine is busy:
+  // one thread for the count, restored however the test ends.
+  struct OneOpenCvThread {
+    int before = cv::getNumThreads();
+    OneOpenCvThread() { cv::setNumThreads(1); }
+    ~OneOpenCvThread() { cv::setNumThreads(before); }
+  } one_thread;
+  ComponentLoop loop = makeLoop(runner::loadExperiment(configFile("default.yaml"), shortRun("1")));
+  Sim& sim = *loop.sim;
+  long parts[3] = {0, 0, 0};
+  long frames = 0, track_min = -1, track_max = -1;
+  for (int i = 0; i < 60; ++i) {
+    const std::int64_t t = sim.tick();
+    ASSERT_NE(sim.image(), nullptr) << "tick " << t;  // the default camera runs at the tick rate
+    long n[4] = {0, 0, 0, 0};
+    bool have = false;
+    {
+      testing::AllocationCounter a;
+      have = loop.track->step(t, &sim.truth(), sim.image(), loop.points);
+      n[0] = a.count();
+    }
+    ASSERT_TRUE(have) << "tick " << t;
+    {
+      testing::AllocationCounter a;
+      loop.estimate->step(loop.points, sim.state(), loop.jacobian);
+      n[1] = a.count();
+    }
+    {
+      testing::AllocationCounter a;
+      loop.law->step(t, &sim.state(), &loop.points, &loop.jacobian, loop.command, loop.deformation);
+      n[2] = a.count();
+    }
+    {
+      testing::AllocationCounter a;
+      loop.advance();
+      n[3] = a.count();
+    }
+    if (i < 20) continue;  // warm-up
+    ++frames;
+    track_min = track_min < 0 ? n[0] : std::min(track_min, n[0]);
+    track_max = std::max(track_max, n[0]);
+    for (int j = 0; j < 3; ++j) parts[j] += n[j + 1];
+  }
+  EXPECT_EQ(frames, 40);
+  EXPECT_EQ(track_min, track_max) << "KLT allocations per frame vary: not only OpenCV's";
+  EXPECT_EQ(parts[0], 0) << "estimate";
+  EXPECT_EQ(parts[1], 0) << "command";
+  EXPECT_EQ(parts[2], 0) << "sim (Bullet, TX-60, renderer)";
+  RecordProperty("klt_allocations_per_frame", std::to_string(track_max));
 }
 
 TEST(ExperimentComponents, OutputsRefuseATruncatedLog) {
