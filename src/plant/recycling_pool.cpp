@@ -1,5 +1,6 @@
 #include <LinearMath/btAlignedAllocator.h>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 
@@ -20,10 +21,16 @@ namespace deformservo::plant {
 
 namespace {
 
-/// What sits in the kHeader bytes before every payload.
+constexpr std::uint32_t kMagic = 0x44535031;  // "DSP1": a block of this pool
+
+/// What sits in the kHeader bytes before every payload; free blocks are linked through it, so
+/// a free payload is poisoned whole.
 struct Header {
-  int size_class;  ///< -1: a direct block of the system allocator
-  void* base;      ///< what the system allocator returned
+  std::uint32_t magic;
+  std::int32_t size_class;  ///< -1: a direct block of the system allocator
+  void* base;               ///< what the system allocator returned
+  Header* next;             ///< the free list's link (free blocks only)
+  bool free;
 };
 static_assert(sizeof(Header) <= RecyclingPool::kHeader);
 
@@ -31,16 +38,24 @@ Header* headerOf(void* p) {
   return reinterpret_cast<Header*>(static_cast<unsigned char*>(p) - RecyclingPool::kHeader);
 }
 
+void* payloadOf(Header* h) { return reinterpret_cast<unsigned char*>(h) + RecyclingPool::kHeader; }
+
 std::size_t classBytes(int c) { return RecyclingPool::kMinBlock << c; }
+
+/// A release the pool cannot take: continuing would hand one block to two owners.
+[[noreturn]] void corrupt(const void* p, const char* what) {
+  std::fprintf(stderr, "deformservo::plant::RecyclingPool::release(%p): %s\n", p, what);
+  std::abort();
+}
 
 }  // namespace
 
 RecyclingPool::~RecyclingPool() {
-  for (Free*& head : free_) {
+  for (void* head : free_) {
     while (head != nullptr) {
-      Free* next = head->next;
-      std::free(headerOf(head)->base);
-      head = next;
+      Header* h = static_cast<Header*>(head);
+      head = h->next;
+      std::free(h->base);
     }
   }
 }
@@ -55,12 +70,14 @@ void* RecyclingPool::allocate(std::size_t bytes, std::size_t alignment) {
     {
       const std::lock_guard<std::mutex> lock(mutex_);
       ++stats_.in_use;
-      if (Free* head = free_[static_cast<std::size_t>(c)]) {
-        DS_UNPOISON(head, classBytes(c));
-        free_[static_cast<std::size_t>(c)] = head->next;
+      if (auto* h = static_cast<Header*>(free_[static_cast<std::size_t>(c)])) {
+        free_[static_cast<std::size_t>(c)] = h->next;
+        h->next = nullptr;
+        h->free = false;
         ++stats_.recycled;
         stats_.bytes_held -= classBytes(c);
-        return head;
+        DS_UNPOISON(payloadOf(h), bytes);  // the class's slack stays poisoned
+        return payloadOf(h);
       }
       ++stats_.system_allocations;
     }
@@ -69,20 +86,22 @@ void* RecyclingPool::allocate(std::size_t bytes, std::size_t alignment) {
     if (base == nullptr) {
       const std::lock_guard<std::mutex> lock(mutex_);
       --stats_.in_use;
+      --stats_.system_allocations;
       return nullptr;
     }
     void* p = static_cast<unsigned char*>(base) + kHeader;
-    *headerOf(p) = Header{c, base};
+    *headerOf(p) = Header{kMagic, c, base, nullptr, false};
+    DS_POISON(static_cast<unsigned char*>(p) + bytes, classBytes(c) - bytes);
     return p;
   }
-  // Direct: the payload at base + A keeps the header inside the block.
+  // Direct: the payload at base + a keeps the header inside the block.
   const std::size_t a = alignment < kHeader ? kHeader : alignment;
-  if (bytes > SIZE_MAX - 2 * a) return nullptr;
+  if (a > SIZE_MAX / 4 || bytes > SIZE_MAX - 2 * a) return nullptr;
   const std::size_t total = (a + bytes + a - 1) / a * a;
   void* base = std::aligned_alloc(a, total);
   if (base == nullptr) return nullptr;
   void* p = static_cast<unsigned char*>(base) + a;
-  *headerOf(p) = Header{-1, base};
+  *headerOf(p) = Header{kMagic, -1, base, nullptr, false};
   const std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.system_allocations;
   ++stats_.in_use;
@@ -91,21 +110,22 @@ void* RecyclingPool::allocate(std::size_t bytes, std::size_t alignment) {
 
 void RecyclingPool::release(void* p) {
   if (p == nullptr) return;
-  const Header h = *headerOf(p);
-  if (h.size_class < 0) {
-    std::free(h.base);
-    const std::lock_guard<std::mutex> lock(mutex_);
-    --stats_.in_use;
+  Header* h = headerOf(p);
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (h->magic != kMagic) corrupt(p, "not a block of this pool");
+  if (h->free) corrupt(p, "released twice");
+  --stats_.in_use;
+  if (h->size_class < 0) {
+    h->magic = 0;
+    std::free(h->base);
     return;
   }
-  const auto c = static_cast<std::size_t>(h.size_class);
-  Free* block = static_cast<Free*>(p);
-  const std::lock_guard<std::mutex> lock(mutex_);
-  block->next = free_[c];
-  free_[c] = block;
-  DS_POISON(static_cast<unsigned char*>(p) + sizeof(Free), classBytes(h.size_class) - sizeof(Free));
-  --stats_.in_use;
-  stats_.bytes_held += classBytes(h.size_class);
+  const auto c = static_cast<std::size_t>(h->size_class);
+  h->free = true;
+  h->next = static_cast<Header*>(free_[c]);
+  free_[c] = h;
+  stats_.bytes_held += classBytes(h->size_class);
+  DS_POISON(p, classBytes(h->size_class));
 }
 
 RecyclingPool::Stats RecyclingPool::stats() const {
@@ -128,12 +148,17 @@ void bulletRelease(void* p) { bulletPool().release(p); }
 
 }  // namespace
 
-// Before main: every Bullet block of a program that links the plant comes from the pool.
-[[maybe_unused]] const bool kBulletPoolInstalled = [] {
-  btAlignedAllocSetCustomAligned(bulletAllocate, bulletRelease);
-  return true;
-}();
+bool bulletPoolInstalled() {
+  // Whoever asks first installs it (thread-safe, once); the initialiser below asks before main.
+  static const bool installed = [] {
+    btAlignedAllocSetCustomAligned(bulletAllocate, bulletRelease);
+    return true;
+  }();
+  return installed;
+}
 
-bool bulletPoolInstalled() { return kBulletPoolInstalled; }
+namespace {
+[[maybe_unused]] const bool kInstalledBeforeMain = bulletPoolInstalled();
+}  // namespace
 
 }  // namespace deformservo::plant

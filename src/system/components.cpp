@@ -546,8 +546,8 @@ CommandStatus ComponentLoop::compute() {
   const RobotState& state = sim->state();
   const std::int64_t utime = state.header.utime;
   have_points = track->step(t, &sim->truth(), sim->image(), points);
+  points.header.utime = utime;
   if (have_points) {
-    points.header.utime = utime;
     estimate->step(points, state, jacobian);
     jacobian.header.utime = utime;
   }

@@ -1,10 +1,12 @@
 // The recycling pool behind Bullet: alignment, reuse, direct blocks, threads, and a warm plant
 // step that makes no system allocation.
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <random>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -82,6 +84,37 @@ TEST(RecyclingPool, AWarmLoopReachesTheSystemAllocatorNoMore) {
   EXPECT_LE(after.bytes_held, 2 * asked + pattern.size() * 64);
 }
 
+TEST(RecyclingPoolDeathTest, ADoubleReleaseAborts) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  RecyclingPool pool;
+  void* p = pool.allocate(100, 16);
+  pool.release(p);
+  EXPECT_DEATH(pool.release(p), "released twice");
+  void* q = pool.allocate(100, 16);  // p's block again
+  EXPECT_EQ(q, p);
+  pool.release(q);
+}
+
+// A free block stays poisoned: AddressSanitizer still sees Bullet's use after a release.
+TEST(RecyclingPoolDeathTest, AUseAfterReleaseIsReportedUnderAsan) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  RecyclingPool pool;
+  auto* p = static_cast<volatile unsigned char*>(pool.allocate(100, 16));
+  p[99] = 1;
+  pool.release(const_cast<unsigned char*>(p));
+  EXPECT_DEATH(p[10] = 2, "use-after-poison");
+  // The same class (128 bytes) again: the request is addressable, the class's slack is not.
+  auto* q = static_cast<volatile unsigned char*>(pool.allocate(70, 16));
+  ASSERT_EQ(q, p);
+  q[69] = 3;
+  EXPECT_DEATH(q[75] = 4, "use-after-poison");
+  pool.release(const_cast<unsigned char*>(q));
+#else
+  GTEST_SKIP() << "needs the sanitizer build";
+#endif
+}
+
 TEST(RecyclingPool, LargeBlocksGoStraightToTheSystem) {
   RecyclingPool pool;
   const std::size_t big = RecyclingPool::kMaxPooled + 1;
@@ -102,19 +135,26 @@ TEST(RecyclingPool, ThreadsShareOnePool) {
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&pool, t] {
-      std::vector<void*> mine;
+      // Each block carries its thread's mark in every byte until its release: a block given
+      // to two threads at once shows the other's mark.
+      std::vector<std::pair<unsigned char*, std::size_t>> mine;
+      const auto mark = static_cast<unsigned char>(t + 1);
+      auto check = [&] {
+        for (const auto& [p, n] : mine) {
+          const bool own = std::all_of(p, p + n, [mark](unsigned char b) { return b == mark; });
+          EXPECT_TRUE(own) << "thread " << t << ": a block was shared";
+        }
+        for (const auto& [p, n] : mine) pool.release(p);
+        mine.clear();
+      };
       for (int i = 0; i < 20000; ++i) {
         const std::size_t n = static_cast<std::size_t>(16 + (i * 37 + t) % 5000);
         auto* p = static_cast<unsigned char*>(pool.allocate(n, 16));
-        p[0] = static_cast<unsigned char>(t);
-        p[n - 1] = static_cast<unsigned char>(t);
-        mine.push_back(p);
-        if (mine.size() > 8) {
-          for (void* m : mine) pool.release(m);
-          mine.clear();
-        }
+        std::memset(p, mark, n);
+        mine.emplace_back(p, n);
+        if (mine.size() > 8) check();
       }
-      for (void* m : mine) pool.release(m);
+      check();
     });
   }
   for (std::thread& th : threads) th.join();

@@ -9,12 +9,10 @@
 #include <support/alloc_counter.hpp>
 #include <vector>
 
-#include <bullet/LinearMath/btAlignedAllocator.h>
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
-#include <deformservo/runner/builders.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
@@ -392,10 +390,10 @@ TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
 
 // The whole default pipeline per tick once warm: the Bullet sheet (through the plant's
 // recycling pool), the TX-60, the rendered noisy 640 x 480 frames, the estimator and the law
-// allocate nothing. The KLT tracker's only allocations are cv::calcOpticalFlowPyrLK's own
-// (both pyramids, its solver object, derivative buffers: 39 per frame with OpenCV 4.6 on one
-// thread), the same number every frame.
-TEST(ExperimentComponents, DefaultPipelineAllocatesOnlyInsideOpenCvsKlt) {
+// allocate nothing. The KLT tracker allocates 39 blocks per frame with OpenCV 4.6 on one
+// thread, all inside cv::calcOpticalFlowPyrLK (both pyramids, its solver object, derivative
+// buffers; seen with malloc breakpoints): here its count must only stay the same every frame.
+TEST(ExperimentComponents, DefaultPipelineAllocatesNothingOutsideTheKltTracker) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
   // OpenCV's thread pool allocates a varying number of task blocks when the machine is busy:
   // one thread for the count, restored however the test ends.
@@ -441,7 +439,7 @@ TEST(ExperimentComponents, DefaultPipelineAllocatesOnlyInsideOpenCvsKlt) {
     for (int j = 0; j < 3; ++j) parts[j] += n[j + 1];
   }
   EXPECT_EQ(frames, 40);
-  EXPECT_EQ(track_min, track_max) << "KLT allocations per frame vary: not only OpenCV's";
+  EXPECT_EQ(track_min, track_max) << "KLT allocations per frame vary";
   EXPECT_EQ(parts[0], 0) << "estimate";
   EXPECT_EQ(parts[1], 0) << "command";
   EXPECT_EQ(parts[2], 0) << "sim (Bullet, TX-60, renderer)";

@@ -287,8 +287,9 @@ struct ComponentLoop {
   std::unique_ptr<Track> track;
   std::unique_ptr<Estimate> estimate;
   std::unique_ptr<CommandLaw> law;
-  /// Outputs of the last compute(), each stamped (header.utime) with the sim's time of the
-  /// tick. points and jacobian hold a measurement of this tick only when have_points.
+  /// Outputs of the last compute(), stamped (header.utime) with the sim's time of the tick
+  /// (jacobian only when it was computed). points and jacobian hold a measurement of this
+  /// tick only when have_points.
   FeaturePoints points;
   JacobianEstimate jacobian;
   Command command;
