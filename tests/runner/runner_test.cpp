@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -14,6 +15,8 @@
 
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/runner/runner.hpp>
+
+#include "support/alloc_counter.hpp"
 
 namespace deformservo::runner {
 namespace {
@@ -128,6 +131,47 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(PaperCase{"beam_curvature_angle_analytic.yaml", Vec3(0.7, 0.4, 0)},
                       PaperCase{"foam_three_angles_analytic.yaml", Vec3(1.0, 0.8, 0.5)}),
     [](const auto& param) { return param.index == 0 ? std::string("beam") : std::string("foam"); });
+
+/// Allocations of runSingle's servo ticks, counted between consecutive progress reports (one
+/// every 0.25 s of simulated time); returns the number of windows counted.
+long servoWindowAllocations(const ExperimentSpec& e, const std::string& dir, long* allocations) {
+  std::optional<deformservo::testing::AllocationCounter> counter;
+  bool servo_window = false;
+  long windows = 0, total = 0, reports = 0;
+  RunOptions o = options(dir);
+  o.progress = [&](const Progress& p) {
+    const bool servo = std::string_view(p.phase) == "servo";
+    // The first two servo windows warm up (first use of the law and the outputs' buffers).
+    if (counter && servo_window && servo && reports > 2) {
+      total += counter->count();
+      ++windows;
+    }
+    counter.reset();
+    reports += servo ? 1 : 0;
+    servo_window = servo;
+    if (servo) counter.emplace();
+  };
+  runSingle(e, o);
+  *allocations = total;
+  return windows;
+}
+
+// The runner's whole tick once warm: the analytic plant, the sensor, the estimator, the law,
+// eq 2, the summary, trace.csv and the LCM log write nothing to the heap.
+TEST(ExperimentRun, ServoTicksAllocateNothingWithTraceAndLog) {
+  if (!deformservo::testing::allocationCountingAvailable()) GTEST_SKIP() << "not countable here";
+  std::vector<std::string> o = quiet();
+  o.insert(o.end(), {"duration=4", "outputs.oracle_period=0"});
+  for (const char* file : {"foam_three_angles_analytic.yaml", "point_adaptive.yaml"}) {
+    std::vector<std::string> oo = o;
+    if (std::string(file) == "point_adaptive.yaml") oo.push_back("plant=analytic");
+    const ExperimentSpec e = loadExperiment(kConfigDir + "/" + file, oo);
+    long allocations = -1;
+    const long windows = servoWindowAllocations(e, outDir(std::string("_") + file), &allocations);
+    EXPECT_GE(windows, 5) << file;
+    EXPECT_EQ(allocations, 0) << file << ": over " << windows << " windows of 0.25 s";
+  }
+}
 
 TEST(ExperimentRun, TheTx60ArmServoesAsTheIdealArm) {
   std::vector<std::string> o = quiet();
