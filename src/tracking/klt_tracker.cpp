@@ -4,7 +4,6 @@
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 #include <deformservo/core/check.hpp>
 #include <deformservo/tracking/klt_tracker.hpp>
@@ -46,14 +45,30 @@ void KltTrackerConfig::validate() const {
              "must be >= 0");
 }
 
+namespace {
+PyramidalLkConfig lkConfig(const KltTrackerConfig& c) {
+  c.validate();
+  PyramidalLkConfig lk;
+  lk.window = c.window;
+  lk.levels = c.pyramid_levels;
+  lk.max_iterations = c.max_iterations;
+  lk.epsilon = c.epsilon;
+  lk.min_eigen = 1e-4;  // OpenCV's default: only a flat window fails
+  return lk;
+}
+}  // namespace
+
 KltTracker::KltTracker(KltTrackerConfig config)
-    : k_(static_cast<int>(config.initial_pixels.size())), config_(std::move(config)) {
-  config_.validate();
+    : k_(static_cast<int>(config.initial_pixels.size())),
+      config_(std::move(config)),
+      lk_(lkConfig(config_)) {
   markers_.resize(static_cast<std::size_t>(k_));
   previous_.resize(static_cast<std::size_t>(k_));
   prev_pts_.reserve(markers_.size());
   next_pts_.reserve(markers_.size());
   klt_ids_.reserve(markers_.size());
+  status_.reserve(markers_.size());
+  err_.reserve(markers_.size());
 }
 
 void KltTracker::reset() {
@@ -253,9 +268,9 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
   DS_REQUIRE(frame.image != nullptr && frame.image->type() == CV_8UC1 && !frame.image->empty(),
              "KltTracker::track", "needs an 8-bit grey image");
   const cv::Mat& image = *frame.image;
-  const cv::Size win(config_.window, config_.window);
   if (!initialised_) {
     initialise(image);
+    lk_.reserve(image.rows, image.cols);  // every later region fits: no allocation per frame
     initialised_ = true;
   } else {
     DS_REQUIRE(image.size() == prev_image_.size(), "KltTracker::track",
@@ -285,10 +300,7 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
       const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
       for (cv::Point2f& q : prev_pts_)
         q -= cv::Point2f(static_cast<float>(x0), static_cast<float>(y0));
-      const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-                                  config_.max_iterations, config_.epsilon);
-      cv::calcOpticalFlowPyrLK(prev_image_(roi), image(roi), prev_pts_, next_pts_, status_, err_,
-                               win, config_.pyramid_levels, crit, 0, 1e-4);
+      lk_.track(prev_image_(roi), image(roi), prev_pts_, next_pts_, status_, err_);
       for (cv::Point2f& q : next_pts_)
         q += cv::Point2f(static_cast<float>(x0), static_cast<float>(y0));
     }

@@ -389,23 +389,14 @@ TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
 }
 
 // The whole default pipeline per tick once warm: the Bullet sheet (through the plant's
-// recycling pool), the TX-60, the rendered noisy 640 x 480 frames, the estimator and the law
-// allocate nothing. The KLT tracker allocates 39 blocks per frame with OpenCV 4.6 on one
-// thread, all inside cv::calcOpticalFlowPyrLK (both pyramids, its solver object, derivative
-// buffers; seen with malloc breakpoints): here its count must only stay the same every frame.
-TEST(ExperimentComponents, DefaultPipelineAllocatesNothingOutsideTheKltTracker) {
+// recycling pool), the TX-60, the rendered noisy 640 x 480 frames, the KLT tracker
+// (PyramidalLk), the estimator and the law allocate nothing, each counted alone.
+TEST(ExperimentComponents, DefaultPipelineTickAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
-  // OpenCV's thread pool allocates a varying number of task blocks when the machine is busy:
-  // one thread for the count, restored however the test ends.
-  struct OneOpenCvThread {
-    int before = cv::getNumThreads();
-    OneOpenCvThread() { cv::setNumThreads(1); }
-    ~OneOpenCvThread() { cv::setNumThreads(before); }
-  } one_thread;
   ComponentLoop loop = makeLoop(runner::loadExperiment(configFile("default.yaml"), shortRun("1")));
   Sim& sim = *loop.sim;
-  long parts[3] = {0, 0, 0};
-  long frames = 0, track_min = -1, track_max = -1;
+  long parts[4] = {0, 0, 0, 0};
+  long frames = 0;
   for (int i = 0; i < 60; ++i) {
     const std::int64_t t = sim.tick();
     ASSERT_NE(sim.image(), nullptr) << "tick " << t;  // the default camera runs at the tick rate
@@ -434,16 +425,13 @@ TEST(ExperimentComponents, DefaultPipelineAllocatesNothingOutsideTheKltTracker) 
     }
     if (i < 20) continue;  // warm-up
     ++frames;
-    track_min = track_min < 0 ? n[0] : std::min(track_min, n[0]);
-    track_max = std::max(track_max, n[0]);
-    for (int j = 0; j < 3; ++j) parts[j] += n[j + 1];
+    for (int j = 0; j < 4; ++j) parts[j] += n[j];
   }
   EXPECT_EQ(frames, 40);
-  EXPECT_EQ(track_min, track_max) << "KLT allocations per frame vary";
-  EXPECT_EQ(parts[0], 0) << "estimate";
-  EXPECT_EQ(parts[1], 0) << "command";
-  EXPECT_EQ(parts[2], 0) << "sim (Bullet, TX-60, renderer)";
-  RecordProperty("klt_allocations_per_frame", std::to_string(track_max));
+  EXPECT_EQ(parts[0], 0) << "track (KLT on rendered frames)";
+  EXPECT_EQ(parts[1], 0) << "estimate";
+  EXPECT_EQ(parts[2], 0) << "command";
+  EXPECT_EQ(parts[3], 0) << "sim (Bullet, TX-60, renderer)";
 }
 
 TEST(ExperimentComponents, OutputsRefuseATruncatedLog) {
