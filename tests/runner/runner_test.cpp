@@ -9,6 +9,8 @@
 #include <iterator>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
@@ -156,18 +158,23 @@ long servoWindowAllocations(const ExperimentSpec& e, const std::string& dir, lon
   return windows;
 }
 
-// The runner's whole tick once warm: the analytic plant, the sensor, the estimator, the law,
-// eq 2, the summary, trace.csv and the LCM log write nothing to the heap.
+// The runner's whole tick once warm: plant, camera, tracker, estimator, law, eq 2, the
+// summary, trace.csv and the LCM log write nothing to the heap. The default experiment is the
+// main job's path (Bullet, TX-60, rendered noisy frames, KLT) without its video, whose
+// encoder allocates per written frame.
 TEST(ExperimentRun, ServoTicksAllocateNothingWithTraceAndLog) {
   if (!deformservo::testing::allocationCountingAvailable()) GTEST_SKIP() << "not countable here";
-  std::vector<std::string> o = quiet();
-  o.insert(o.end(), {"duration=4", "outputs.oracle_period=0"});
-  for (const char* file : {"foam_three_angles_analytic.yaml", "point_adaptive.yaml"}) {
-    std::vector<std::string> oo = o;
-    if (std::string(file) == "point_adaptive.yaml") oo.push_back("plant=analytic");
-    const ExperimentSpec e = loadExperiment(kConfigDir + "/" + file, oo);
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"foam_three_angles_analytic.yaml", {}},
+      {"point_adaptive.yaml", {"plant=analytic"}},
+      {"default.yaml", {"controller.exploration.period=0.5"}}};
+  for (const auto& [file, extra] : cases) {
+    std::vector<std::string> o = quiet();
+    o.insert(o.end(), {"duration=4", "outputs.oracle_period=0"});
+    o.insert(o.end(), extra.begin(), extra.end());
+    const ExperimentSpec e = loadExperiment(kConfigDir + "/" + file, o);
     long allocations = -1;
-    const long windows = servoWindowAllocations(e, outDir(std::string("_") + file), &allocations);
+    const long windows = servoWindowAllocations(e, outDir("_" + file), &allocations);
     EXPECT_GE(windows, 5) << file;
     EXPECT_EQ(allocations, 0) << file << ": over " << windows << " windows of 0.25 s";
   }
