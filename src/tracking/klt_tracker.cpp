@@ -31,8 +31,10 @@ void KltTrackerConfig::validate() const {
              describe("must be odd in 5..101, got ", window));
   DS_REQUIRE(pyramid_levels >= 0 && pyramid_levels <= 5, "KltTrackerConfig.pyramid_levels",
              describe("must lie in 0..5, got ", pyramid_levels));
-  DS_REQUIRE(max_iterations > 0, "KltTrackerConfig.max_iterations", "must be > 0");
-  DS_REQUIRE(std::isfinite(epsilon) && epsilon > 0, "KltTrackerConfig.epsilon", "must be > 0");
+  DS_REQUIRE(max_iterations > 0 && max_iterations <= 100, "KltTrackerConfig.max_iterations",
+             describe("must lie in 1..100, got ", max_iterations));
+  DS_REQUIRE(std::isfinite(epsilon) && epsilon > 0 && epsilon <= 10, "KltTrackerConfig.epsilon",
+             describe("must lie in (0, 10] px, got ", epsilon));
   DS_REQUIRE(std::isfinite(max_jump) && max_jump > 0, "KltTrackerConfig.max_jump", "must be > 0");
   DS_REQUIRE(std::isfinite(max_klt_error) && max_klt_error > 0, "KltTrackerConfig.max_klt_error",
              "must be > 0");

@@ -15,9 +15,10 @@ int reflect101(int i, int n) {
   return i;
 }
 
-int clampIndex(int i, int n) { return i < 0 ? 0 : (i >= n ? n - 1 : i); }
+/// Coordinates no image reaches: beyond them the conversion to int would overflow.
+bool far(const cv::Point2f& p) { return !(std::abs(p.x) < 1e7f && std::abs(p.y) < 1e7f); }
 
-/// Bilinear weights of the sub-pixel part of a window's top-left corner.
+/// Bilinear weights of the sub-pixel part of a window's top-left corner (not far()).
 struct Bilinear {
   int x, y;  // the corner's integer pixel
   float w00, w01, w10, w11;
@@ -31,10 +32,11 @@ struct Bilinear {
   }
 };
 
-/// Pixel (x, y) of the window at `w` in a rows x cols level (replicated beyond its border).
+/// Pixel (x, y) of the window at `w` in a rows x cols level (reflect-101 beyond its border, as
+/// OpenCV pads its pyramid).
 float sample(const std::vector<float>& buf, int rows, int cols, const Bilinear& w, int x, int y) {
-  const int x0 = clampIndex(w.x + x, cols), x1 = clampIndex(w.x + x + 1, cols);
-  const int y0 = clampIndex(w.y + y, rows), y1 = clampIndex(w.y + y + 1, rows);
+  const int x0 = reflect101(w.x + x, cols), x1 = reflect101(w.x + x + 1, cols);
+  const int y0 = reflect101(w.y + y, rows), y1 = reflect101(w.y + y + 1, rows);
   const float* r0 = buf.data() + static_cast<std::ptrdiff_t>(y0) * cols;
   const float* r1 = buf.data() + static_cast<std::ptrdiff_t>(y1) * cols;
   return w.w00 * r0[x0] + w.w01 * r0[x1] + w.w10 * r1[x0] + w.w11 * r1[x1];
@@ -63,7 +65,7 @@ void gather(const std::vector<float>& buf, int rows, int cols, const Bilinear& w
 void gradients(const std::vector<float>& img, int rows, int cols, const Bilinear& w, int win,
                float* g, float* wx, float* wy) {
   // Scharr [3 10 3] x [-1 0 1] / 32 (grey levels per pixel) at the (win + 1)^2 pixels the
-  // window's bilinear samples read, each at its pixel clamped into the level as `sample` reads.
+  // window's bilinear samples read; zero outside the level, as OpenCV pads its derivatives.
   const int m = win + 1;
   float* gx = g;
   float* gy = g + m * m;
@@ -72,13 +74,17 @@ void gradients(const std::vector<float>& img, int rows, int cols, const Bilinear
                static_cast<std::size_t>(reflect101(x, cols))];
   };
   for (int j = 0; j < m; ++j) {
-    const int y = clampIndex(w.y + j, rows);
+    const int y = w.y + j;
     for (int i = 0; i < m; ++i) {
-      const int x = clampIndex(w.x + i, cols);
+      const int x = w.x + i;
+      const auto k = static_cast<std::size_t>(j * m + i);
+      if (x < 0 || x >= cols || y < 0 || y >= rows) {
+        gx[k] = gy[k] = 0.f;
+        continue;
+      }
       const float ul = at(x - 1, y - 1), u = at(x, y - 1), ur = at(x + 1, y - 1);
       const float l = at(x - 1, y), r = at(x + 1, y);
       const float dl = at(x - 1, y + 1), d = at(x, y + 1), dr = at(x + 1, y + 1);
-      const auto k = static_cast<std::size_t>(j * m + i);
       gx[k] = (3.f * (ur - ul) + 10.f * (r - l) + 3.f * (dr - dl)) * (1.f / 32.f);
       gy[k] = (3.f * (dl - ul) + 10.f * (d - u) + 3.f * (dr - ur)) * (1.f / 32.f);
     }
@@ -110,10 +116,13 @@ void PyramidalLkConfig::validate() const {
              describe("must be odd in 3..101, got ", window));
   DS_REQUIRE(levels >= 0 && levels <= 5, "PyramidalLkConfig.levels",
              describe("must lie in 0..5, got ", levels));
-  DS_REQUIRE(max_iterations > 0, "PyramidalLkConfig.max_iterations", "must be > 0");
-  DS_REQUIRE(std::isfinite(epsilon) && epsilon > 0, "PyramidalLkConfig.epsilon", "must be > 0");
-  DS_REQUIRE(std::isfinite(min_eigen) && min_eigen >= 0, "PyramidalLkConfig.min_eigen",
-             "must be >= 0");
+  // OpenCV's bounds on the criteria: 1..100 iterations, epsilon up to 10 px.
+  DS_REQUIRE(max_iterations > 0 && max_iterations <= 100, "PyramidalLkConfig.max_iterations",
+             describe("must lie in 1..100, got ", max_iterations));
+  DS_REQUIRE(std::isfinite(epsilon) && epsilon > 0 && epsilon <= 10, "PyramidalLkConfig.epsilon",
+             describe("must lie in (0, 10] px, got ", epsilon));
+  DS_REQUIRE(std::isfinite(min_eigen) && min_eigen > 0, "PyramidalLkConfig.min_eigen",
+             describe("must be > 0, got ", min_eigen));
 }
 
 PyramidalLk::PyramidalLk(PyramidalLkConfig config) : config_(config) {
@@ -151,8 +160,9 @@ void PyramidalLk::build(const cv::Mat& src, std::vector<Level>& pyramid) {
     for (int x = 0; x < src.cols; ++x) d[x] = static_cast<float>(s[x]);
   }
   // Each level above: the 5-tap binomial [1 4 6 4 1]/16 in y then x, every second pixel
-  // (OpenCV's pyrDown, in floating point).
-  for (std::size_t l = 1; l < pyramid.size(); ++l) {
+  // (OpenCV's pyrDown). Only levels_ of them: as OpenCV's buildOpticalFlowPyramid, no level
+  // whose side is not larger than the window.
+  for (std::size_t l = 1; l <= static_cast<std::size_t>(levels_); ++l) {
     const Level& a = pyramid[l - 1];
     Level& b = pyramid[l];
     b.rows = (a.rows + 1) / 2;
@@ -171,10 +181,12 @@ void PyramidalLk::build(const cv::Mat& src, std::vector<Level>& pyramid) {
       for (int x = 0; x < b.cols; ++x) {
         const bool inside = 2 * x - 2 >= 0 && 2 * x + 2 < a.cols;
         const float* c = t + 2 * x;
-        d[x] = (inside ? c[-2] + 4.f * (c[-1] + c[1]) + 6.f * c[0] + c[2]
-                       : at(2 * x - 2) + 4.f * (at(2 * x - 1) + at(2 * x + 1)) + 6.f * at(2 * x) +
-                             at(2 * x + 2)) *
-               (1.f / 256.f);
+        const float sum = inside ? c[-2] + 4.f * (c[-1] + c[1]) + 6.f * c[0] + c[2]
+                                 : at(2 * x - 2) + 4.f * (at(2 * x - 1) + at(2 * x + 1)) +
+                                       6.f * at(2 * x) + at(2 * x + 2);
+        // Rounded to grey levels as pyrDown; sums are >= 0, so truncation is floor (and
+        // vectorises).
+        d[x] = static_cast<float>(static_cast<int>(sum * (1.f / 256.f) + 0.5f));
       }
     }
   }
@@ -187,11 +199,12 @@ bool PyramidalLk::trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err) {
   const float area = static_cast<float>(win * win);
   const auto eps2 = static_cast<float>(config_.epsilon * config_.epsilon);
   cv::Point2f c;  // the point's estimate in `next`, in the current level's pixels
-  for (int l = config_.levels; l >= 0; --l) {
+  if (far(p)) return false;
+  for (int l = levels_; l >= 0; --l) {
     const Level& I = prev_[static_cast<std::size_t>(l)];
     const Level& J = next_[static_cast<std::size_t>(l)];
     const float scale = 1.f / static_cast<float>(1 << l);
-    c = l == config_.levels ? p * scale : c * 2.f;
+    c = l == levels_ ? p * scale : c * 2.f;
     const Bilinear wp(p * scale - halfwin);
     if (outside(wp, I.rows, I.cols, win)) {
       if (l == 0) return false;
@@ -201,22 +214,33 @@ bool PyramidalLk::trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err) {
     const int n = win * win;
     gather(I.img, I.rows, I.cols, wp, win, wi_.data());
     gradients(I.img, I.rows, I.cols, wp, win, g_.data(), wx_.data(), wy_.data());
-    float a11 = 0.f, a12 = 0.f, a22 = 0.f;
+    double s11 = 0.0, s12 = 0.0, s22 = 0.0;
     for (int k = 0; k < n; ++k) {
-      a11 += wx_[static_cast<std::size_t>(k)] * wx_[static_cast<std::size_t>(k)];
-      a12 += wx_[static_cast<std::size_t>(k)] * wy_[static_cast<std::size_t>(k)];
-      a22 += wy_[static_cast<std::size_t>(k)] * wy_[static_cast<std::size_t>(k)];
+      const auto gx = static_cast<double>(wx_[static_cast<std::size_t>(k)]);
+      const auto gy = static_cast<double>(wy_[static_cast<std::size_t>(k)]);
+      s11 += gx * gx;
+      s12 += gx * gy;
+      s22 += gy * gy;
     }
-    const float det = a11 * a22 - a12 * a12;
-    const float min_eig =
-        (a22 + a11 - std::sqrt((a11 - a22) * (a11 - a22) + 4.f * a12 * a12)) / (2.f * area);
-    if (!(min_eig >= static_cast<float>(config_.min_eigen)) || det < FLT_EPSILON) {
+    // OpenCV's units: its G is sum(g g^T) / 1024 (raw Scharr derivatives, 32 g, scaled by
+    // 2^-20), its threshold min eig(G) / area and its singularity test det(G) < FLT_EPSILON.
+    const double g11 = s11 / 1024.0, g12 = s12 / 1024.0, g22 = s22 / 1024.0;
+    const double det_g = g11 * g22 - g12 * g12;
+    const double min_eig = (g22 + g11 - std::sqrt((g11 - g22) * (g11 - g22) + 4.0 * g12 * g12)) /
+                           (2.0 * static_cast<double>(area));
+    if (!(min_eig >= config_.min_eigen) || det_g < static_cast<double>(FLT_EPSILON)) {
       if (l == 0) return false;
       continue;
     }
-    const float inv = 1.f / det;
+    const auto a11 = static_cast<float>(s11), a12 = static_cast<float>(s12),
+               a22 = static_cast<float>(s22);
+    const auto inv = static_cast<float>(1.0 / (s11 * s22 - s12 * s12));
     cv::Point2f tl = c - halfwin, prev_delta(0.f, 0.f);
     for (int j = 0; j < config_.max_iterations; ++j) {
+      if (far(tl)) {
+        if (l == 0) return false;
+        break;
+      }
       const Bilinear wn(tl);
       if (outside(wn, J.rows, J.cols, win)) {
         if (l == 0) return false;
@@ -243,6 +267,7 @@ bool PyramidalLk::trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err) {
     }
     c = tl + halfwin;
   }
+  if (far(c - halfwin)) return false;
   const Bilinear wn(c - halfwin);
   if (outside(wn, next_[0].rows, next_[0].cols, win)) return false;
   gather(next_[0].img, next_[0].rows, next_[0].cols, wn, win, wj_.data());
@@ -260,6 +285,12 @@ void PyramidalLk::track(const cv::Mat& prev, const cv::Mat& next,
              "PyramidalLk::track", "needs 8-bit grey images");
   DS_REQUIRE(prev.size() == next.size(), "PyramidalLk::track", "the images differ in size");
   reserve(prev.rows, prev.cols);
+  levels_ = 0;
+  for (int r = prev.rows, c = prev.cols; levels_ < config_.levels; ++levels_) {
+    r = (r + 1) / 2;
+    c = (c + 1) / 2;
+    if (r <= config_.window || c <= config_.window) break;
+  }
   build(prev, prev_);
   build(next, next_);
   to.resize(from.size());

@@ -10,12 +10,16 @@
 namespace deformservo {
 
 struct PyramidalLkConfig {
-  int window = 15;          ///< px, window side at every level (odd, >= 3)
-  int levels = 2;           ///< pyramid levels above the image (0..5)
-  int max_iterations = 20;  ///< per level
-  double epsilon = 0.01;    ///< px: a level stops when its update is shorter
-  double min_eigen = 1e-4;  ///< (grey/px)^2: smallest eigenvalue of G / window area
-  void validate() const;    ///< std::invalid_argument naming the field
+  int window = 15;  ///< px, window side at every level (odd, >= 3)
+  /// Pyramid levels above the image (0..5); fewer on an image whose level would not be larger
+  /// than the window (as OpenCV's buildOpticalFlowPyramid).
+  int levels = 2;
+  int max_iterations = 20;  ///< per level, 1..100
+  double epsilon = 0.01;    ///< px: a level stops when its update is shorter; (0, 10]
+  /// OpenCV's minEigThreshold, in its units: the smallest eigenvalue of sum(g g^T) / 1024
+  /// (g: gradient, grey levels per px) over the window, divided by its area; > 0.
+  double min_eigen = 1e-4;
+  void validate() const;  ///< std::invalid_argument naming the field
 };
 
 class PyramidalLk {
@@ -42,6 +46,7 @@ class PyramidalLk {
   bool trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err);
 
   PyramidalLkConfig config_;
+  int levels_ = 0;  // this call's levels: no side may shrink to the window or below
   std::vector<Level> prev_, next_;
   std::vector<float> row_;                // the separable filter's intermediate rows
   std::vector<float> wi_, wx_, wy_, wj_;  // a window of I, Ix, Iy and J (window^2 each)
