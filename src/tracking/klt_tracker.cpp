@@ -55,8 +55,7 @@ PyramidalLkConfig lkConfig(const KltTrackerConfig& c) {
   lk.levels = c.pyramid_levels;
   lk.max_iterations = c.max_iterations;
   lk.epsilon = c.epsilon;
-  lk.min_eigen = 1e-4;  // OpenCV's default: only a flat window fails
-  return lk;
+  return lk;  // min_eigen: OpenCV's default, as the tracker always used
 }
 }  // namespace
 

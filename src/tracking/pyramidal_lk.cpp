@@ -15,10 +15,16 @@ int reflect101(int i, int n) {
   return i;
 }
 
-/// Coordinates no image reaches: beyond them the conversion to int would overflow.
-bool far(const cv::Point2f& p) { return !(std::abs(p.x) < 1e7f && std::abs(p.y) < 1e7f); }
+/// The window whose top-left corner is at tl lies too far outside the level for any of it to
+/// see the image (floor(tl) < -win or >= the size; NaN too). Checked before Bilinear, whose
+/// conversion to int it keeps in range.
+bool outside(const cv::Point2f& tl, int rows, int cols, int win) {
+  const auto w = static_cast<float>(win);
+  return !(tl.x >= -w && tl.x < static_cast<float>(cols) && tl.y >= -w &&
+           tl.y < static_cast<float>(rows));
+}
 
-/// Bilinear weights of the sub-pixel part of a window's top-left corner (not far()).
+/// Bilinear weights of the sub-pixel part of a window's top-left corner (not outside()).
 struct Bilinear {
   int x, y;  // the corner's integer pixel
   float w00, w01, w10, w11;
@@ -97,11 +103,6 @@ void gradients(const std::vector<float>& img, int rows, int cols, const Bilinear
       wy[k] = w.w00 * gy[a] + w.w01 * gy[a + 1] + w.w10 * gy[b] + w.w11 * gy[b + 1];
     }
   }
-}
-
-/// The window's corner lies too far outside the level for any of it to see the image.
-bool outside(const Bilinear& w, int rows, int cols, int win) {
-  return w.x < -win || w.x >= cols || w.y < -win || w.y >= rows;
 }
 
 template <typename T>
@@ -199,17 +200,17 @@ bool PyramidalLk::trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err) {
   const float area = static_cast<float>(win * win);
   const auto eps2 = static_cast<float>(config_.epsilon * config_.epsilon);
   cv::Point2f c;  // the point's estimate in `next`, in the current level's pixels
-  if (far(p)) return false;
   for (int l = levels_; l >= 0; --l) {
     const Level& I = prev_[static_cast<std::size_t>(l)];
     const Level& J = next_[static_cast<std::size_t>(l)];
     const float scale = 1.f / static_cast<float>(1 << l);
     c = l == levels_ ? p * scale : c * 2.f;
-    const Bilinear wp(p * scale - halfwin);
-    if (outside(wp, I.rows, I.cols, win)) {
+    const cv::Point2f tp = p * scale - halfwin;
+    if (outside(tp, I.rows, I.cols, win)) {
       if (l == 0) return false;
       continue;
     }
+    const Bilinear wp(tp);
     // G = sum of [Ix^2 IxIy; IxIy Iy^2] over prev's window, and that window itself.
     const int n = win * win;
     gather(I.img, I.rows, I.cols, wp, win, wi_.data());
@@ -224,28 +225,24 @@ bool PyramidalLk::trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err) {
     }
     // OpenCV's units: its G is sum(g g^T) / 1024 (raw Scharr derivatives, 32 g, scaled by
     // 2^-20), its threshold min eig(G) / area and its singularity test det(G) < FLT_EPSILON.
-    const double g11 = s11 / 1024.0, g12 = s12 / 1024.0, g22 = s22 / 1024.0;
-    const double det_g = g11 * g22 - g12 * g12;
-    const double min_eig = (g22 + g11 - std::sqrt((g11 - g22) * (g11 - g22) + 4.0 * g12 * g12)) /
-                           (2.0 * static_cast<double>(area));
-    if (!(min_eig >= config_.min_eigen) || det_g < static_cast<double>(FLT_EPSILON)) {
+    const double det = s11 * s22 - s12 * s12;
+    const double min_eig = (s22 + s11 - std::sqrt((s11 - s22) * (s11 - s22) + 4.0 * s12 * s12)) /
+                           (2.0 * 1024.0 * static_cast<double>(area));
+    if (!(min_eig >= config_.min_eigen) ||
+        det / (1024.0 * 1024.0) < static_cast<double>(FLT_EPSILON)) {
       if (l == 0) return false;
       continue;
     }
     const auto a11 = static_cast<float>(s11), a12 = static_cast<float>(s12),
                a22 = static_cast<float>(s22);
-    const auto inv = static_cast<float>(1.0 / (s11 * s22 - s12 * s12));
+    const auto inv = static_cast<float>(1.0 / det);
     cv::Point2f tl = c - halfwin, prev_delta(0.f, 0.f);
     for (int j = 0; j < config_.max_iterations; ++j) {
-      if (far(tl)) {
+      if (outside(tl, J.rows, J.cols, win)) {
         if (l == 0) return false;
         break;
       }
       const Bilinear wn(tl);
-      if (outside(wn, J.rows, J.cols, win)) {
-        if (l == 0) return false;
-        break;
-      }
       gather(J.img, J.rows, J.cols, wn, win, wj_.data());
       float b1 = 0.f, b2 = 0.f;
       for (int k = 0; k < n; ++k) {
@@ -267,9 +264,8 @@ bool PyramidalLk::trackPoint(const cv::Point2f& p, cv::Point2f& q, float& err) {
     }
     c = tl + halfwin;
   }
-  if (far(c - halfwin)) return false;
+  if (outside(c - halfwin, next_[0].rows, next_[0].cols, win)) return false;
   const Bilinear wn(c - halfwin);
-  if (outside(wn, next_[0].rows, next_[0].cols, win)) return false;
   gather(next_[0].img, next_[0].rows, next_[0].cols, wn, win, wj_.data());
   float sum = 0.f;
   for (std::size_t k = 0; k < wi_.size(); ++k) sum += std::abs(wj_[k] - wi_[k]);
