@@ -1,7 +1,9 @@
 // Control laws (eqs 34-36, 53-58, 69, 73) and eq 2: the energy identities the paper proves
 // (eqs 39, 45, 56, 62), pseudo-inverse properties, saturation, and bad input.
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -93,6 +95,22 @@ TEST(SaturatedPotential, GradientIsTheDerivativeOfTheValue) {  // eq 69
   EXPECT_THROW(U.validate(2), std::invalid_argument);
 }
 
+// Eq 69 by hand: K_y dy^2 / 2 inside alpha, K_y (alpha |dy| - alpha^2 / 2) outside, continuous
+// at +-alpha (a step there would hide in any test of its gradient alone).
+TEST(SaturatedPotential, ValueIsQuadraticThenLinearAndContinuous) {  // eq 69
+  const SaturatedPotential U{2.0, (VecX(1) << 0.1).finished()};
+  auto at = [&](double d) { return U.value((VecX(1) << d).finished()); };
+  EXPECT_NEAR(at(0.05), 2.0 * 0.5 * 0.05 * 0.05, 1e-15);
+  EXPECT_NEAR(at(0.3), 2.0 * (0.1 * 0.3 - 0.005), 1e-15);
+  EXPECT_NEAR(at(-0.3), at(0.3), 1e-15);
+  for (double a : {0.1, -0.1}) {
+    EXPECT_NEAR(at(a * (1 + 1e-9)), at(a * (1 - 1e-9)), 1e-9) << "continuous at " << a;
+  }
+  VecX g(1);
+  U.gradient((VecX(1) << -0.3).finished(), g);
+  EXPECT_EQ(g(0), -2.0 * 0.1);
+}
+
 // Closed loop of eqs 33-36 with the exact Jacobian (Proposition 4.2), integrated finely.
 TEST(DynamicStateController, HamiltonianNeverIncreases) {  // eqs 38-39
   const AnalyticScene scene = makeBeamScene();
@@ -160,6 +178,27 @@ TEST(DynamicStateController, StartsFromZeroAndIsSmoothStaticStartsAtItsLargest) 
   }
 }
 
+// Eq 73: v = -lambda J^+ dy. Where J (h x 3, h <= 3) has full row rank, J J^+ = I, so the
+// command moves the features at exactly -lambda dy, and v is the least-norm such velocity.
+TEST(StaticStateController, MovesTheFeaturesAtMinusLambdaTheError) {  // eq 73
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int h = 1; h <= 3; ++h) {
+    StaticStateController ctrl(h, StaticControllerConfig{0.4, {}});
+    for (int i = 0; i < 20; ++i) {
+      const DeformationJacobian J = randomJ(rng, h);
+      VecX dy(h);
+      for (int r = 0; r < h; ++r) dy(r) = n(rng);
+      const ControlOutput out = ctrl.step(dy, J);
+      if (out.pinv.rank_deficient) continue;  // damped: eq 35's other branch
+      EXPECT_LT((J * out.v + 0.4 * dy).norm(), 1e-10 * 0.4 * dy.norm()) << "h = " << h;
+      // Least norm: v lies in the row space of J.
+      const Eigen::CompleteOrthogonalDecomposition<MatX> cod(J);
+      EXPECT_LT((out.v - cod.pseudoInverse() * (-0.4 * dy)).norm(), 1e-10 * out.v.norm());
+    }
+  }
+}
+
 TEST(DynamicStateController, RejectsBadGainsAndSizes) {
   DynamicControllerConfig c;
   c.potential.alpha = VecX::Constant(2, 0.1);
@@ -194,28 +233,101 @@ TEST(DynamicStateController, NonFiniteInputsGiveZeroCommands) {
   EXPECT_TRUE(ctrl.step(dy, J, 0.004).v.isZero());
 }
 
+// Eq 36 discretised: p+ = (I + dt D)^-1 (p - dt K_y sat(dy)), backward Euler on the damping,
+// checked against that formula solved by hand for a diagonal D, and stable for any dt D
+// (forward Euler, p+ = p - dt (K_y sat(dy) + D p), oscillates and grows once dt D > 2).
+TEST(DynamicStateController, MomentumIsIntegratedByBackwardEulerOnItsDamping) {
+  DynamicControllerConfig c;
+  c.potential.Ky = 3.0;
+  c.potential.alpha = Vec2(0.2, 0.5);
+  c.D = Vec2(10.0, 4.0).asDiagonal();
+  DynamicStateController ctrl(2, c);
+  const DeformationJacobian J = (DeformationJacobian(2, 3) << 1, 0, 0, 0, 1, 0).finished();
+  VecX p = VecX::Zero(2);
+  const double dt = 0.004;
+  for (const Vec2& dy : {Vec2(0.5, -0.1), Vec2(0.1, 0.9), Vec2(-0.3, 0.05), Vec2(0.0, 0.0)}) {
+    ctrl.step(dy, J, dt);
+    for (int i = 0; i < 2; ++i) {
+      const double sat = std::clamp(dy(i), -c.potential.alpha(i), c.potential.alpha(i));
+      p(i) = (p(i) - dt * c.potential.Ky * sat) / (1.0 + dt * c.D(i, i));
+      EXPECT_NEAR(ctrl.momentum()(i), p(i), 1e-15) << "dy " << dy.transpose() << ", row " << i;
+    }
+  }
+  // dt D = 50: with dy = 0 the momentum decays monotonically, without a sign change.
+  ctrl.step(Vec2(0.5, 0.5), J, dt);
+  VecX prev = ctrl.momentum();
+  ASSERT_GT(prev.norm(), 0.0);
+  for (int i = 0; i < 20; ++i) {
+    ctrl.step(Vec2::Zero(), J, 5.0);
+    const VecX& now = ctrl.momentum();
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_LE(std::abs(now(j)), std::abs(prev(j)) / (1.0 + 5.0 * c.D(j, j)) * (1 + 1e-12));
+      EXPECT_TRUE(now(j) == 0.0 || std::signbit(now(j)) == std::signbit(prev(j)));
+    }
+    prev = now;
+  }
+}
+
 TEST(VelocityLimiter, EnforcesEq2AndNeverPassesNaN) {
   const Vec3 c(0.05, 0.02, 0.1);
   VelocityLimiter scale(c), clamp(c, SaturationMode::kClamp);
   DS_SEEDED_RNG(rng);
   std::normal_distribution<double> n(0.0, 0.2);
+  int saturated = 0;
   for (int i = 0; i < 1000; ++i) {
     const Vec3 v(n(rng), n(rng), n(rng));
     Vec3 a = v, b = v;
-    scale.apply(a);
-    clamp.apply(b);
+    const auto ra = scale.apply(a);
+    const auto rb = clamp.apply(b);
+    // The expected command of each mode, written out component by component.
+    double ratio = 0.0;
+    for (int j = 0; j < 3; ++j) ratio = std::max(ratio, std::abs(v(j)) / c(j));
+    const bool over = ratio > 1.0;
+    saturated += over ? 1 : 0;
+    EXPECT_EQ(ra.saturated, over);
+    EXPECT_EQ(rb.saturated, over);
     for (int j = 0; j < 3; ++j) {
       EXPECT_LE(std::abs(a(j)), c(j));
       EXPECT_LE(std::abs(b(j)), c(j));
+      // Scale: v / max_i(|v_i| / c_i), so the binding component sits on its limit.
+      EXPECT_NEAR(a(j), over ? v(j) / ratio : v(j), 1e-15) << "scale, component " << j;
+      // Clamp: each component kept, or its limit with the component's own sign.
+      const double clamped = std::abs(v(j)) > c(j) ? (v(j) > 0 ? c(j) : -c(j)) : v(j);
+      EXPECT_EQ(b(j), clamped) << "clamp, component " << j;
+      EXPECT_TRUE(b(j) == 0.0 || std::signbit(b(j)) == std::signbit(v(j)));
+    }
+    if (over) {
+      EXPECT_NEAR((a.cwiseAbs().array() / c.array()).maxCoeff(), 1.0, 1e-12)
+          << "scaling stops at the limit, not inside it";
     }
     EXPECT_NEAR(a.normalized().dot(v.normalized()), 1.0, 1e-12) << "scaling keeps direction";
   }
-  Vec3 bad(0.01, std::nan(""), 0.0);
-  const auto r = scale.apply(bad);
-  EXPECT_TRUE(r.non_finite);
-  EXPECT_TRUE(bad.isZero());
-  Vec3 small(0.01, 0.01, 0.01);
-  EXPECT_FALSE(scale.apply(small).saturated);
+  EXPECT_GT(saturated, 100) << "the cases exercise saturation";
+  EXPECT_LT(saturated, 1000) << "and commands within the limits";
+  for (VelocityLimiter* lim : {&scale, &clamp}) {
+    Vec3 bad(0.01, std::nan(""), 0.0);
+    const auto r = lim->apply(bad);
+    EXPECT_TRUE(r.non_finite);
+    EXPECT_TRUE(bad.isZero());
+    Vec3 inf(0.01, 0.0, -std::numeric_limits<double>::infinity());
+    EXPECT_TRUE(lim->apply(inf).non_finite);
+    EXPECT_TRUE(inf.isZero());
+    Vec3 small(0.01, -0.01, 0.01);
+    const Vec3 before = small;
+    EXPECT_FALSE(lim->apply(small).saturated);
+    EXPECT_EQ(small, before) << "a command within eq 2 passes unchanged";
+  }
+  // One case by hand: v = (0.1, -0.01, 0.05) against c = (0.05, 0.02, 0.1).
+  Vec3 a(0.1, -0.01, 0.05), b = a;
+  scale.apply(a);
+  clamp.apply(b);
+  EXPECT_NEAR(a(0), 0.05, 1e-15);
+  EXPECT_NEAR(a(1), -0.005, 1e-15);
+  EXPECT_NEAR(a(2), 0.025, 1e-15);
+  EXPECT_EQ(b, Vec3(0.05, -0.01, 0.05));
+  Vec3 neg(-0.2, 0.0, -0.3);
+  clamp.apply(neg);
+  EXPECT_EQ(neg, Vec3(-0.05, 0.0, -0.1));
   EXPECT_THROW(VelocityLimiter(Vec3(0.1, 0.0, 0.1)), std::invalid_argument);
 }
 
