@@ -10,6 +10,7 @@
 #include <deformservo/estimation/filter.hpp>
 #include <deformservo/estimation/flow_estimator.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/model/parameters.hpp>
 
 #include "support/alloc_counter.hpp"
 #include "support/seeded.hpp"
@@ -154,6 +155,75 @@ TEST(FlowEstimator, GuardsDepthEstimatesNearZero) {
   EXPECT_EQ(est.guardedMarkers(), 1);
   EXPECT_TRUE(est.pointJacobian().allFinite());
   EXPECT_NEAR(est.depthEstimates()(1), 0.0, 1e-12);
+}
+
+// z-hat_i swept through zero (by g3^T C_i): eq 32 divides by z-hat_i where |z-hat_i| >= min_depth
+// and by min_depth with z-hat_i's sign below it, so J-hat stays bounded and keeps its sign.
+TEST(FlowEstimator, DepthGuardKeepsTheSignAndBoundsJHatThroughZero) {
+  const AnalyticPlant plant = makeSheetPlant(1);
+  FlowEstimator est(1);
+  const double min_depth = est.config().min_depth;
+  const Vec3 x(0.5, 0.15, -0.15);
+  const VecX s = plant.pixels(x);
+  VecX theta = plant.trueTheta(1.0);
+  int guarded = 0, negative = 0;
+  for (double z : {0.5, 0.01, 2e-3, 1.001e-3, 0.999e-3, 5e-4, 1e-9, -1e-9, -5e-4, -0.999e-3,
+                   -1.001e-3, -0.02, -0.5}) {
+    // z-hat = g3C x + a_fixed: put the whole offset along x.
+    theta.segment<3>(6) = (z - est.config().a_fixed) * x / x.squaredNorm();
+    est.setTheta(theta, x, s);
+    const double z_hat = est.depthEstimates()(0);
+    ASSERT_NEAR(z_hat, z, 1e-12);
+    const Mat23 T = params::depthIndependentJacobian(Vec11(theta), Vec2(s));
+    const double divisor = std::abs(z_hat) >= min_depth ? z_hat
+                           : std::signbit(z_hat)        ? -min_depth
+                                                        : min_depth;
+    const bool guard = std::abs(z_hat) < min_depth;
+    guarded += guard ? 1 : 0;
+    negative += divisor < 0 ? 1 : 0;
+    EXPECT_EQ(est.guardedMarkers(), guard ? 1 : 0) << "z-hat " << z_hat;
+    const PointJacobian& J = est.pointJacobian();
+    EXPECT_LT((J - T / divisor).norm(), 1e-12 * T.norm() / min_depth) << "z-hat " << z_hat;
+    EXPECT_LE(J.norm(), T.norm() / min_depth * (1 + 1e-12)) << "bounded at z-hat " << z_hat;
+  }
+  EXPECT_EQ(guarded, 6);
+  EXPECT_EQ(negative, 6);
+}
+
+// The backward Euler step of eq 27 solves theta+ = theta - dt Gamma F^T K (F theta+ - a sdot)
+// for theta+ (the flow error at the new parameters), whatever dt, K_1 and Gamma_1.
+TEST(FlowEstimator, ImplicitUpdateSolvesTheBackwardEulerEquation) {
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.2, 5.0);
+  const AnalyticPlant plant = makeSheetPlant(1);
+  for (int trial = 0; trial < testing::testCases(30); ++trial) {
+    FlowEstimatorConfig cfg;
+    for (int j = 0; j < 11; ++j) cfg.gamma(j) *= u(rng);
+    Mat2 A;
+    A << n(rng), n(rng), n(rng), n(rng);
+    cfg.K1 = {A * A.transpose() + 0.5 * Mat2::Identity()};
+    cfg.a_fixed = u(rng);
+    FlowEstimator est(1, cfg);
+    const Vec3 x = Vec3(0.5, 0.15, -0.15) + 0.03 * Vec3(n(rng), n(rng), n(rng));
+    const Vec3 xdot = 0.05 * Vec3(n(rng), n(rng), n(rng));
+    const VecX s = plant.pixels(x);
+    const VecX sdot = plant.pointJacobian(x) * xdot + 5.0 * Vec2(n(rng), n(rng));
+    VecX theta = plant.trueTheta(1.0);
+    for (Eigen::Index j = 0; j < theta.size(); ++j)
+      theta(j) += 0.3 * (std::abs(theta(j)) + 1e-3) * n(rng);
+    est.setTheta(theta, x, s);
+    const double dt = trial % 3 == 0 ? 0.004 : (trial % 3 == 1 ? 0.05 : 1e-4);
+    est.update({dt, x, xdot, s, sdot});
+    const VecX& next = est.theta();
+    const Mat2x11 F = FlowEstimator::regressionBlock(x, xdot, Vec2(s), Vec2(sdot));
+    const Vec2 e_next = F * next - cfg.a_fixed * sdot;
+    const VecX residual =
+        next - theta + dt * cfg.gamma.cwiseProduct(F.transpose() * (cfg.K1[0] * e_next));
+    const double step = (next - theta).norm();
+    ASSERT_GT(step, 0.0);
+    EXPECT_LT(residual.norm(), 1e-9 * step) << "dt " << dt << ", step " << step;
+  }
 }
 
 TEST(FlowEstimator, HoldsMarkersThatWereNotSeen) {
