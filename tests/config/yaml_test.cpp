@@ -58,6 +58,42 @@ TEST(MapReader, UnknownKeyNamesFileLineAndPath) {
   EXPECT_NE(std::string(e.what()).find("c, d"), std::string::npos) << e.what();
 }
 
+// yaml-cpp marks a block map at its first entry: the error must point at the unknown key's own
+// line, not at the line below it where its value starts.
+TEST(MapReader, UnknownKeyWithAMapOrSequenceValueNamesTheKeysLine) {
+  const char* doc =
+      "a: 1\n"         // line 1
+      "extra:\n"       // line 2
+      "  nested: 2\n"  // line 3
+      "  more: 3\n"    // line 4
+      "listed:\n"      // line 5
+      "  - 1\n";       // line 6
+  const MapReader r(YAML::Load(doc), src(), "");
+  r.required<int>("a");
+  const ConfigError e = expectError([&] { r.finish(); });
+  EXPECT_EQ(e.key(), "extra");
+  EXPECT_EQ(e.line(), 2) << e.what();
+  const MapReader r2(YAML::Load(doc), src(), "");
+  r2.required<int>("a");
+  r2.has("extra");
+  const ConfigError e2 = expectError([&] { r2.finish(); });
+  EXPECT_EQ(e2.key(), "listed");
+  EXPECT_EQ(e2.line(), 5) << e2.what();
+}
+
+// A key that is a sequence or a map can never be read: finish() must refuse it even when every
+// plain key was read.
+TEST(MapReader, NonScalarKeysAreErrors) {
+  for (const char* doc : {"a: 1\n? [x, y]\n: 2\n", "a: 1\n? {x: 1}\n: 2\n"}) {
+    const MapReader r(YAML::Load(doc), src(), "");
+    r.required<int>("a");
+    const ConfigError e = expectError([&] { r.finish(); });
+    EXPECT_EQ(e.file(), "test.yaml");
+    EXPECT_NE(std::string(e.what()).find("keys must be plain names"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(MapReader, MissingKeyNamesTheParentMapLine) {
   const MapReader r(YAML::Load(kDoc), src(), "");
   const MapReader b = r.map("b");
