@@ -55,11 +55,22 @@ enum class ServoDof {
  *   p_star.buildFrom(320.0, 240.0);
  *   deformservo::visp::DeformationServo servo(0.4);      // lambda = 0.4 1/s (sec 6.5)
  *   servo.addFeature(p, p_star);
- *   deformservo::VecX s(2);
- *   s << 300.0, 250.0;                                  // tracked pixels this tick
+ *
+ *   // One tick: x (m), x-dot (m/s), the tracked pixels s (px) and their flow (px/s).
+ *   const deformservo::Vec3 x(0.5, 0.1, -0.1), xdot(0.01, 0.0, 0.005);
+ *   deformservo::VecX s(2), sdot(2);
+ *   s << 300.0, 250.0;
+ *   sdot << 6.0, 1.0;
+ *   estimator.update({0.004, x, xdot, s, sdot});        // eq 27, then J-hat_s of eq 32
  *   p.buildFrom(s, estimator.pointJacobian());
  *   vpColVector v = servo.computeControlLaw();          // 3, m/s, robot base frame
- *   return v.size() == 3 ? 0 : 1;
+ *
+ *   // v = -0.4 J-hat_s^+ (s - s*): the least-squares velocity that moves s toward s*.
+ *   const deformservo::PointJacobian& Js = estimator.pointJacobian();
+ *   const deformservo::VecX e = s - deformservo::Vec2(320.0, 240.0);
+ *   const deformservo::VecX flow = Js * deformservo::visp::toEigen(v);  // px/s
+ *   const bool least_squares = (Js.transpose() * (flow + 0.4 * e)).norm() < 1e-9 * Js.norm();
+ *   return v.frobeniusNorm() > 0 && least_squares && flow.dot(e) < 0 ? 0 : 1;
  * }
  * \endcode
  */

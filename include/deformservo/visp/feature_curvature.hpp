@@ -13,6 +13,8 @@ namespace deformservo::visp {
  * signed (smooth through the straight configuration) or unsigned as eq 63 writes it; h = 1.
  *
  * \code
+ * #include <cmath>
+ *
  * #include <deformservo/visp/deformation_servo.hpp>
  * #include <deformservo/visp/feature_curvature.hpp>
  *
@@ -27,10 +29,16 @@ namespace deformservo::visp {
  *
  *   Eigen::Matrix<double, 6, 3> Js = Eigen::Matrix<double, 6, 3>::Zero();  // px/m
  *   Js.bottomRows<2>() << 600, 0, 40, 0, 600, 30;  // only s3 follows the end-effector
- *   c.buildFrom(300.0, 100.0, 310.0, 200.0, 340.0, 300.0);
- *   c.setPointJacobian(Js);
+ *   deformservo::VecX s(6);
+ *   s << 300.0, 100.0, 310.0, 200.0, 340.0, 300.0;  // (u, v) of s1, s2, s3
+ *   c.buildFrom(s, Js);
  *   vpColVector v = servo.computeControlLaw();  // end-effector velocity (3, m/s)
- *   return v.size() == 3 ? 0 : 1;
+ *
+ *   // Moved by v for 1 ms, the markers bring the curvature toward its target at 0.4 1/s.
+ *   const double e0 = c.error(c_star)[0], dt = 1e-3;
+ *   c.buildFrom(s + Js * deformservo::visp::toEigen(v) * dt, Js);
+ *   const double de = c.error(c_star)[0] - e0;
+ *   return e0 != 0 && std::abs(de + 0.4 * dt * e0) < 0.01 * 0.4 * dt * std::abs(e0) ? 0 : 1;
  * }
  * \endcode
  */

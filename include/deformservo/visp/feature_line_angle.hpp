@@ -13,6 +13,8 @@ namespace deformservo::visp {
  * wrapped into (-pi, pi], so a task through the +-pi boundary turns the short way.
  *
  * \code
+ * #include <cmath>
+ *
  * #include <visp3/vs/vpServo.h>
  *
  * #include <deformservo/visp/deformation_servo.hpp>
@@ -31,10 +33,16 @@ namespace deformservo::visp {
  *   // e.g. rows of deformservo::FlowEstimator::pointJacobian().
  *   Eigen::Matrix<double, 4, 3> Js;
  *   Js << 600, 0, 50, 0, 600, 20, 500, 30, 0, 10, 550, 40;
- *   theta.buildFrom(300.0, 200.0, 360.0, 290.0);
- *   theta.setPointJacobian(Js);
+ *   deformservo::VecX s(4);
+ *   s << 300.0, 200.0, 360.0, 290.0;  // (u, v) of marker 0, then of marker 1
+ *   theta.buildFrom(s, Js);
  *   vpColVector v = servo.computeControlLaw();  // end-effector velocity (3, m/s)
- *   return v.size() == 3 ? 0 : 1;
+ *
+ *   // Moved by v for 1 ms, the markers turn theta toward theta* at the rate 0.4 1/s.
+ *   const double e0 = theta.error(theta_star)[0], dt = 1e-3;  // rad
+ *   theta.buildFrom(s + Js * deformservo::visp::toEigen(v) * dt, Js);
+ *   const double de = theta.error(theta_star)[0] - e0;
+ *   return e0 != 0 && std::abs(de + 0.4 * dt * e0) < 0.01 * 0.4 * dt * std::abs(e0) ? 0 : 1;
  * }
  * \endcode
  */

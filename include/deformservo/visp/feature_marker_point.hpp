@@ -13,6 +13,8 @@ namespace deformservo::visp {
  * estimated ds_i/dx of the deformable object, not the rigid-point matrix of a calibrated camera.
  *
  * \code
+ * #include <cmath>
+ *
  * #include <deformservo/visp/deformation_servo.hpp>
  * #include <deformservo/visp/feature_marker_point.hpp>
  *
@@ -28,7 +30,10 @@ namespace deformservo::visp {
  *   p.buildFrom(vpImagePoint(250.0, 300.0));  // (i = v, j = u)
  *   p.setPointJacobian(Js);
  *   vpColVector v = servo.computeControlLaw();  // end-effector velocity (3, m/s)
- *   return v.size() == 3 ? 0 : 1;
+ *
+ *   // u moves at -0.4 (u - u*) = 8 px/s; v, not selected, is free.
+ *   const double u_dot = (Js.row(0) * deformservo::visp::toEigen(v))(0);  // px/s
+ *   return std::abs(u_dot - 8.0) < 1e-9 ? 0 : 1;
  * }
  * \endcode
  */
