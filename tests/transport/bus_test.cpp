@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -30,7 +32,9 @@ std::vector<std::uint8_t> bytesOf(const FeaturePoints& v) {
 
 // Dispatches until pred() holds or the deadline passes.
 template <typename Pred>
-bool pump(Bus& bus, Pred pred, std::chrono::milliseconds deadline = 2000ms) {
+// Waits for pred, handling the bus; the deadline is a generous ceiling for a loaded machine, not
+// a latency budget (an idle machine delivers in milliseconds).
+bool pump(Bus& bus, Pred pred, std::chrono::milliseconds deadline = 60000ms) {
   const auto end = std::chrono::steady_clock::now() + deadline;
   while (!pred()) {
     if (std::chrono::steady_clock::now() > end) return false;
@@ -286,14 +290,34 @@ TEST(LcmBus, UnknownUrlIsAClearError) {
 
 // ---- udpm on loopback
 
+// Whether the kernel has a route for multicast (a default route or one covering 224.0.0.0/4),
+// read from /proc/net/route, independently of LCM: without one udpm cannot work and the test
+// is skipped; with one, any failure to open, send or receive is a failure of the bus.
+bool hasMulticastRoute() {
+  std::ifstream routes("/proc/net/route");
+  std::string line;
+  std::getline(routes, line);  // header
+  while (std::getline(routes, line)) {
+    std::istringstream fields(line);
+    std::string iface, dest_hex, gateway_hex, flags, refcnt, use, metric, mask_hex;
+    if (!(fields >> iface >> dest_hex >> gateway_hex >> flags >> refcnt >> use >> metric >>
+          mask_hex)) {
+      continue;
+    }
+    // Little-endian hex: 224.0.0.0 is 000000E0, /4 is 000000F0.
+    const unsigned long dest = std::stoul(dest_hex, nullptr, 16);
+    const unsigned long mask = std::stoul(mask_hex, nullptr, 16);
+    if (mask == 0 || ((0xE0UL & mask) == (dest & mask) && (mask & ~0xF0UL) == 0)) return true;
+  }
+  return false;
+}
+
 TEST(UdpmBus, LoopbackDeliversAnImageAndAPoint) {
-  std::unique_ptr<LcmBus> bus;
-  try {
-    bus = std::make_unique<LcmBus>(defaultUdpmUrl());
-  } catch (const std::runtime_error& e) {
-    GTEST_SKIP() << "no udpm here (" << e.what() << "); add a multicast route with "
+  if (!hasMulticastRoute()) {
+    GTEST_SKIP() << "no multicast route in /proc/net/route; add one with "
                  << "`ip route add 224.0.0.0/4 dev lo`";
   }
+  const auto bus = std::make_unique<LcmBus>(defaultUdpmUrl());
   // Channels of this test only, so that other runs on the same group do not interfere.
   const std::string suffix = "_TEST_" + std::to_string(::getpid());
   Publisher<FeaturePoints> fp_pub(*bus, "FEATURE_POINTS" + suffix);
@@ -306,10 +330,7 @@ TEST(UdpmBus, LoopbackDeliversAnImageAndAPoint) {
   img.height = 480;
   img.data.resize(640 * 480);
   for (std::size_t i = 0; i < img.data.size(); ++i) img.data[i] = static_cast<std::uint8_t>(i * 7);
-  if (!fp_pub.publish(sampleFeaturePoints())) {
-    GTEST_SKIP() << "udpm cannot send here (no multicast route?); add one with "
-                 << "`ip route add 224.0.0.0/4 dev lo`";
-  }
+  ASSERT_TRUE(fp_pub.publish(sampleFeaturePoints())) << "with a multicast route, udpm must send";
   ASSERT_TRUE(img_pub.publish(img));
   ASSERT_TRUE(pump(*bus, [&] { return fp_sub.received() == 1 && img_sub.received() == 1; }))
       << "sent on " << bus->url() << " but nothing came back";
