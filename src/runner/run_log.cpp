@@ -29,8 +29,9 @@ void RunLog::put(std::int64_t utime, std::string_view channel, const T& value,
 }
 
 void RunLog::add(long tick, double t, double dt, const TickRecord& r, const PointJacobian& Js,
-                 const std::string& estimator, const JointVector* q, const JointVector* omega,
-                 const Vec3& tool_position, const Eigen::Quaterniond& tool_orientation) {
+                 const std::string& estimator, const JointVector* q, const JointVector* qdot,
+                 const Vec3& xdot, const Vec3& tool_position,
+                 const Eigen::Quaterniond& tool_orientation, const JointVector* omega) {
   const std::int64_t utime = std::llround(t * 1e6);
   const Header header{utime, tick};
   tick_.header = header;
@@ -41,12 +42,12 @@ void RunLog::add(long tick, double t, double dt, const TickRecord& r, const Poin
 
   state_.header = header;
   state_.tick = tick;
-  if (q && omega) {
+  if (q && qdot) {
     state_.q = *q;
-    state_.qdot = *omega;
+    state_.qdot = *qdot;
   }
   state_.x = r.x;
-  state_.xdot = r.v;
+  state_.xdot = xdot;
   state_.ee_position = tool_position;
   state_.ee_orientation = tool_orientation;
   put(utime, channels::kRobotState, state_, &state_msg_);

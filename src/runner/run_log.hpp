@@ -19,11 +19,14 @@ class RunLog {
   /// k markers, h features, y_star (h). Throws std::runtime_error naming the path.
   RunLog(const std::string& path, int k, int h, const VecX& y_star);
   /// One tick that started at simulated time t (s). Js: the point Jacobian estimate in use
-  /// (2k x 3, px/m); q, omega: the arm's joints or null (no arm); tool: the tool's position (m)
-  /// and orientation in the robot base frame.
+  /// (2k x 3, px/m). The robot at the tick's measurement, as the sim's ROBOT_STATE: q, qdot
+  /// the arm's joints (rad, rad/s) or null (no arm); xdot the velocity of the step into x
+  /// (m/s); the tool's position (m) and orientation in the robot base frame. omega: the
+  /// tick's joint command (rad/s) or null.
   void add(long tick, double t, double dt, const TickRecord& r, const PointJacobian& Js,
-           const std::string& estimator, const JointVector* q, const JointVector* omega,
-           const Vec3& tool_position, const Eigen::Quaterniond& tool_orientation);
+           const std::string& estimator, const JointVector* q, const JointVector* qdot,
+           const Vec3& xdot, const Vec3& tool_position, const Eigen::Quaterniond& tool_orientation,
+           const JointVector* omega);
   void close();
   std::int64_t events() const { return log_.eventCount(); }
 

@@ -135,6 +135,7 @@ class ExperimentPlant final : public ServoPlant {
                                            " m (base frame), IK error ", ik.position_error, " m"));
       }
       arm_.emplace(kin, ik.q, rc);
+      x_ = arm_->arm().x() - e.robot.base_offset;  // the arm's x, within IK's tolerance
     }
     markers_.resize(static_cast<std::size_t>(k));
     truth_ = VecX::Constant(2 * k, kNaN);
@@ -155,6 +156,17 @@ class ExperimentPlant final : public ServoPlant {
   int markerCount() const override { return world_->markerCount(); }
   void measure(Vec3& x, VecX& s, MarkerMask& valid) override {
     x = x_;
+    // The robot's state at this instant, as the sim's ROBOT_STATE carries it: the loops report
+    // a tick after its command has moved the arm.
+    measured_.xdot = xdot_;
+    measured_.tool_position =
+        arm_ ? arm_->arm().toolPose().translation() : Vec3(x_ + e_.robot.base_offset);
+    measured_.tool_orientation =
+        arm_ ? Eigen::Quaterniond(arm_->arm().toolPose().linear()) : Eigen::Quaterniond::Identity();
+    if (arm_) {
+      measured_.q = arm_->arm().q();
+      measured_.qdot = arm_->arm().qdot();
+    }
     s = meas_.s;
     valid = meas_.valid;
     if (!world_->healthy()) std::fill(valid.begin(), valid.end(), 0);
@@ -176,8 +188,10 @@ class ExperimentPlant final : public ServoPlant {
     if (arm_) {
       arm_->command(v, dt);
       x_ = arm_->arm().x() - e_.robot.base_offset;
+      xdot_ = arm_->arm().xdot();
     } else {
       x_ += v * dt;
+      xdot_ = v;
     }
     world_->step(x_);
     t_ += dt;
@@ -194,21 +208,22 @@ class ExperimentPlant final : public ServoPlant {
     oracle_ready_ = false;
     return &Js_oracle_;
   }
-  /// Tool position (m) and orientation in the TX-60 base frame (x + base_offset, level, for
-  /// the ideal arm).
-  Vec3 toolPosition() const {
-    if (arm_) return arm_->arm().toolPose().translation();
-    return x_ + e_.robot.base_offset;
-  }
-  Eigen::Quaterniond toolOrientation() const {
-    return arm_ ? Eigen::Quaterniond(arm_->arm().toolPose().linear())
-                : Eigen::Quaterniond::Identity();
-  }
+  /// The robot at the last measurement: x-dot of the step into it (m/s), the tool's position
+  /// (m) and orientation in the TX-60 base frame (x + base_offset, level, for the ideal arm),
+  /// and the TX-60's joints (rad, rad/s).
+  struct MeasuredState {
+    Vec3 xdot = Vec3::Zero();
+    Vec3 tool_position = Vec3::Zero();
+    Eigen::Quaterniond tool_orientation = Eigen::Quaterniond::Identity();
+    JointVector q = JointVector::Zero(), qdot = JointVector::Zero();
+  };
+  const MeasuredState& measured() const { return measured_; }
   const VecX& truthPixels() const { return truth_; }
   long rejectedCommands() const { return rejected_; }
   long videoFrames() const { return images_.videoFrames(); }
-  const JointVector* jointPositions() const { return arm_ ? &arm_->arm().q() : nullptr; }
-  const JointVector* jointVelocities() const { return arm_ ? &arm_->omega() : nullptr; }
+  bool hasArm() const { return arm_.has_value(); }
+  /// The joint velocities of the last command (rad/s), or null without an arm.
+  const JointVector* jointCommand() const { return arm_ ? &arm_->omega() : nullptr; }
   void closeVideo() { images_.closeVideo(); }
 
  private:
@@ -242,7 +257,8 @@ class ExperimentPlant final : public ServoPlant {
   Rig rig_;
   RunImages images_;
   std::optional<CartesianArm> arm_;
-  Vec3 x_ = Vec3::Zero();
+  Vec3 x_ = Vec3::Zero(), xdot_ = Vec3::Zero();
+  MeasuredState measured_;
   double t_ = 0.0;
   std::vector<Vec3> markers_;
   VecX truth_;
@@ -381,9 +397,10 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
         Js = &Js_adaptive;
       }
       // Stamped with the tick's start, when x and s were measured (the sim's convention).
+      const ExperimentPlant::MeasuredState& m = plant.measured();
       log->add(tick, static_cast<double>(tick) * dt, dt, r, *Js, estimator_name,
-               plant.jointPositions(), plant.jointVelocities(), plant.toolPosition(),
-               plant.toolOrientation());
+               plant.hasArm() ? &m.q : nullptr, plant.hasArm() ? &m.qdot : nullptr, m.xdot,
+               m.tool_position, m.tool_orientation, plant.jointCommand());
     }
     ++tick;
     if (use_oracle && r.phase == ServoPhase::kServo && tick % oracle_every == 0) {

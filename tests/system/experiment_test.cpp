@@ -13,6 +13,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/robot/kinematics.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
@@ -95,8 +97,71 @@ Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* resul
 // of exploration moves x by 4e-5 m).
 constexpr double kTolerance = 1e-9;
 
-/// How close the components' run must be to runSingle's: per tick (m, m/s, feature units)
-/// and in ticks run.
+/// Independent truth on a run's ROBOT_STATE and COMMAND, whatever produced them. Every field of
+/// a ROBOT_STATE belongs to one instant: the tool is at x + base_offset, x-dot is the velocity
+/// of the step into x, q and the tool pose agree (the tool point is fixed in the flange frame).
+/// The ideal arm integrates the tick's command exactly, x[t+1] = x[t] + v[t] dt; the TX-60
+/// integrates its joint command, q[t+1] = q[t] + omega[t] dt, and follows v to first order.
+void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& ch,
+                         const std::string& what) {
+  SCOPED_TRACE(what);
+  const double dt = spec.period;
+  const bool tx60 = spec.robot.arm == runner::ArmKind::kTx60;
+  const ArmKinematics kin;  // flange pose only: the tool offset is what the test measures
+  double worst_tool = 0, worst_xdot = 0, worst_step = 0, worst_follow = 0, worst_q = 0;
+  Vec3 tool_in_flange = Vec3::Zero();
+  long followed = 0;
+  for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
+    const LoggedTick& l = ch.ticks[t];
+    ASSERT_TRUE(l.have_state) << "tick " << t;
+    const RobotState& st = l.state;
+    worst_tool = std::max(worst_tool, (st.ee_position - spec.robot.base_offset - st.x).norm());
+    const Vec3 fd = t == 0 ? Vec3::Zero() : Vec3((st.x - ch.ticks[t - 1].state.x) / dt);
+    worst_xdot = std::max(worst_xdot, (st.xdot - fd).norm());
+    if (tx60) {
+      ASSERT_EQ(st.q.size(), 6) << "tick " << t;
+      const Pose flange = kin.flangePose(JointVector(st.q));
+      const Vec3 p = flange.inverse() * st.ee_position;
+      if (t == 0) tool_in_flange = p;
+      worst_tool = std::max(worst_tool, (p - tool_in_flange).norm());
+      const Eigen::Quaterniond rot(flange.linear());
+      worst_tool = std::max(worst_tool, rot.angularDistance(st.ee_orientation));
+    } else {
+      worst_tool =
+          std::max(worst_tool, st.ee_orientation.angularDistance(Eigen::Quaterniond::Identity()));
+    }
+    if (t + 1 >= ch.ticks.size() || !l.have_command || !ch.ticks[t + 1].have_state) continue;
+    const RobotState& next = ch.ticks[t + 1].state;
+    const Command& c = l.command;
+    if (!tx60) {
+      worst_step = std::max(worst_step, (next.x - st.x - c.v * dt).norm());
+      continue;
+    }
+    ASSERT_EQ(c.omega.size(), 6) << "tick " << t;
+    worst_q = std::max(worst_q, (next.q - st.q - c.omega * dt).cwiseAbs().maxCoeff());
+    if (c.v.norm() > 1e-3) {
+      worst_follow = std::max(worst_follow, ((next.x - st.x) / dt - c.v).norm() / c.v.norm());
+      ++followed;
+    }
+  }
+  std::printf(
+      "[  STATS   ] %s: %zu ticks, tool %.2g, xdot - finite difference %.2g m/s, ideal "
+      "step %.2g m, q step %.2g rad, TX-60 follows v to %.2g (%ld ticks)\n",
+      what.c_str(), ch.ticks.size(), worst_tool, worst_xdot, worst_step, worst_q, worst_follow,
+      followed);
+  EXPECT_LT(worst_tool, 1e-9) << "ROBOT_STATE's tool pose is not that of its x and q";
+  EXPECT_LT(worst_xdot, 1e-9) << "x-dot is not the velocity of the step into x";
+  EXPECT_LT(worst_step, 1e-12) << "the ideal arm did not move by v dt";
+  EXPECT_LT(worst_q, 1e-12) << "the TX-60 did not move its joints by omega dt";
+  if (tx60) {
+    EXPECT_GT(followed, 100);
+    EXPECT_LT(worst_follow, 1e-3) << "the TX-60 does not follow v";
+  }
+}
+
+/// How close the components' run must be to runSingle's: per tick (m, m/s, feature units),
+/// in ticks run and in the summary's tick counts (rank-deficient, saturated). Every check
+/// runs whatever the tolerances.
 struct Tolerance {
   double x = kTolerance, v = kTolerance, dy = kTolerance, flow = kTolerance;
   long ticks = 0;
@@ -108,9 +173,11 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   o.out_dir = tempDir(spec.name + "_embedded");
   const runner::RunOutcome single = runner::runSingle(spec, o);
   const RunChannels logged = readRunChannels(o.out_dir + "/run.lcmlog");
+  expectPhysicalRobot(spec, logged, file + " (runSingle's log)");
 
   EmbeddedResult result;
   const Recorded rec = runComponents(spec, &result);
+  expectPhysicalRobot(spec, rec.channels, file + " (the components)");
   // runSingle logs every commanded tick; the components also answer its final measurement.
   const long ticks_single = static_cast<long>(logged.ticks.size());
   const long ticks_components = static_cast<long>(rec.x.size()) - 1;
@@ -148,11 +215,14 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   EXPECT_EQ(multi.summary.init_ticks, single.summary.init_ticks);
   EXPECT_EQ(multi.summary.converged, single.summary.converged);
   EXPECT_NEAR(multi.summary.max_ee_speed, single.summary.max_ee_speed, tol.v);
-  if (tol.ticks == 0) {
-    EXPECT_NEAR(multi.summary.final_error_norm, single.summary.final_error_norm, tol.dy);
-    EXPECT_EQ(multi.summary.rank_deficient_ticks, single.summary.rank_deficient_ticks);
-    EXPECT_EQ(multi.summary.saturated_ticks, single.summary.saturated_ticks);
-  }
+  EXPECT_NEAR(multi.summary.final_error_norm, single.summary.final_error_norm, tol.dy);
+  EXPECT_LE(std::abs(multi.summary.rank_deficient_ticks - single.summary.rank_deficient_ticks),
+            tol.ticks);
+  EXPECT_LE(std::abs(multi.summary.saturated_ticks - single.summary.saturated_ticks), tol.ticks);
+  std::printf("[  STATS   ] %s: ticks %ld / %ld, rank-deficient %ld / %ld, saturated %ld / %ld\n",
+              file.c_str(), single.summary.ticks, multi.summary.ticks,
+              single.summary.rank_deficient_ticks, multi.summary.rank_deficient_ticks,
+              single.summary.saturated_ticks, multi.summary.saturated_ticks);
   EXPECT_TRUE(fs::exists(mo.out_dir + "/summary.json"));
   EXPECT_TRUE(fs::exists(mo.out_dir + "/trace.csv"));
 
@@ -228,7 +298,9 @@ TEST(ExperimentComponents, AnalyticKltRunIsRunSingle) {
 
 // Through the TX-60 the estimator's x-dot is the arm's measured one (ROBOT_STATE) where
 // runSingle takes the previous command (section 4.4): the runs part by about 1e-6 m
-// (measured: 1.0e-6 m, 1e-5 in dy, the same tick count). Bounds ten times that, 1 % in ticks.
+// (measured: 1.0e-6 m, 1e-5 in dy, the same 4666 servo ticks, no saturated or rank-deficient
+// tick in either). Bounds ten times that, and 1 % of the ticks in the tick count and in the
+// summary's rank-deficient and saturated counts.
 TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
   std::vector<std::string> o = shortRun("30");
   o.push_back("robot.arm=tx60");
@@ -237,7 +309,7 @@ TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
   tol.v = 1e-5;
   tol.dy = 1e-4;
   tol.flow = 1e-4;  // measured 1.4e-5 (feature units per s)
-  tol.ticks = 60;
+  tol.ticks = 47;
   expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", o, tol);
 }
 
@@ -289,6 +361,56 @@ TEST(ExperimentComponents, OracleLeavesTheTrajectoryAsItIs) {
     if (t % every == 0) expected.push_back(t);
   EXPECT_FALSE(expected.empty());
   EXPECT_EQ(b.oracle_ticks, expected);
+}
+
+// jacobian_rel_error against independent truth: on the analytic plant the deformation
+// Jacobian at a logged state is the features' dy/ds times the plant's exact ds/dx (eq 10) at x.
+// The summary's value must be the mean of ||J-hat - J|| / ||J|| over the oracle's ticks, from
+// runSingle's log and from the components' channels alike.
+TEST(ExperimentComponents, JacobianErrorIsJHatAgainstTheAnalyticJacobian) {
+  std::vector<std::string> o = shortRun("10");
+  o.back() = "outputs.oracle_period=0.5";
+  const runner::ExperimentSpec spec =
+      runner::loadExperiment(configFile("foam_three_angles_analytic.yaml"), o);
+  const AnalyticScene scene = makeAnalyticScene(spec.scene.name);
+  const FeatureStack features = spec.featureStack();
+  const long every = std::lround(0.5 / spec.period);
+  const long first = runner::explorationTicks(spec) + 1;
+  auto meanError = [&](const RunChannels& ch, long last) {
+    double sum = 0;
+    long n = 0;
+    VecX y(features.dimension());
+    DeformationJacobian J(features.dimension(), kDof);
+    for (long t = first; t <= last; ++t) {
+      if (t % every != 0) continue;
+      const LoggedTick& l = ch.ticks[static_cast<std::size_t>(t)];
+      EXPECT_TRUE(l.have_state && l.have_points && l.have_jacobian) << "tick " << t;
+      features.evaluate(l.points.s, scene.plant.pointJacobian(l.state.x), y, J);
+      sum += (l.jacobian.deformation - J).norm() / J.norm();
+      ++n;
+    }
+    EXPECT_GE(n, 5);
+    return sum / static_cast<double>(n);
+  };
+  runner::RunOptions ro;
+  ro.out_dir = tempDir("single");
+  const runner::RunOutcome single = runner::runSingle(spec, ro);
+  const RunChannels logged = readRunChannels(ro.out_dir + "/run.lcmlog");
+  const long servo_end = single.summary.init_ticks + single.summary.ticks - 1;
+  ASSERT_TRUE(single.summary.jacobian_rel_error.has_value());
+  const double from_log = meanError(logged, servo_end);
+  std::printf("[  STATS   ] jacobian_rel_error: runSingle %.12g, from its log %.12g\n",
+              *single.summary.jacobian_rel_error, from_log);
+  EXPECT_NEAR(*single.summary.jacobian_rel_error, from_log, 1e-9 * from_log);
+
+  EmbeddedResult result;
+  const Recorded rec = runComponents(spec, &result);
+  runner::RunOptions mo;
+  mo.out_dir = tempDir("components");
+  const runner::RunOutcome multi = outputsFromChannels(spec, rec.channels, mo, 0.0);
+  ASSERT_TRUE(multi.summary.jacobian_rel_error.has_value());
+  const double from_channels = meanError(rec.channels, servo_end);
+  EXPECT_NEAR(*multi.summary.jacobian_rel_error, from_channels, 1e-9 * from_channels);
 }
 
 // Algorithm 2 on the components: the sample visits and the return (init), then eqs 53 and 58
