@@ -15,12 +15,14 @@ set(_lean --quiet --set outputs.video=false --set outputs.plots=false)
 foreach(_exp beam_curvature_angle beam_curvature_angle_analytic foam_three_angles
         foam_three_angles_analytic point_adaptive)
   add_test(NAME runner_cli_${_exp}
-    COMMAND ${_cli} 0 --converged ${_out}/${_exp} --
+    COMMAND ${_cli} 0 --converged ${_out}/${_exp} --summary-is-trace ${_out}/${_exp} --
             run ${PROJECT_SOURCE_DIR}/config/${_exp}.yaml --out ${_out}/${_exp} ${_lean})
 endforeach()
 add_test(NAME runner_cli_point_laws_comparison
   COMMAND ${_cli} 0 --converged ${_out}/laws/adaptive --converged ${_out}/laws/dynamic
-          --converged ${_out}/laws/static --files ${_out}/laws summary.md summary.csv --
+          --converged ${_out}/laws/static --files ${_out}/laws summary.md summary.csv
+          --summary-is-trace ${_out}/laws/adaptive --summary-is-trace ${_out}/laws/dynamic
+          --summary-is-trace ${_out}/laws/static --
           run ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml --out ${_out}/laws ${_lean})
 add_test(NAME runner_cli_point_estimators_comparison
   COMMAND ${_cli} 0 --files ${_out}/estimators summary.md summary.csv
@@ -30,7 +32,8 @@ add_test(NAME runner_cli_point_estimators_comparison
           --out ${_out}/estimators --quiet --set outputs.video=false --set duration=8)
 # The default experiment with every output, as the README's run command produces it.
 add_test(NAME runner_cli_default
-  COMMAND ${_cli} 0 --converged ${_out}/default --stdout "converged"
+  COMMAND ${_cli} 0 --converged ${_out}/default --summary-is-trace ${_out}/default
+          --stdout "converged"
           --files ${_out}/default summary.json trace.csv run.lcmlog video.avi error.png
           error_norm.png image_trajectory.png ee_position.png velocity.png flow.png --
           run --out ${_out}/default)
@@ -55,7 +58,7 @@ add_test(NAME runner_cli_missing_file
 add_test(NAME runner_cli_unknown_option
   COMMAND ${_cli} 2 --stderr "unknown option '--fast'" -- run --fast)
 add_test(NAME runner_cli_failed_run
-  COMMAND ${_cli} 1 --stdout "NO" --
+  COMMAND ${_cli} 1 --stdout "NO" --summary-is-trace ${_out}/failed --
           run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
           --out ${_out}/failed --set outputs.video=false --set outputs.plots=false
           --set duration=1)
