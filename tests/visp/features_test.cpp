@@ -76,8 +76,9 @@ TEST(VispFeatures, ValueAndFeatureJacobianComeFromTheCoreOnEveryScene) {
 }
 
 TEST(VispFeatures, InteractionMatrixIsTheDerivativeOfTheFeatureAlongTheEndEffectorMotion) {
-  // Independent truth: central differences of x -> y(s(x)) on the exact plant, with the exact
-  // point Jacobian given to the features.
+  // Independent truth: central differences of x -> y(s(x)) on the exact plant, y being the
+  // ViSP features' own state (get_s of features built from s(x)), with the exact point
+  // Jacobian given to the features.
   for (const char* name : {"beam", "foam", "point"}) {
     SCOPED_TRACE(name);
     const AnalyticScene scene = makeAnalyticScene(name);
@@ -91,8 +92,9 @@ TEST(VispFeatures, InteractionMatrixIsTheDerivativeOfTheFeatureAlongTheEndEffect
       next << L, Lj;
       L = next;
     }
+    auto probes = makeVispFeatures(scene.features);
     const auto y_of_x = [&](const VecX& xx) {
-      return scene.features.value(scene.plant.pixels(Vec3(xx)));
+      return stackedState(probes, scene.plant.pixels(Vec3(xx)), scene.plant.pointJacobian(x));
     };
     const MatX numeric = testing::centralDifference(y_of_x, VecX(x), 1e-7);
     EXPECT_LT(testing::relativeError(L.leftCols(3), numeric), 1e-6);
