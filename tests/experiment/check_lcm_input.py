@@ -12,6 +12,17 @@ import sys
 import numpy as np
 
 
+def fail(what):
+    print("FAIL: check_lcm_input:", what)
+    sys.exit(1)
+
+
+def check(ok, what):
+    """An explicit check: `assert` is a no-op under python -O."""
+    if not ok:
+        fail(what)
+
+
 def main(tools, trace, lcmtypes, out):
     sys.path.insert(0, tools)
     import plot_run as pr
@@ -57,13 +68,17 @@ def main(tools, trace, lcmtypes, out):
 
     back = pr.read_run(path, lcmtypes)
     t0 = run.t[0]
-    assert np.allclose(back.t, run.t - t0, atol=1e-6), "time"
+    check(np.allclose(back.t, run.t - t0, atol=1e-6), "time: the log's t differs from the trace's")
     for name in ("x", "v", "y", "dy", "ydot", "m"):
-        assert np.array_equal(getattr(back, name), getattr(run, name)), name
-    assert np.array_equal(back.s[0::2], run.s[0::2]), "s at the frames"
-    assert np.array_equal(back.s[1::2], run.s[0::2][:len(back.s[1::2])]), "s held between frames"
+        check(np.array_equal(getattr(back, name), getattr(run, name)),
+              f"{name}: the log's values differ from the trace's")
+    check(np.array_equal(back.s[0::2], run.s[0::2]), "s at the frames differs from the trace's")
+    check(np.array_equal(back.s[1::2], run.s[0::2][:len(back.s[1::2])]),
+          "s held between frames is not the last frame's")
     paths = pr.plot_run(back, out, "from LCM log", 1.0)
-    assert len(paths) == 6 and all(os.path.getsize(p) > 10000 for p in paths), paths
+    check(len(paths) == 6 and all(os.path.getsize(p) > 10000 for p in paths),
+          "expected 6 plots of more than 10000 bytes, got "
+          f"{[(p, os.path.getsize(p) if os.path.exists(p) else 'missing') for p in paths]}")
     print(f"check_lcm_input: {len(run.t)} ticks read back from {path}; ok")
 
 

@@ -14,11 +14,18 @@
                                                      0.5 s on a bus that is never quiet
   multiprocess_test.py BIN_DIR PORT decode LOG       every event of a run's log decodes
 
-Exit status 77 (ctest: skipped) when this machine has no multicast route.
+Exit status 77 (ctest: skipped) when this machine has no multicast route (decided from the
+routing table, not from LCM: with a route, LCM failing fails the test).
+
+The tests wait for events (so many ticks, heartbeats, the first stale command), each with a
+generous ceiling for a loaded machine, and check properties that do not depend on its speed.
 """
 
+import bisect
 import os
+import shutil
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -42,16 +49,52 @@ def fail(what):
     sys.exit(1)
 
 
+GROUP = "239.255.76.67"  # the multicast group of url()
+
+
 def url(port):
-    return f"udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=4194304"
+    return f"udpm://{GROUP}:{port}?ttl=0&recv_buf_size=4194304"
+
+
+def multicast_route():
+    """Whether this machine has a route that can carry GROUP, decided without LCM (the code
+    under test): an up route in /proc/net/route whose destination covers GROUP (a default
+    route 00000000, 224.0.0.0/4, ...), or else `ip route get GROUP` succeeding."""
+    # /proc/net/route prints each address as the host-order hex of its network-order bytes
+    # (little-endian here: 224.0.0.0/4 is 000000E0 mask 000000F0); GROUP is read the same way.
+    group = int.from_bytes(socket.inet_aton(GROUP), sys.byteorder)
+    try:
+        with open("/proc/net/route") as f:
+            for line in f.readlines()[1:]:
+                fields = line.split()
+                if len(fields) < 8:
+                    continue
+                dest, flags, mask = (int(fields[i], 16) for i in (1, 3, 7))
+                if flags & 0x1 and group & mask == dest & mask:  # RTF_UP, GROUP in the route
+                    return True
+    except (OSError, ValueError):
+        pass
+    if shutil.which("ip"):
+        try:
+            return subprocess.run(["ip", "route", "get", GROUP], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL, timeout=30).returncode == 0
+        except (OSError, subprocess.TimeoutExpired):
+            pass
+    return False
 
 
 def lcm_or_skip(port):
+    """An LCM on url(port); exit 77 (skipped) only when the machine has no multicast route. With
+    a route, lcm.LCM failing is a failure of the test (a regression must not show as a skip)."""
+    if not multicast_route():
+        print(f"SKIPPED: LCM udpm unavailable (no route for multicast to {GROUP}); add a route: "
+              "ip route add 224.0.0.0/4 dev lo")
+        sys.exit(77)
     try:
         return lcm.LCM(url(port))
-    except Exception as e:  # no multicast route: say how to add one
-        print(f"SKIPPED: LCM udpm unavailable ({e}); add a route: ip route add 224.0.0.0/4 dev lo")
-        sys.exit(77)
+    except Exception as e:
+        fail(f"lcm.LCM({url(port)}) failed although a multicast route exists: "
+             f"{type(e).__name__}: {e}")
 
 
 def read_log(path):
@@ -147,62 +190,115 @@ class Processes:
                 p.kill()
 
 
-def listen(lc, channels, seconds, handler):
-    subs = [lc.subscribe(ch, lambda c, data: handler(c, TYPES[c].decode(data))) for ch in channels]
-    end = time.time() + seconds
-    while time.time() < end:
+def wait_for(lc, done, ceiling):
+    """Handles lc until done() or for at most `ceiling` seconds: a ceiling for a loaded machine,
+    not a window (an idle machine returns as soon as the event has come). Returns done()."""
+    end = time.monotonic() + ceiling
+    while not done() and time.monotonic() < end:
         lc.handle_timeout(20)
-    for s in subs:
-        lc.unsubscribe(s)
+    return done()
+
+
+def median(values):
+    return sorted(values)[len(values) // 2] if values else float("nan")
 
 
 def kill_command(bin_dir, port):
     lc = lcm_or_skip(port)
-    p = Processes(bin_dir, port, ["--hold-ticks", "5", "--command-timeout-ms", "20"])
+    hold = 5
+    p = Processes(bin_dir, port, ["--hold-ticks", str(hold), "--command-timeout-ms", "20"])
     try:
-        states = []
-        # Kill during the exploratory motion (1500 ticks), when the arm surely moves.
-        sub = lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
-        end = time.time() + 20.0
-        while len(states) < 300 and time.time() < end:
-            lc.handle_timeout(20)
-        lc.unsubscribe(sub)
-        if len(states) < 300:
-            fail(f"only {len(states)} ticks in 20 s before the kill")
+        states, commands = [], []  # ROBOT_STATE messages, COMMAND ticks: all, kill or not
+        lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
+        lc.subscribe("COMMAND", lambda c, d: commands.append(TYPES[c].decode(d).tick))
+        # Kill during the exploratory motion (1500 ticks), when the arm surely moves. Catches
+        # processes that do not tick (a lockstep loop that never gets going).
+        if not wait_for(lc, lambda: len(states) >= 300, 120.0):
+            fail(f"only {len(states)} ticks in 120 s before the kill")
         moving = [s.x for s in states[-50:]]
         if len(set(tuple(x) for x in moving)) < 2:
             fail("the arm was not moving before the kill")
+        n0 = len(states)
+        t0 = time.monotonic()
         p.kill("command")
-        after = []
-        listen(lc, ["ROBOT_STATE"], 2.0, lambda c, m: after.append(m))
-        if len(after) < 20:
-            fail(f"sim stopped ticking after the command process died ({len(after)} ticks)")
-        tail = after[10:]  # past hold_ticks (and the messages in flight)
+
+        # The sim steps tick t with the command of tick t or, held, with the last command if
+        # it is at most hold ticks older; later ticks do not move. So every state from tick
+        # (last command's tick) + hold + 1 on has the same x, whatever the machine's speed.
+        # Messages come in the order sent: once 20 states past it have come, no command sent
+        # before the kill is still to come.
+        def held():
+            first = max(commands, default=-1) + hold + 1
+            return [s for s in states[n0:] if s.tick >= first]
+
+        # Catches a sim that stops ticking when its commands stop (it must time out and go on).
+        if not wait_for(lc, lambda: len(held()) >= 20, 60.0):
+            fail(f"sim stopped ticking after the command process died ({len(states) - n0} "
+                 f"ticks in 60 s, {len(held())} of them past the hold)")
+        after, tail = states[n0:], held()
+        # Catches a sim that goes on applying the last command (no hold limit, or a longer one).
         if any(tuple(s.x) != tuple(tail[0].x) for s in tail):
-            fail("x kept changing after commands stopped")
-        print(f"kill command: x constant over the last {len(tail)} of {len(after)} ticks "
-              f"after the kill")
+            fail(f"x kept changing after commands stopped (from tick {tail[0].tick}, last "
+                 f"command tick {max(commands)} + hold {hold} + 1)")
+        print(f"kill command: x constant over the {len(tail)} ticks from tick {tail[0].tick} "
+              f"(last command tick {max(commands)} + hold {hold} + 1) of {len(after)} after "
+              f"the kill, {time.monotonic() - t0:.2f} s")
     finally:
         p.stop()
 
 
 def kill_sim(bin_dir, port):
     lc = lcm_or_skip(port)
-    p = Processes(bin_dir, port, ["--stale-ticks", "5", "--command-timeout-ms", "200"])
+    timeout = 0.2  # --command-timeout-ms: in lockstep the watchdog waits as long as the sim
+    p = Processes(bin_dir, port, ["--stale-ticks", "5", "--command-timeout-ms",
+                                  str(round(timeout * 1000))])
     try:
-        cmds = []
-        listen(lc, ["COMMAND"], 2.0, lambda c, m: cmds.append(m))
-        if not cmds or not any(any(v != 0 for v in c.v) for c in cmds):
-            fail("no moving command before the kill")
+        ticks, cmds = [], []  # ROBOT_STATE ticks, COMMAND messages
+        lc.subscribe("ROBOT_STATE", lambda c, d: ticks.append(TYPES[c].decode(d).tick))
+        lc.subscribe("COMMAND", lambda c, d: cmds.append(TYPES[c].decode(d)))
+        # Kill well into the run (100 ticks). Catches a loop that never commands motion (then
+        # zero commands would prove nothing).
+        def moving():
+            return len(ticks) >= 100 and any(any(v != 0 for v in c.v) for c in cmds)
+
+        if not wait_for(lc, moving, 60.0):
+            fail(f"no moving command in 60 s before the kill ({len(ticks)} ticks, {len(cmds)} "
+                 "commands)")
+        killed = time.time()  # the clock of the commands' header.utime (wall clock)
         p.kill("sim")
-        after = []
-        listen(lc, ["COMMAND"], 1.0, lambda c, m: after.append(m))
-        stale = [c for c in after if c.status == ds.command_t.STALE_INPUT]
-        if not stale:
-            fail(f"no STALE_INPUT command within 1 s of the sim's death ({len(after)} commands)")
-        if any(any(v != 0 for v in c.v) or any(w != 0 for w in c.omega) for c in stale):
+        n0 = len(cmds)
+
+        def stale():  # sent after the kill, by the command process's own clock
+            return [c for c in cmds[n0:]
+                    if c.status == ds.command_t.STALE_INPUT and c.header.utime * 1e-6 >= killed]
+
+        # Catches a command process without the watchdog (or one that stops after one zero).
+        if not wait_for(lc, lambda: len(stale()) >= 5, 30.0):
+            fail(f"{len(stale())} STALE_INPUT commands in 30 s after the sim's death "
+                 f"({len(cmds) - n0} commands)")
+        after = stale()
+        every = [c for c in cmds if c.status == ds.command_t.STALE_INPUT]
+        # Catches a stale command that moves the arm.
+        if any(any(v != 0 for v in c.v) or any(w != 0 for w in c.omega) for c in every):
             fail("a stale command carried a non-zero velocity")
-        print(f"kill sim: {len(stale)} zero commands (STALE_INPUT) within 1 s")
+        # The watchdog answers the newest tick seen: a sim still alive applies it there (a
+        # command for another tick it would not take). Catches e.g. tick 0 or newest + 1.
+        if any(c.tick != ticks[-1] for c in after):
+            fail(f"stale commands answer ticks {sorted(set(c.tick for c in after))}, the newest "
+                 f"ROBOT_STATE was tick {ticks[-1]}")
+        # In lockstep it waits for --command-timeout-ms (longer than --stale-ticks periods,
+        # 20 ms), else a zero command could pre-empt the sim's slow tick. Measured on the
+        # command process's clock from the kill: a loaded machine only makes this longer (the
+        # inputs stopped within a tick before the kill, hence half the timeout). Catches a
+        # watchdog on the stale ticks alone in lockstep; the upper bound, 10 timeouts on that
+        # clock (our receipt may lag, its timestamps do not), one much slower than its setting.
+        delay = after[0].header.utime * 1e-6 - killed
+        if not timeout / 2 <= delay <= 10 * timeout:
+            fail(f"the first STALE_INPUT came {delay * 1e3:.0f} ms after the sim's death (its "
+                 f"clock), expected after the {timeout * 1e3:.0f} ms command timeout")
+        print(f"kill sim: {len(after)} zero commands (STALE_INPUT) for tick {ticks[-1]}, the "
+              f"first {delay * 1e3:.0f} ms after the kill (command timeout "
+              f"{timeout * 1e3:.0f} ms, its clock)")
     finally:
         p.stop()
 
@@ -226,7 +322,7 @@ def launcher_reports_failure(bin_dir, port):
         time.sleep(0.5)
         os.kill(pids["estimate"], signal.SIGKILL)
         rest = launch.stderr.read()
-        code = launch.wait(timeout=20)
+        code = launch.wait(timeout=60)  # a ceiling: returns when the launcher exits
     finally:
         if launch.poll() is None:
             launch.kill()
@@ -263,70 +359,118 @@ def realtime(bin_dir, port):
 
 
 def heartbeat(bin_dir, port):
-    """deformservo-estimate's STATUS: idle, on a 250 Hz tick pattern and under a flood."""
+    """deformservo-estimate's STATUS: idle, on a 250 Hz tick pattern and under a flood. Each
+    phase lasts until so many heartbeats have come (with a ceiling for a loaded machine); the
+    heartbeats are timed by their own header.utime (the estimate's wall clock when it sent
+    them), so that a receiver slowed by load does not move them."""
     lcm_or_skip(port)
     state = ds.robot_state_t()
     state.header = ds.header_t()
     state.num_joints, state.q, state.qdot = 0, [], []
     state.num_dof, state.x, state.xdot = 3, [0.0] * 3, [0.0] * 3
     state.ee_position, state.ee_orientation = [0.0] * 3, [1.0, 0.0, 0.0, 0.0]
-    beats, stop = [], threading.Event()
+    beats, stop = [], threading.Event()  # (header.seq, header.utime in s) of each STATUS
 
-    def receive():  # STATUS receipt times, on an LCM instance of its own
+    def receive():  # our deformservo-estimate's STATUS, on an LCM instance of its own
         lc = lcm.LCM(url(port))
-        lc.subscribe("STATUS", lambda c, d: beats.append(time.monotonic())
-                     if ds.status_t.decode(d).process == "estimate" else None)
+
+        def on_status(channel, data):
+            m = ds.status_t.decode(data)
+            if m.process == "estimate" and m.pid == proc.pid:  # not another test's on the port
+                beats.append((m.header.seq, m.header.utime * 1e-6))
+        lc.subscribe("STATUS", on_status)
         while not stop.is_set():
             lc.handle_timeout(5)
 
-    def publish(seconds, period):
-        """ROBOT_STATE every period for `seconds`; returns the publish times and the beats."""
-        lc, sent, n0 = lcm.LCM(url(port)), [], len(beats)
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
+    pub = lcm.LCM(url(port))
+
+    def publish(n, period, ceiling):
+        """ROBOT_STATE every `period` s (none if None) until n heartbeats sent since the start
+        have come, for at most `ceiling` s. Returns the send times (wall clock, before and after
+        each publish), those heartbeats and the one before them."""
+        n0 = len(beats)  # before t0: any beat sent after t0 comes after beats[n0 - 1]
+        sent, t0 = [], time.time()
+        end = time.monotonic() + ceiling
+
+        def new():
+            return [b for b in beats[n0:] if b[1] >= t0]
+
+        while len(new()) < n and time.monotonic() < end:
+            if period is None:
+                time.sleep(0.01)
+                continue
             state.tick = len(sent)
-            sent.append(time.monotonic())
-            lc.publish("ROBOT_STATE", state.encode())
-            time.sleep(max(0.0, sent[-1] + period - time.monotonic()))
-        time.sleep(0.05)
-        return sent, beats[n0:]
+            before = time.time()
+            pub.publish("ROBOT_STATE", state.encode())
+            sent.append((before, time.time()))
+            time.sleep(max(0.0, before + period - time.time()))
+        got = new()
+        return sent, got, [b for b in beats if b[1] < t0][-1:]
+
+    def gaps(bs):
+        """Intervals between heartbeats of consecutive seq (one that this receiver lost does not
+        make a gap of the sender's)."""
+        return [b[1] - a[1] for a, b in zip(bs, bs[1:]) if b[0] == a[0] + 1]
 
     proc = subprocess.Popen([f"{bin_dir}/deformservo-estimate", "--lcm-url", url(port)])
     rx = threading.Thread(target=receive)
     rx.start()
     try:
-        end = time.monotonic() + 10.0
+        end = time.monotonic() + 30.0
         while not beats and time.monotonic() < end:
-            time.sleep(0.05)
+            time.sleep(0.01)
         if not beats:
-            fail("no STATUS from deformservo-estimate within 10 s")
-        n0 = len(beats)
-        time.sleep(1.0)
-        idle = len(beats) - n0
-        if idle < 5:
-            fail(f"{idle} heartbeats in 1 s idle (expected about 10)")
+            fail("no STATUS from deformservo-estimate within 30 s")
+        # 10 Hz idle: the median interval of 10 heartbeats, between 0.08 and 0.3 s. Catches no
+        # idle heartbeat (the ceiling), one on every handle (no 100 ms limit) and 2 Hz (the
+        # 500 ms fallback alone, the quiet rule broken).
+        _, idle, _ = publish(10, None, 30.0)
+        if len(idle) < 10:
+            fail(f"{len(idle)} heartbeats in 30 s idle (expected 10 a second)")
+        idle_interval = median(gaps(idle))
+        if not 0.08 <= idle_interval <= 0.3:
+            fail(f"idle heartbeats every {idle_interval:.3f} s (median; expected 0.1 s)")
 
         # 250 Hz: the heartbeat waits for 1 ms without input. One can still cross an input in
-        # flight; sent right after each input, as without the rule, they all would.
-        sent, ticking = publish(2.0, 0.004)
-        after = [b - max(t for t in sent if t <= b) for b in ticking if sent[0] <= b]
+        # flight; sent right after each input, as without the rule, they all would. Their own
+        # send times against our inputs' (one clock): load can only make them later. Catches
+        # the 1 ms rule missing (most within 1 ms), and (the interval, as idle) a quiet wait
+        # that never fits between ticks, leaving the 500 ms fallback.
+        sent, ticking, _ = publish(20, 0.004, 30.0)
+        if len(ticking) < 20:
+            fail(f"{len(ticking)} heartbeats in 30 s of 250 Hz ticks (expected 10 a second)")
+        starts = [a for a, _ in sent]
+        after = [b - starts[bisect.bisect_right(starts, b) - 1] for _, b in ticking
+                 if starts[0] <= b]
         close = [d for d in after if d < 0.001]
-        if len(ticking) < 8:
-            fail(f"{len(ticking)} heartbeats in 2 s of 250 Hz ticks (expected about 20)")
         if len(close) > len(ticking) // 4:
             fail(f"{len(close)} of {len(ticking)} heartbeats within 1 ms of an input "
                  f"({sorted(round(d * 1e6) for d in close)} us after it)")
+        tick_interval = median(gaps(ticking))
+        if not 0.08 <= tick_interval <= 0.3:
+            fail(f"heartbeats every {tick_interval:.3f} s (median) on 250 Hz ticks (expected "
+                 "0.1 s)")
 
-        # A bus that is never quiet for 1 ms still gets a heartbeat every 0.5 s.
-        sent, flooded = publish(2.0, 0.0002)
-        gaps = [b - a for a, b in zip(flooded, flooded[1:])]
-        if len(flooded) < 3 or max(gaps, default=0.0) > 0.8:
-            fail(f"{len(flooded)} heartbeats in 2 s of a flood of {len(sent)} messages, "
-                 f"largest gap {max(gaps, default=0.0):.2f} s (expected one at least every 0.5 s)")
-        print(f"heartbeat: {idle} in 1 s idle; {len(ticking)} in 2 s of 250 Hz ticks, "
-              f"{len(close)} within 1 ms of an input (median "
-              f"{sorted(after)[len(after) // 2] * 1e3:.2f} ms after one); {len(flooded)} in 2 s "
-              f"of a flood of {len(sent)} messages")
+        # A bus that is never quiet for 1 ms still gets a heartbeat every 0.5 s: the largest
+        # interval over 5 heartbeats (and the one before the flood), 1 s at most on the
+        # estimate's clock (load delays our receipt, not that). Catches the 500 ms fallback
+        # missing: then a beat needs the estimate to see 1 ms without input, at a pause of the
+        # flood (counted here: sends >= 1 ms apart) or when load delays its reading, so none
+        # comes (the ceiling) or the largest interval grows (seconds on an idle machine).
+        sent, flooded, before = publish(5, 0.0002, 30.0)
+        pauses = sum(1 for (a, _), (_, b) in zip(sent, sent[1:]) if b - a >= 0.001)
+        largest = max(gaps(before + flooded), default=float("inf"))
+        if len(flooded) < 5 or largest > 1.0:
+            fail(f"{len(flooded)} heartbeats in a flood of {len(sent)} messages "
+                 f"({sent[-1][1] - sent[0][0]:.1f} s, {pauses} pauses >= 1 ms), largest "
+                 f"interval {largest:.2f} s (expected one at least every 0.5 s)")
+        lost = sum(b[0] - a[0] - 1 for a, b in zip(beats, beats[1:]) if b[0] > a[0] + 1)
+        print(f"heartbeat: every {idle_interval:.3f} s idle (median of {len(idle)}); every "
+              f"{tick_interval:.3f} s on 250 Hz ticks, {len(close)} of {len(ticking)} within "
+              f"1 ms of an input (median {median(after) * 1e3:.2f} ms after one); under a "
+              f"flood of {len(sent)} messages in {sent[-1][1] - sent[0][0]:.1f} s ({pauses} "
+              f"pauses >= 1 ms) {len(flooded)} with intervals up to {largest:.3f} s; {lost} "
+              "lost by this receiver")
     finally:
         stop.set()
         rx.join()
