@@ -386,6 +386,33 @@ TEST(AdaptiveController, YParameterisesTheInputMatrixError) {  // eqs 52, 56, 57
   }
 }
 
+// Eq 58 at the true parameters: every projection error (the samples' and the current one's,
+// eq 43) vanishes, so backward Euler gives (Gamma_2^-1 + dt M) (theta+ - theta) = -dt g with
+// g = Y^T k_s ds and M = W-bar^T K_2 W-bar positive semi-definite. Hence the step goes against
+// g, (theta+ - theta) . g < 0, and is no longer than the explicit one in the Gamma_2^-1 norm.
+TEST(AdaptiveController, AtTheTrueParametersTheUpdateIsTheYTermOfEq58) {  // eqs 57-58
+  PointTask task;
+  const AdaptiveControllerConfig cfg;
+  AdaptiveController ctrl(task.samples(), cfg);
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int i = 0; i < 20; ++i) {
+    ctrl.setTheta(task.theta_true);
+    const Vec3 x = task.scene.x0 + 0.02 * Vec3(n(rng), n(rng), n(rng));
+    const Vec2 s = task.s(x), ss = task.target();
+    ASSERT_LT(ctrl.projectionError(x, s).norm(), 1e-9 * s.norm());
+    const double dt = 1e-3;
+    const Vec3 v = ctrl.step(x, s, ss, dt);
+    const Vec11 g = AdaptiveController::regressionY(v, s, ss).transpose() * (cfg.ks * (s - ss));
+    const Vec11 step = ctrl.theta() - task.theta_true;
+    ASSERT_GT(g.norm(), 0.0);
+    EXPECT_LT(step.dot(g), 0.0) << "tick " << i << ": the Y term pushes theta along +g";
+    const double explicit2 = dt * dt * g.dot(cfg.Gamma2.cwiseProduct(g));
+    EXPECT_LE(step.dot(step.cwiseQuotient(cfg.Gamma2)), explicit2 * (1 + 1e-9)) << "tick " << i;
+    EXPECT_GT(step.dot(step.cwiseQuotient(cfg.Gamma2)), 1e-3 * explicit2) << "tick " << i;
+  }
+}
+
 TEST(AdaptiveController, EnergyNeverIncreasesAndThePointConverges) {  // eqs 61-62
   PointTask task;
   AdaptiveController ctrl(task.samples());
