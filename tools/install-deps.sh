@@ -8,7 +8,8 @@ packages=(
   libeigen3-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev
   libopencv-dev libvisp-dev libbullet-dev
   liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
-  clang-format python3 python3-venv python3-matplotlib python3-numpy
+  clang-format python3 python3-venv python3-matplotlib python3-numpy python3-yaml
+  python3-dask python3-distributed
   xvfb x11-apps imagemagick xdotool
 )
 # Python's lcm module: Debian has no python3-lcm, so PyPI's wheel goes into a venv of its own

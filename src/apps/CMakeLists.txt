@@ -23,4 +23,5 @@ install(TARGETS deformservo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/scenes
         DESTINATION ${CMAKE_INSTALL_DATADIR}/deformservo)
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${PROJECT_SOURCE_DIR}/tools/plot_compare.py
+                 ${PROJECT_SOURCE_DIR}/tools/sweep.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/deformservo/tools)

@@ -2,13 +2,16 @@
 //   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess
 //                   [--lcm-url URL]] [--quiet]
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
+//   deformservo sweep SWEEP.yaml ...   (tools/sweep.py)
 // Without a file, `run` runs config/default.yaml. Exit status: 0 when every run converged (or
 // ran its course, for a feed-forward run), 1 when a run failed, 2 on bad input.
 
+#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <string>
@@ -51,9 +54,13 @@ void usage(std::FILE* out) {
                "usage: deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]..."
                " [--multiprocess [--lcm-url URL]] [--quiet]\n"
                "       deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...\n"
+               "       deformservo sweep SWEEP.yaml [--out DIR] [-j N] [--set KEY=VALUE]..."
+               " [--backend local|dask [--scheduler ADDRESS]]\n"
                "  run      runs the experiment (default: config/default.yaml) and writes its\n"
                "           results to DIR (default: results/<experiment>)\n"
                "  check    validates the experiment file and prints what it would run\n"
+               "  sweep    runs an experiment over sampled targets, cameras, materials, ...\n"
+               "           (docs/sweeps.md; deformservo sweep --help)\n"
                "  --set    overrides a key by its dotted path, e.g. --set controller.Ky=5\n"
                "  --multiprocess  runs the four LCM processes (udpm, lockstep) instead of one\n"
                "           process (a comparison runs its members one after the other)\n"
@@ -72,6 +79,25 @@ std::string dataDir(const char* what, const char* source_dir) {
   const fs::path installed = fs::path(selfDir()) / ".." / "share" / "deformservo" / what;
   if (fs::exists(installed)) return fs::weakly_canonical(installed).string();
   return source_dir;
+}
+
+/// `deformservo sweep ...` is tools/sweep.py (Python: the distributed engine, the statistics and
+/// the plots live there), given this binary to run each experiment with.
+int sweep(int argc, char** argv) {
+  const std::string python = std::getenv("DEFORMSERVO_PYTHON") ? std::getenv("DEFORMSERVO_PYTHON")
+                                                               : DEFORMSERVO_DEFAULT_PYTHON;
+  const std::string script = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR) + "/sweep.py";
+  const std::string self = selfDir() + "/deformservo";
+  std::vector<std::string> args = {python, script, "--deformservo", self};
+  for (int i = 2; i < argc; ++i) args.emplace_back(argv[i]);
+  std::vector<char*> cargs;
+  for (std::string& a : args) cargs.push_back(a.data());
+  cargs.push_back(nullptr);
+  std::fflush(stdout);
+  execv(python.c_str(), cargs.data());
+  std::fprintf(stderr, "deformservo sweep: cannot run %s %s: %s\n", python.c_str(), script.c_str(),
+               std::strerror(errno));
+  return kExitBadInput;
 }
 
 Options parse(int argc, char** argv) {
@@ -239,6 +265,11 @@ int run(const Options& o) {
   } else {
     outs.push_back(runSingle(spec, ro));
   }
+  if (!spec.isComparison()) {
+    // The run alone, reproducible with `deformservo run DIR/experiment.yaml`.
+    writeExperimentFile(o.file, o.overrides, spec.name, ro.out_dir + "/experiment.yaml");
+    outs.front().files.push_back("experiment.yaml");
+  }
   printer.finish();
   if (!o.quiet) {
     printTable(outs);
@@ -275,6 +306,7 @@ int main(int argc, char** argv) {
     usage(stdout);
     return 0;
   }
+  if (first == "sweep") return sweep(argc, argv);
   try {
     return run(parse(argc, argv));
   } catch (const config::ConfigError& e) {

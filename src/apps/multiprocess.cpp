@@ -159,23 +159,11 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
 
 RunOutcome runMemberMultiprocess(const ExperimentSpec& member, const RunOptions& o,
                                  const std::string& bin_dir) {
-  YAML::Node root = config::loadFile(member.file);
-  for (const std::string& a : member.overrides) config::applyOverride(root, a);
-  root.remove("compare");
-  // The written file lives elsewhere: its scene by absolute path; a plain name for the file.
-  root["scene"] = fs::absolute(member.scene_file).string();
   std::string plain = member.name;
   std::replace(plain.begin(), plain.end(), '/', '.');
-  root["name"] = plain;
   fs::create_directories(o.out_dir);
   const std::string path = o.out_dir + "/experiment.yaml";
-  {
-    std::ofstream f(path);
-    YAML::Emitter em;
-    em << root;
-    f << em.c_str() << "\n";
-    if (!f) throw std::runtime_error(path + ": cannot write the member's experiment file");
-  }
+  writeExperimentFile(member.file, member.overrides, plain, path);
   ExperimentSpec spec = loadExperiment(path);
   spec.name = member.name;  // the summary names the comparison and the member
   RunOutcome out = runMultiprocess(spec, o, bin_dir);

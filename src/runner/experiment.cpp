@@ -2,6 +2,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -274,9 +275,9 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   const MapReader r(root, src, "");
   // Unknown top-level keys first: a misspelt key is reported as such, not as a missing one.
   static const std::vector<std::string> kKeys = {
-      "name",      "description", "scene",      "plant",  "period",  "duration",
-      "small_val", "hold",        "seed",       "camera", "tracker", "features",
-      "target",    "estimator",   "controller", "robot",  "outputs", "compare"};
+      "name",       "description", "scene",   "plant",   "period",   "duration", "small_val",
+      "hold",       "seed",        "camera",  "tracker", "features", "target",   "estimator",
+      "controller", "robot",       "outputs", "compare", "scene_set"};
   if (root.IsMap()) {
     for (const auto& kv : root) {
       r.check(kv.first.IsScalar(), "", "keys must be plain names, not sequences or maps");
@@ -303,7 +304,17 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   e.scene_file = sp.lexically_normal().string();
   r.check(std::filesystem::is_regular_file(e.scene_file), "scene",
           "no such scene file: " + e.scene_file + " (paths are relative to the experiment file)");
-  e.scene = config::loadScene(e.scene_file);
+  // scene_set: "a.b=VALUE" overrides of the scene file (material, mesh, ...), validated by the
+  // scene's own reader; errors name the override.
+  if (r.has("scene_set")) e.scene_overrides = readStringList(r, "scene_set");
+  try {
+    e.scene = config::loadScene(e.scene_file, e.scene_overrides);
+  } catch (const ConfigError& err) {
+    if (err.file() == e.scene_file) throw;            // the scene file itself
+    const ConfigError at = r.error("scene_set", "");  // the experiment file's line of the key
+    throw ConfigError(at.file(), at.line(), "scene_set." + err.key(),
+                      err.what_expected() + " (an override of the scene " + e.scene_file + ")");
+  }
   e.plant = r.choice("plant", "bullet", {"bullet", "analytic"}) == "bullet" ? PlantKind::kBullet
                                                                             : PlantKind::kAnalytic;
   if (e.plant == PlantKind::kAnalytic) {
@@ -495,6 +506,26 @@ ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member) 
     throw ConfigError(err.file() == "<override>" ? base.file : err.file(), err.line(), err.key(),
                       err.what_expected() + " (in " + where + ")");
   }
+}
+
+void writeExperimentFile(const std::string& file, const std::vector<std::string>& overrides,
+                         const std::string& name, const std::string& path) {
+  YAML::Node root = config::loadFile(file);
+  for (const std::string& o : overrides) config::applyOverride(root, o);
+  root.remove("compare");
+  // The written file lives elsewhere: its scene by absolute path.
+  const std::string dir = std::filesystem::path(file).parent_path().string();
+  if (root["scene"] && root["scene"].IsScalar()) {
+    std::filesystem::path scene(root["scene"].Scalar());
+    if (scene.is_relative()) scene = std::filesystem::path(dir.empty() ? "." : dir) / scene;
+    root["scene"] = std::filesystem::absolute(scene).lexically_normal().string();
+  }
+  root["name"] = name;
+  std::ofstream f(path);
+  YAML::Emitter em;
+  em << root;
+  f << em.c_str() << "\n";
+  if (!f) throw std::runtime_error(path + ": cannot write the experiment file");
 }
 
 }  // namespace deformservo::runner

@@ -34,7 +34,7 @@ add_test(NAME runner_cli_point_estimators_comparison
 add_test(NAME runner_cli_default
   COMMAND ${_cli} 0 --converged ${_out}/default --summary-is-trace ${_out}/default
           --stdout "converged"
-          --files ${_out}/default summary.json trace.csv run.lcmlog video.avi error.png
+          --files ${_out}/default experiment.yaml summary.json trace.csv run.lcmlog video.avi error.png
           error_norm.png image_trajectory.png ee_position.png velocity.png flow.png --
           run --out ${_out}/default)
 # The run's LCM log is readable by Python's lcm with the generated types (plot_run.py).

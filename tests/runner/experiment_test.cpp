@@ -208,6 +208,39 @@ TEST(ExperimentFiles, OverridesAreValidatedLikeTheFile) {
   EXPECT_THROW(loadExperiment(path, {"no equals sign"}), ConfigError);
 }
 
+// scene_set changes the scene's keys as the scene file would, validated by the scene's rules.
+TEST(ExperimentFiles, SceneSetOverridesTheSceneFile) {
+  const std::string path = writeFile(pointExperiment());
+  const ExperimentSpec plain = loadExperiment(path);
+  const ExperimentSpec stiff =
+      loadExperiment(path, {"scene_set=[material.young_modulus=3.5e5, material.density=40]"});
+  EXPECT_NE(plain.scene.material.young_modulus, 3.5e5);
+  EXPECT_EQ(stiff.scene.material.young_modulus, 3.5e5);
+  EXPECT_EQ(stiff.scene.material.density, 40.0);
+  EXPECT_EQ(stiff.scene.object.nodes, plain.scene.object.nodes);
+  const ConfigError bad = loadError(pointExperiment(), {"scene_set=[material.density=-1]"});
+  EXPECT_EQ(bad.key(), "scene_set.material.density");
+  EXPECT_NE(std::string(bad.what()).find("override"), std::string::npos) << bad.what();
+  EXPECT_EQ(loadError(pointExperiment(), {"scene_set=[material.colour=red]"}).key(),
+            "scene_set.material.colour");
+  EXPECT_EQ(loadError(pointExperiment(), {"scene_set=3"}).key(), "scene_set");
+}
+
+// The written experiment file runs exactly the experiment of the file and its overrides.
+TEST(ExperimentFiles, WrittenExperimentFileLoadsAsTheFileWithItsOverrides) {
+  const std::string path = writeFile(pointExperiment());
+  const std::vector<std::string> o = {"controller.Ky=5", "scene_set=[material.density=40]"};
+  const ExperimentSpec a = loadExperiment(path, o);
+  const std::string out = (fs::temp_directory_path() / "deformservo_written.yaml").string();
+  writeExperimentFile(path, o, "written", out);
+  const ExperimentSpec b = loadExperiment(out);
+  EXPECT_EQ(b.name, "written");
+  EXPECT_EQ(b.controller.Ky, 5.0);
+  EXPECT_EQ(b.scene.material.density, 40.0);
+  EXPECT_EQ(fs::path(b.scene_file), fs::absolute(a.scene_file).lexically_normal());
+  EXPECT_EQ(b.duration, a.duration);
+}
+
 TEST(ExperimentFiles, ComparisonMembersAreCheckedBeforeAnythingRuns) {
   const std::string base = pointExperiment(
       "compare:\n  by: controller\n  members:\n"

@@ -129,8 +129,11 @@ struct MemberSpec {
 struct ExperimentSpec {
   std::string name;
   std::string description;
-  std::string file;         ///< the experiment file
-  std::string scene_file;   ///< resolved path
+  std::string file;        ///< the experiment file
+  std::string scene_file;  ///< resolved path
+  /// "a.b=VALUE" overrides of the scene file (the experiment's scene_set), applied before the
+  /// scene is validated.
+  std::vector<std::string> scene_overrides;
   config::SceneSpec scene;  ///< loaded, with the camera overrides and the period applied
   PlantKind plant = PlantKind::kBullet;
   TrackerSpec tracker;
@@ -168,6 +171,13 @@ ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member);
 /// from `base_dir`.
 ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& source,
                                const std::string& base_dir);
+
+/// Writes `file` with `overrides` applied as a self-contained experiment file at `path`: the
+/// scene by absolute path, `name` as its name, no compare section. `deformservo run PATH`
+/// then runs exactly that experiment. Throws config::ConfigError on bad input and
+/// std::runtime_error when the file cannot be written.
+void writeExperimentFile(const std::string& file, const std::vector<std::string>& overrides,
+                         const std::string& name, const std::string& path);
 
 const char* toString(PlantKind v);
 const char* toString(ArmKind v);
