@@ -103,7 +103,7 @@ constexpr double kTolerance = 1e-9;
 /// The ideal arm integrates the tick's command exactly, x[t+1] = x[t] + v[t] dt; the TX-60
 /// integrates its joint command, q[t+1] = q[t] + omega[t] dt, and follows v to first order.
 void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& ch,
-                         const std::string& what) {
+                         const std::string& what, bool xdot_is_command = false) {
   SCOPED_TRACE(what);
   const double dt = spec.period;
   const bool tx60 = spec.robot.arm == runner::ArmKind::kTx60;
@@ -144,11 +144,57 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
       ++followed;
     }
   }
+  // Eq 71 with eq 70's filter written out: m[t] = J-hat[t] f[t], f the low-pass (gamma =
+  // flow_gamma, exact for a held input) of the x-dot the estimator is given: the measured one
+  // (ROBOT_STATE), or for runSingle with the TX-60 the previous command (section 4.4).
+  const double blend = 1.0 - std::exp(-spec.controller.flow_gamma * dt);
+  const bool adaptive = spec.controller.law == runner::LawKind::kAdaptive;
+  Vec3 f = Vec3::Zero();
+  double worst_m = 0;
+  long m_checked = 0;
+  for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
+    const LoggedTick& l = ch.ticks[t];
+    const Vec3 u = !xdot_is_command || t == 0 ? l.state.xdot : ch.ticks[t - 1].command.v;
+    f = t == 0 ? u : Vec3(f + blend * (u - f));
+    if (!l.have_deformation || !l.have_jacobian || adaptive) continue;
+    const VecX m = l.jacobian.deformation * f;
+    worst_m = std::max(worst_m, (l.deformation.m - m).norm() / std::max(1e-6, m.norm()));
+    ++m_checked;
+  }
+  if (!adaptive) {
+    EXPECT_GT(m_checked, 100);
+    EXPECT_LT(worst_m, 1e-9) << "m is not J-hat times the filtered x-dot (eq 71)";
+  }
+  // Section 6.6's path: in the servo phase the feed-forward law puts x on
+  // x_s0 + a_j sin(2 pi t / T_j) (x_s0 where the servo starts), whatever the plant.
+  if (spec.controller.law == runner::LawKind::kFeedForward && !tx60) {
+    long start = -1, on_path = 0;
+    double worst_path = 0;
+    for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
+      const LoggedTick& l = ch.ticks[t];
+      if (!l.have_deformation || l.deformation.phase == RunPhase::kInit) continue;
+      if (start < 0) start = static_cast<long>(t);
+      const double ts = static_cast<double>(static_cast<long>(t) - start) * dt;
+      const Vec3& x0 = ch.ticks[static_cast<std::size_t>(start)].state.x;
+      Vec3 path;
+      for (int j = 0; j < 3; ++j) {
+        path(j) = x0(j) + spec.controller.amplitude(j) *
+                              std::sin(2.0 * M_PI * ts / spec.controller.path_period(j));
+      }
+      worst_path = std::max(worst_path, (l.state.x - path).norm());
+      ++on_path;
+    }
+    std::printf("[  STATS   ] %s: feed-forward path followed to %.2g m over %ld ticks\n",
+                what.c_str(), worst_path, on_path);
+    EXPECT_GT(on_path, 100);
+    EXPECT_LT(worst_path, 1e-12) << "x left section 6.6's path";
+  }
   std::printf(
       "[  STATS   ] %s: %zu ticks, tool %.2g, xdot - finite difference %.2g m/s, ideal "
-      "step %.2g m, q step %.2g rad, TX-60 follows v to %.2g (%ld ticks)\n",
+      "step %.2g m, q step %.2g rad, TX-60 follows v to %.2g (%ld ticks), eq 71 to %.2g (%ld "
+      "ticks)\n",
       what.c_str(), ch.ticks.size(), worst_tool, worst_xdot, worst_step, worst_q, worst_follow,
-      followed);
+      followed, worst_m, m_checked);
   EXPECT_LT(worst_tool, 1e-9) << "ROBOT_STATE's tool pose is not that of its x and q";
   EXPECT_LT(worst_xdot, 1e-9) << "x-dot is not the velocity of the step into x";
   EXPECT_LT(worst_step, 1e-12) << "the ideal arm did not move by v dt";
@@ -173,7 +219,8 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   o.out_dir = tempDir(spec.name + "_embedded");
   const runner::RunOutcome single = runner::runSingle(spec, o);
   const RunChannels logged = readRunChannels(o.out_dir + "/run.lcmlog");
-  expectPhysicalRobot(spec, logged, file + " (runSingle's log)");
+  expectPhysicalRobot(spec, logged, file + " (runSingle's log)",
+                      spec.robot.arm == runner::ArmKind::kTx60);
 
   EmbeddedResult result;
   const Recorded rec = runComponents(spec, &result);
@@ -294,6 +341,35 @@ TEST(ExperimentComponents, AnalyticKltRunIsRunSingle) {
   o.push_back("tracker.type=klt");
   o.push_back("tracker.image_noise=2");
   expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
+
+  // The components' KLT measurements against the projected markers (MARKERS_TRUTH) at the
+  // ticks of a new frame: within the tracker's budget on noisy images (tracking_test: RMS
+  // 0.3 px), every marker tracked.
+  const runner::ExperimentSpec spec =
+      runner::loadExperiment(configFile("foam_three_angles_analytic.yaml"), o);
+  EmbeddedResult result;
+  const Recorded rec = runComponents(spec, &result);
+  double sq = 0, worst = 0;
+  long n = 0, frames = 0;
+  for (const LoggedTick& l : rec.channels.ticks) {
+    if (l.points.capture_utime != l.state.header.utime) continue;  // a held measurement
+    ++frames;
+    for (std::size_t i = 0; i < l.points.valid.size(); ++i) {
+      ASSERT_TRUE(l.points.valid[i]) << "marker " << i << " lost at tick " << l.state.tick;
+      const double e = (l.points.s.segment<2>(2 * static_cast<Eigen::Index>(i)) -
+                        l.truth.s.segment<2>(2 * static_cast<Eigen::Index>(i)))
+                           .norm();
+      sq += e * e;
+      worst = std::max(worst, e);
+      ++n;
+    }
+  }
+  const double rms = std::sqrt(sq / static_cast<double>(std::max(1L, n)));
+  std::printf("[  STATS   ] KLT on the components: %ld frames, RMS %.3f px, worst %.3f px\n",
+              frames, rms, worst);
+  EXPECT_GT(frames, 20);
+  EXPECT_LT(rms, 0.3);
+  EXPECT_LT(worst, 1.0);
 }
 
 // Through the TX-60 the estimator's x-dot is the arm's measured one (ROBOT_STATE) where
@@ -441,6 +517,15 @@ TEST(ExperimentComponents, AdaptiveInitIsTheSampleVisits) {
     const RunPhase p = rec.channels.ticks[t].deformation.phase;
     ASSERT_EQ(p == RunPhase::kInit, static_cast<long>(t) < result.init_ticks) << "tick " << t;
   }
+  // Algorithm 2 step 1 against the file: x passes within the approach tolerance of every
+  // configured sample x(0) + o_j, in the file's order, before the init phase ends.
+  ASSERT_EQ(spec.controller.samples.size(), 6u);
+  std::size_t next = 0;
+  for (long t = 0; t < result.init_ticks && next < spec.controller.samples.size(); ++t) {
+    if ((rec.x[static_cast<std::size_t>(t)] - (x0 + spec.controller.samples[next])).norm() < 1e-4)
+      ++next;
+  }
+  EXPECT_EQ(next, spec.controller.samples.size()) << "visited " << next << " samples in order";
 }
 
 TEST(ExperimentComponents, AnalyticFeedForwardRunIsRunSingle) {
