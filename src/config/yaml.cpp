@@ -2,6 +2,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include <deformservo/config/yaml.hpp>
@@ -134,8 +135,9 @@ YAML::Node loadFile(const std::string& path) {
                           ? "cannot open the file: not a regular file (a directory?)"
                           : "cannot open the file: no such file");
   }
+  std::vector<YAML::Node> docs;
   try {
-    return YAML::LoadFile(path);
+    docs = YAML::LoadAllFromFile(path);
   } catch (const YAML::BadFile&) {
     throw ConfigError(path, 0, "", "cannot open the file");
   } catch (const YAML::ParserException& e) {
@@ -143,6 +145,13 @@ YAML::Node loadFile(const std::string& path) {
   } catch (const std::exception& e) {  // e.g. a read error
     throw ConfigError(path, 0, "", std::string("cannot read the file: ") + e.what());
   }
+  if (docs.size() > 1) {
+    const YAML::Mark m = docs[1].Mark();
+    throw ConfigError(path, m.is_null() ? 0 : m.line + 1, "",
+                      "expected one YAML document, got " + std::to_string(docs.size()) +
+                          " (a second '---' starts one)");
+  }
+  return docs.empty() ? YAML::Node() : docs.front();
 }
 
 void applyOverride(YAML::Node& root, const std::string& assignment) {
@@ -207,6 +216,19 @@ MapReader::MapReader(YAML::Node node, std::shared_ptr<const Source> source, std:
   if (!node_.IsMap()) {
     throw ConfigError(source_->file, lineOf(node_, path_), path_,
                       "expected a map, got " + scalarText(node_));
+  }
+  // yaml-cpp keeps both entries of a repeated key and n[key] finds the first: refuse it, or a
+  // later "period: -1" would be silently ignored.
+  std::map<std::string, int> first_line;
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    if (!it->first.IsScalar()) continue;  // finish() reports it
+    const std::string k = it->first.Scalar();
+    const int line = lineOf(it->first, childPath(k));
+    const auto [at, inserted] = first_line.emplace(k, line);
+    if (!inserted) {
+      throw ConfigError(source_->file, line, childPath(k),
+                        "duplicate key (first on line " + std::to_string(at->second) + ")");
+    }
   }
 }
 

@@ -152,6 +152,39 @@ TEST(MapReader, SequencesOfMapsCarryIndexedPaths) {
   EXPECT_EQ(e.line(), 3);
 }
 
+// yaml-cpp keeps both entries of a repeated key and n[key] returns the first: the reader must
+// refuse the file rather than ignore the second value.
+TEST(MapReader, DuplicateKeysAreErrorsAtTheSecondOne) {
+  const char* doc =
+      "period: 0.004\n"  // line 1
+      "b:\n"             // line 2
+      "  c: 1\n"         // line 3
+      "period: -1\n";    // line 4
+  const ConfigError e = expectError([&] { MapReader(YAML::Load(doc), src(), ""); });
+  EXPECT_EQ(e.line(), 4);
+  EXPECT_EQ(e.key(), "period");
+  EXPECT_NE(std::string(e.what()).find("duplicate key (first on line 1)"), std::string::npos)
+      << e.what();
+  const MapReader r(YAML::Load("b:\n  c: 1\n  c: 2\n"), src(), "");
+  const ConfigError nested = expectError([&] { r.map("b"); });
+  EXPECT_EQ(nested.key(), "b.c");
+  EXPECT_EQ(nested.line(), 3);
+}
+
+TEST(LoadFile, ASecondDocumentIsAnError) {
+  const std::string path = ::testing::TempDir() + "/two_documents.yaml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("a: 1\n---\nperiod: -1\n", f);
+    std::fclose(f);
+  }
+  const ConfigError e = expectError([&] { loadFile(path); });
+  EXPECT_EQ(e.file(), path);
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_NE(std::string(e.what()).find("one YAML document, got 2"), std::string::npos) << e.what();
+}
+
 TEST(LoadFile, MissingFileAndSyntaxErrors) {
   ConfigError e = expectError([] { loadFile("/nonexistent/file.yaml"); });
   EXPECT_EQ(e.file(), "/nonexistent/file.yaml");
