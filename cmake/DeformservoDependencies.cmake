@@ -1,5 +1,5 @@
 # Finds every third-party package deformservo builds against (all from Debian's packages,
-# installed by tools/install-deps.sh). Each layer links only what ARCHITECTURE.md allows.
+# installed by tools/install-deps.sh). Each layer links only what docs/architecture.md lists.
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 

@@ -10,9 +10,10 @@ namespace deformservo::runner {
 
 /// Runs deformservo-launch (from bin_dir) in lockstep on options.lcm_url with the sim
 /// recording options.out_dir/run.lcmlog, then writes the embedded run's outputs from that log
-/// (outputsFromChannels; no video, no oracle). Throws std::invalid_argument naming the key when
-/// the experiment uses something the processes do not run (a comparison, the adaptive or
-/// feed-forward law), std::runtime_error when the launcher fails.
+/// (outputsFromChannels: the video rendered from the log, jacobian_rel_error from the ORACLE
+/// channel). Throws std::invalid_argument naming the key when the experiment uses something
+/// the processes do not run (requireComponentLaw; a comparison runs member by member),
+/// std::runtime_error when the launcher fails.
 RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& options,
                            const std::string& bin_dir);
 

@@ -1,4 +1,5 @@
-# Strict YAML configuration: scene files now, experiment files later (ARCHITECTURE.md, "config").
+# Strict YAML configuration and scene files (docs/architecture.md, "Layers"); experiment files
+# are read by the runner.
 add_library(deformservo_config scene.cpp yaml.cpp)
 add_library(deformservo::config ALIAS deformservo_config)
 set_target_properties(deformservo_config PROPERTIES EXPORT_NAME config POSITION_INDEPENDENT_CODE ON)

@@ -1,4 +1,4 @@
-# The paper's mathematics: Eigen is the only dependency (ARCHITECTURE.md, "Seams").
+# The paper's mathematics: Eigen is the only dependency (docs/architecture.md, "Layers").
 add_library(deformservo_core
   adaptive.cpp
   affine_estimator.cpp

@@ -1,4 +1,4 @@
-# The Bullet soft-body plant (ARCHITECTURE.md, "plant": core + Bullet; scenes come from config).
+# The Bullet soft-body plant (docs/architecture.md, "Layers": core + Bullet; scenes come from config).
 add_library(deformservo_plant recycling_pool.cpp soft_body_plant.cpp soft_body_servo_plant.cpp tet_mesh.cpp)
 add_library(deformservo::plant ALIAS deformservo_plant)
 set_target_properties(deformservo_plant PROPERTIES EXPORT_NAME plant POSITION_INDEPENDENT_CODE ON)

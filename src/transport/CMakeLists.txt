@@ -1,4 +1,4 @@
-# Transport layer: core + LCM (ARCHITECTURE.md, "Seams"). Message <-> value translation and
+# Transport layer: core + LCM (docs/architecture.md, "Layers"). Message <-> value translation and
 # the bus (LCM udpm/memq, log recording and replay).
 add_library(deformservo_transport
   bus.cpp

@@ -1,5 +1,5 @@
 # The ViSP extension: deformation features as vpBasicFeature subclasses and a vpServo set-up
-# (ARCHITECTURE.md: core + ViSP).
+# (docs/architecture.md: core + ViSP).
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_library(deformservo_visp

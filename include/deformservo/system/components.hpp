@@ -1,5 +1,5 @@
 #pragma once
-// The four components of the loop (ARCHITECTURE.md, "Data flow"): sim, track, estimate and
+// The four components of the loop (docs/architecture.md, "One control tick"): sim, track, estimate and
 // command. Each is a class with an explicit step over the plain values of
 // transport/messages.hpp; none touches a bus. The embedded runner calls them in one process,
 // the process mains wire each to LCM. Per tick, in this order (src/core/loops.cpp's order):
