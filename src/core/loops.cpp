@@ -50,7 +50,8 @@ void holdLostMarkers(VecX& s, MarkerMask& valid, VecX& held) {
 class FlowTick {
  public:
   FlowTick(const FeatureStack& features, const VecX& y_star, PointJacobianEstimator& estimator,
-           double dt, double flow_gamma, const Vec3& limits, SaturationMode saturation)
+           double dt, double flow_gamma, const RateObserverConfig& sdot_observer,
+           const Vec3& limits, SaturationMode saturation)
       : features_(features),
         y_star_(y_star),
         estimator_(estimator),
@@ -62,7 +63,7 @@ class FlowTick {
         m(VecX::Zero(features.dimension())),
         valid(static_cast<std::size_t>(features.markerCount()), 1),
         J(DeformationJacobian::Zero(features.dimension(), kDof)),
-        sdiff_(2 * features.markerCount(), flow_gamma),
+        sdiff_(2 * features.markerCount(), flow_gamma, sdot_observer),
         xdot_filter_(kDof, flow_gamma),  // same lag as s-dot (Algorithm 1 step 5)
         limiter_(limits, saturation),
         s_held_(
@@ -102,7 +103,7 @@ class FlowTick {
   DeformationJacobian J;
 
  private:
-  FilteredDifferentiator sdiff_;
+  RateObserver sdiff_;
   LowPassFilter xdot_filter_;
   VelocityLimiter limiter_;
   VecX s_held_;
@@ -136,6 +137,7 @@ void FlowServoConfig::validate(int h) const {
   DS_REQUIRE(v_slow.allFinite() && (v_slow.array() >= 0).all(), "FlowServoConfig.v_slow",
              "must be finite and non-negative");
   DS_REQUIRE(flow_gamma > 0, "FlowServoConfig.flow_gamma", "must be positive");
+  sdot_observer.validate();
   if (law == FlowLaw::kDynamic) {
     dynamic.validate(h);
   } else {
@@ -166,8 +168,8 @@ ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) 
   DS_REQUIRE(plant.markerCount() == k, "FlowServoLoop::run",
              describe("plant has ", plant.markerCount(), " markers, features expect ", k));
   const double dt = config_.dt;
-  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.velocity_limits,
-                config_.saturation);
+  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.sdot_observer,
+                config_.velocity_limits, config_.saturation);
   std::optional<DynamicStateController> dynamic;
   std::optional<StaticStateController> stat;
   if (config_.law == FlowLaw::kDynamic) {
@@ -209,6 +211,7 @@ void FeedForwardConfig::validate() const {
              describe("must be > 0, got ", dt));
   DS_REQUIRE(duration > 0 && std::isfinite(duration), "FeedForwardConfig.duration", "must be > 0");
   DS_REQUIRE(flow_gamma > 0, "FeedForwardConfig.flow_gamma", "must be > 0");
+  sdot_observer.validate();
   DS_REQUIRE(amplitude.allFinite() && (amplitude.array() >= 0).all(), "FeedForwardConfig.amplitude",
              "must be finite and >= 0");
   DS_REQUIRE(period.allFinite() && (period.array() > 0).all(), "FeedForwardConfig.period",
@@ -257,8 +260,8 @@ ServoResult FeedForwardLoop::run(ServoPlant& plant, const TickObserver& observer
              describe("plant has ", plant.markerCount(), " markers, features expect ", k));
   const double dt = config_.dt;
   // The same tick as FlowServoLoop's, so that m and ydot compare across the two.
-  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.velocity_limits,
-                config_.saturation);
+  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.sdot_observer,
+                config_.velocity_limits, config_.saturation);
   ServoResult result;
   const FeedForwardPath path(config_);
   const long n0 = path.explorationTicks();

@@ -128,6 +128,7 @@ FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
   cfg.v_slow = c.exploration_speed;
   cfg.init_period = c.exploration_period;
   cfg.flow_gamma = c.flow_gamma;
+  cfg.sdot_observer = c.sdot_observer;
   cfg.velocity_limits = e.robot.velocity_limits;
   cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
   cfg.dynamic.potential.Ky = c.Ky;
@@ -163,6 +164,7 @@ FeedForwardConfig feedForwardConfig(const ExperimentSpec& e) {
   cfg.v_slow = c.exploration_speed;
   cfg.init_period = c.exploration_period;
   cfg.flow_gamma = c.flow_gamma;
+  cfg.sdot_observer = c.sdot_observer;
   cfg.velocity_limits = e.robot.velocity_limits;
   cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
   cfg.amplitude = c.amplitude;

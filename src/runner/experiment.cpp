@@ -168,6 +168,14 @@ void readController(const MapReader& r, ExperimentSpec& e) {
   }
   c.lambda = r.number("lambda", c.lambda, 0.0, 1e6, true);
   c.flow_gamma = r.number("flow_gamma", c.flow_gamma, 0.0, 1e6, true);
+  if (auto o = r.optionalMap("sdot_observer")) {
+    c.sdot_observer.kind = o->choice("type", {"difference", "kalman"}) == "kalman"
+                               ? RateObserverKind::kKalman
+                               : RateObserverKind::kFilteredDifference;
+    c.sdot_observer.accel_sd = o->number("accel", c.sdot_observer.accel_sd, 0.0, 1e9, true);
+    c.sdot_observer.noise_sd = o->number("noise", c.sdot_observer.noise_sd, 0.0, 1e6, true);
+    o->finish();
+  }
   if (auto ex = r.optionalMap("exploration")) {
     c.exploration_speed = positiveVec3(*ex, "speed", c.exploration_speed, true);
     c.exploration_period = ex->number("period", c.exploration_period, 0.0, 600.0);

@@ -268,7 +268,7 @@ Estimate::Estimate(FeatureStack features, std::unique_ptr<PointJacobianEstimator
     : features_(std::move(features)),
       config_(std::move(config)),
       estimator_(std::move(estimator)),
-      sdiff_(2 * features_.markerCount(), config_.flow_gamma),
+      sdiff_(2 * features_.markerCount(), config_.flow_gamma, config_.sdot_observer),
       xdot_filter_(kDof, config_.flow_gamma),
       y_(features_.dimension()) {
   DS_REQUIRE(estimator_ != nullptr, "Estimate", "needs an estimator");
@@ -300,7 +300,7 @@ CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
       config_(std::move(config)),
       explore_(config_.flow.v_slow, config_.flow.init_period, config_.flow.dt),
       limiter_(config_.flow.velocity_limits, config_.flow.saturation),
-      sdiff_(2 * features_.markerCount(), config_.flow.flow_gamma),
+      sdiff_(2 * features_.markerCount(), config_.flow.flow_gamma, config_.flow.sdot_observer),
       xdot_filter_(kDof, config_.flow.flow_gamma) {
   const int h = features_.dimension();
   DS_REQUIRE(y_star_.size() == h, "CommandLaw",
@@ -526,6 +526,7 @@ std::unique_ptr<Estimate> makeEstimate(const SystemConfig& config) {
   ec.estimator = config.estimator;
   ec.period = config.period;
   ec.flow_gamma = f.flow_gamma;
+  ec.sdot_observer = f.sdot_observer;
   return std::make_unique<Estimate>(scene.features, ec);
 }
 

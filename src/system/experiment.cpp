@@ -187,6 +187,7 @@ std::unique_ptr<Estimate> makeEstimate(const ExperimentSpec& e) {
   ec.estimator = e.estimator.type;
   ec.period = e.period;
   ec.flow_gamma = e.controller.flow_gamma;
+  ec.sdot_observer = e.controller.sdot_observer;
   if (e.controller.law == runner::LawKind::kAdaptive) {
     // Algorithm 2 has its own model (estimator: none); the estimate process still runs, with
     // the default perspective estimator, and its JACOBIAN is not used by the law.

@@ -2,6 +2,7 @@
 // known parameters: the identities the paper proves (eqs 24, 30) and convergence.
 
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -349,6 +350,81 @@ TEST(Estimators, UpdatesDoNotAllocate) {
     affine.update({0.004, x, xdot, s, sdot, &valid});
   }
   EXPECT_EQ(counter.count(), 0);
+}
+
+// The optical flow from noisy pixels, against the true s-dot = ds/dx x-dot (eq 10) of the
+// analytic plant: the Kalman velocity observer and eq 70's filtered difference, with pixel
+// noise at the tracker's level, with every frame and with a 30 fps camera whose frames are held
+// between ticks (the difference then sees a step every 8 ticks).
+struct FlowErrors {
+  double kalman, difference, flow;  // RMS px/s over the last 15 s
+};
+
+FlowErrors observeFlow(double noise_px, int ticks_per_frame, std::uint64_t seed) {
+  const AnalyticPlant plant = makeSheetPlant(3);
+  const Excitation ex{Vec3(0.5, 0.15, -0.15), 0.02, 1.0};
+  const double dt = 0.004;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, noise_px);
+  RateObserverConfig kc;
+  kc.kind = RateObserverKind::kKalman;
+  kc.accel_sd = 10.0;  // px/s^2: the default
+  kc.noise_sd = std::max(noise_px, 0.01);
+  RateObserver kalman(6, 30.0, kc), difference(6, 30.0);
+  VecX s(6);
+  double ek = 0, ed = 0, ef = 0;
+  int tail = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const double t = i * dt;
+    if (i % ticks_per_frame == 0) {
+      s = plant.pixels(ex.x(t));
+      for (Eigen::Index j = 0; j < s.size(); ++j) s(j) += n(rng);
+    }
+    const VecX truth = plant.pointJacobian(ex.x(t)) * ex.xdot(t);
+    const VecX& vk = kalman.update(s, dt);
+    const VecX& vd = difference.update(s, dt);
+    if (t >= 5.0) {
+      ek += (vk - truth).squaredNorm();
+      ed += (vd - truth).squaredNorm();
+      ef += truth.squaredNorm();
+      ++tail;
+    }
+  }
+  return {std::sqrt(ek / tail), std::sqrt(ed / tail), std::sqrt(ef / tail)};
+}
+
+TEST(RateObserver, KalmanRecoversTheTrueFlowFromNoisyAndHeldFrames) {
+  DS_SEEDED_RNG(rng);
+  const FlowErrors clean = observeFlow(0.0, 1, rng());
+  const FlowErrors noisy = observeFlow(0.2, 1, rng());
+  const FlowErrors camera = observeFlow(0.2, 8, rng());
+  std::printf(
+      "[  STATS   ] flow RMS %.1f px/s; RMS error kalman / difference: clean %.3f / "
+      "%.3f, 0.2 px %.3f / %.3f, 0.2 px at 31 fps %.3f / %.3f px/s\n",
+      noisy.flow, clean.kalman, clean.difference, noisy.kalman, noisy.difference, camera.kalman,
+      camera.difference);
+  EXPECT_LT(clean.kalman, 0.05 * clean.flow) << "no noise: the observer follows the flow";
+  EXPECT_LT(noisy.kalman, 0.25 * noisy.flow);
+  EXPECT_LT(noisy.kalman, 0.5 * noisy.difference) << "less noise than eq 70 on differences";
+  EXPECT_LT(camera.kalman, 0.6 * camera.difference) << "held frames are predicted, not steps";
+}
+
+TEST(RateObserver, LostCoordinatesArePredictedAndBadConfigsRefused) {
+  RateObserverConfig kc;
+  kc.kind = RateObserverKind::kKalman;
+  RateObserver o(2, 30.0, kc);
+  for (int i = 0; i <= 500; ++i) o.update(Vec2(10.0 * i * 0.004, 5.0), 0.004);  // 10 px/s
+  EXPECT_NEAR(o.rate()(0), 10.0, 0.05);
+  EXPECT_NEAR(o.rate()(1), 0.0, 0.05);
+  const double v = o.rate()(0);
+  o.update(Vec2(std::nan(""), 5.0), 0.004);  // coordinate 0 lost: predicted at its rate
+  EXPECT_TRUE(o.rate().allFinite());
+  EXPECT_NEAR(o.rate()(0), v, 1e-12);
+  kc.noise_sd = 0;
+  EXPECT_THROW(RateObserver(2, 30.0, kc), std::invalid_argument);
+  kc.noise_sd = 0.2;
+  kc.accel_sd = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(RateObserver(2, 30.0, kc), std::invalid_argument);
 }
 
 TEST(LowPassFilter, StepResponseIsExactFirstOrder) {  // eq 70

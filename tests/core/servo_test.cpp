@@ -170,6 +170,41 @@ TEST(FlowServoLoop, ConvergesWithPixelNoise) {
   EXPECT_TRUE(res.converged) << res.final_error_norm;
 }
 
+// The same noisy task with the paper's eq 70 factor (30 1/s) kept: the Kalman velocity observer
+// gives the estimator a flow it can use; its J-hat is compared with the plant's at the end.
+TEST(FlowServoLoop, ConvergesWithPixelNoiseThroughTheKalmanObserver) {
+  const AnalyticScene scene = makeFoamScene();
+  double jhat_error[2] = {0, 0};
+  for (const bool kalman : {true, false}) {
+    AnalyticServoPlant plant(scene.plant, scene.x0, 0.3, 7);
+    auto estimator = makePaperEstimator("perspective", 6);
+    FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+    cfg.small_val = 0.02;
+    if (kalman) {
+      cfg.sdot_observer.kind = RateObserverKind::kKalman;
+      cfg.sdot_observer.noise_sd = 0.3;
+    }
+    FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
+    double jerr = 0;
+    long n = 0;
+    const ServoResult res = loop.run(plant, [&](const TickRecord& t) {
+      if (t.phase != ServoPhase::kServo) return;
+      const DeformationJacobian J = scene.features.dyds(t.s) * scene.plant.pointJacobian(t.x);
+      jerr += (t.J - J).norm() / J.norm();
+      ++n;
+    });
+    std::printf("[  STATS   ] %s: %s after %ld ticks, |dy| %.4f, mean J-hat error %.3f\n",
+                kalman ? "kalman" : "difference (gamma 30)",
+                res.converged ? "converged" : "NOT converged", res.ticks, res.final_error_norm,
+                n ? jerr / static_cast<double>(n) : 0.0);
+    jhat_error[kalman ? 0 : 1] = n ? jerr / static_cast<double>(n) : 0.0;
+    if (kalman) {
+      EXPECT_TRUE(res.converged) << res.final_error_norm;
+    }
+  }
+  EXPECT_LT(jhat_error[0], 0.1 * jhat_error[1]) << "the observer's flow gives a usable J-hat";
+}
+
 TEST(FlowServoLoop, OracleJacobianConvergesOnEveryScene) {
   for (const char* name : {"beam", "foam", "point"}) {
     const AnalyticScene scene = makeAnalyticScene(name);

@@ -13,6 +13,7 @@
 #include <deformservo/control/adaptive.hpp>
 #include <deformservo/control/pseudo_inverse.hpp>
 #include <deformservo/core/types.hpp>
+#include <deformservo/estimation/filter.hpp>
 #include <deformservo/features/feature.hpp>
 #include <deformservo/features/geometry.hpp>
 
@@ -83,9 +84,11 @@ struct ControllerSpec {
   double Ky = 3.0;  ///< eq 69 (1/s^2)
   /// eq 36 damping, D = D I (1/s); empty: the paper's, 10 (sec 6.3) or 5 for a point (6.5).
   std::optional<double> D;
-  std::optional<VecX> alpha;  ///< eq 69 saturation per row; default sec 6.3/6.5 bounds
-  double lambda = 0.4;        ///< eq 73 (1/s)
-  double flow_gamma = 30.0;   ///< eq 70 (1/s)
+  std::optional<VecX> alpha;         ///< eq 69 saturation per row; default sec 6.3/6.5 bounds
+  double lambda = 0.4;               ///< eq 73 (1/s)
+  double flow_gamma = 30.0;          ///< eq 70 (1/s)
+  RateObserverConfig sdot_observer;  ///< s-dot from the pixels: eq 70's filtered difference or
+                                     ///< a Kalman velocity observer
   Vec3 exploration_speed = Vec3::Constant(0.01);  ///< Algorithm 1 step 1 (m/s)
   double exploration_period = 2.0;                ///< s; 0 skips it
   PseudoInverseConfig pinv;

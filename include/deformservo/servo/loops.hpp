@@ -91,6 +91,7 @@ struct FlowServoConfig {
   Vec3 v_slow = Vec3::Constant(0.01);
   double init_period = 2.0;
   double flow_gamma = 30.0;                     ///< eq 70 smoothing of s-dot and y-dot (1/s)
+  RateObserverConfig sdot_observer;             ///< how s-dot is measured (eq 70 by default)
   Vec3 velocity_limits = Vec3::Constant(0.05);  ///< c_i of eq 2 (m/s)
   SaturationMode saturation = SaturationMode::kScale;
   FlowLaw law = FlowLaw::kDynamic;
@@ -124,6 +125,7 @@ struct FeedForwardConfig {
   Vec3 v_slow = Vec3::Constant(0.01);           ///< Algorithm 1 step 1 (m/s)
   double init_period = 2.0;                     ///< s (0 skips it)
   double flow_gamma = 30.0;                     ///< eq 70 (1/s)
+  RateObserverConfig sdot_observer;             ///< how s-dot is measured
   Vec3 velocity_limits = Vec3::Constant(0.05);  ///< eq 2 (m/s)
   SaturationMode saturation = SaturationMode::kScale;
   Vec3 amplitude = Vec3(0.02, 0.02, 0.01);  ///< a_j (m)

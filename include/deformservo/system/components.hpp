@@ -1,6 +1,6 @@
 #pragma once
-// The four components of the loop (docs/architecture.md, "One control tick"): sim, track, estimate and
-// command. Each is a class with an explicit step over the plain values of
+// The four components of the loop (docs/architecture.md, "One control tick"): sim, track, estimate
+// and command. Each is a class with an explicit step over the plain values of
 // transport/messages.hpp; none touches a bus. The embedded runner calls them in one process,
 // the process mains wire each to LCM. Per tick, in this order (src/core/loops.cpp's order):
 //
@@ -169,6 +169,7 @@ struct EstimateConfig {
   std::string estimator = "perspective";  ///< makePaperEstimator's names
   double period = 0.004;                  ///< s
   double flow_gamma = 30.0;               ///< eq 70 (1/s)
+  RateObserverConfig sdot_observer;       ///< how s-dot is measured
 };
 
 /// Algorithm 1 steps 4-5: filtered flows s-dot and x-dot, then one estimator update. J-hat
@@ -188,7 +189,7 @@ class Estimate {
   FeatureStack features_;
   EstimateConfig config_;
   std::unique_ptr<PointJacobianEstimator> estimator_;
-  FilteredDifferentiator sdiff_;
+  RateObserver sdiff_;
   LowPassFilter xdot_filter_;
   VecX y_;
 };
@@ -259,7 +260,7 @@ class CommandLaw {
   std::optional<AdaptiveServoStepper> adaptive_;
   long max_servo_ticks_ = 0;
   RunPhase phase_ = RunPhase::kInit;
-  FilteredDifferentiator sdiff_;
+  RateObserver sdiff_;
   LowPassFilter xdot_filter_;
   VecX y_, dy_, ydot_, m_;
   DeformationJacobian J_;
