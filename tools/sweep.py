@@ -39,6 +39,25 @@ SUMMARY_FIELDS = ["converged", "settle_time_s", "initial_error_norm", "final_err
 DISTRIBUTIONS = ("uniform", "log_uniform", "normal", "integer", "choice", "sphere")
 
 
+class Loader(yaml.SafeLoader):
+    """YAML as yaml-cpp reads it: 1e5 and 5.0e4 are numbers (PyYAML's YAML 1.1 resolver would
+    make them strings)."""
+
+
+Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def load_yaml(stream):
+    return yaml.load(stream, Loader=Loader)  # noqa: S506 (a SafeLoader)
+
+
 class SweepError(Exception):
     """Bad input: printed as `file:line: key: what` (exit 2)."""
 
@@ -61,7 +80,7 @@ class Node:
         return SweepError(self.file, self.key_line, key if key is not None else self.path, what)
 
     def value(self):
-        return yaml.constructor.SafeConstructor().construct_object(self.node, deep=True)
+        return Loader("").construct_object(self.node, deep=True)
 
     def items(self):
         if not isinstance(self.node, yaml.MappingNode):
@@ -227,7 +246,7 @@ class Sweep:
         except OSError as e:
             raise SweepError(path, 0, None, f"cannot read the sweep file: {e.strerror}")
         try:
-            docs = list(yaml.compose_all(text))
+            docs = list(yaml.compose_all(text, Loader=Loader))
         except yaml.YAMLError as e:
             line = e.problem_mark.line + 1 if getattr(e, "problem_mark", None) else 0
             raise SweepError(path, line, None, f"YAML syntax error: {e}")
@@ -268,7 +287,7 @@ class Sweep:
                 raise SweepError("<--set>", 0, a, "expected KEY=VALUE")
             self.fixed = [(fk, fv) for fk, fv in self.fixed if fk != k]  # the command line wins
             try:
-                self.fixed.append((k, yaml.safe_load(v)))
+                self.fixed.append((k, load_yaml(v)))
             except yaml.YAMLError as e:
                 raise SweepError("<--set>", 0, k, f"the value is not valid YAML: {e}")
         self.grid = []  # [(key, [values])]
@@ -293,7 +312,7 @@ class Sweep:
             if k in ("name", "compare") or k.startswith("compare."):
                 raise SweepError(self.file, self.lines.get(k, 0), k, "a sweep cannot set it")
         with open(self.base, encoding="utf-8") as f:
-            self.base_doc = yaml.safe_load(f)
+            self.base_doc = load_yaml(f)
         if not isinstance(self.base_doc, dict) or "scene" not in self.base_doc:
             raise keys["base"].error(f"{self.base} is not an experiment file")
         if "compare" in self.base_doc:
@@ -306,7 +325,7 @@ class Sweep:
         if self.scene_doc is None:
             scene = (self.base.parent / str(self.base_doc["scene"])).resolve()
             with open(scene, encoding="utf-8") as f:
-                self.scene_doc = yaml.safe_load(f)
+                self.scene_doc = load_yaml(f)
         return self.scene_doc
 
     def base_value(self, key):

@@ -61,7 +61,9 @@ def rows(out):
 
 
 def determinism(exe, config, work):
-    f = sweep_file(work, config, "det")
+    # The scene's modulus is written 5.0e4 (a number to yaml-cpp, a string to YAML 1.1).
+    f = sweep_file(work, config, "det", extra="  scene_set.material.young_modulus: "
+                   "{log_uniform: [0.5, 2.0e0], relative: scale}\n")
     a, b = Path(work) / "a", Path(work) / "b"
     for out in (a, b):
         shutil.rmtree(out, ignore_errors=True)
@@ -92,6 +94,12 @@ def determinism(exe, config, work):
     if p.returncode not in (0, 1) or \
             (alone / "trace.csv").read_bytes() != (run_dir / "trace.csv").read_bytes():
         fail(f"the run's experiment.yaml does not reproduce it (exit {p.returncode})")
+    for r in ra:
+        if not 0.5 * 5e4 <= float(r["scene_set.material.young_modulus"]) <= 2 * 5e4:
+            fail(f"a relative draw off its base value: {r['scene_set.material.young_modulus']}")
+    written = (run_dir / "experiment.yaml").read_text()
+    if "material.young_modulus=" not in written:
+        fail("the run's experiment.yaml lacks its scene_set")
     print(f"determinism: {len(ra)} identical rows; r00004 reproduced from its experiment.yaml")
 
 
