@@ -673,6 +673,20 @@ def plot(sweep, rows, groups, out):
     made = []
     names = [g["group"] for g in groups]
 
+    def save(fig, ax, xlabel, ylabel, title, file):
+        """A percentage plot's axes, legend and file."""
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.set_ylim(-5, 105)
+        ax.grid(alpha=0.3)
+        if len(names) > 1:
+            ax.legend(fontsize=7)
+        ax.set_title(f"{sweep.name}: {title}")
+        fig.tight_layout()
+        fig.savefig(out / file, dpi=110)
+        plt.close(fig)
+        made.append(file)
+
     def rate_against(xkey, xlabel, file):
         fig, ax = plt.subplots(figsize=(7, 4.2))
         for name in names:
@@ -690,17 +704,7 @@ def plot(sweep, rows, groups, out):
                     xs.append(statistics.mean(p[0] for p in chunk))
                     ys.append(100.0 * sum(p[1] for p in chunk) / len(chunk))
             ax.plot(xs, ys, "o-", label=name)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("success rate (%)")
-        ax.set_ylim(-5, 105)
-        ax.grid(alpha=0.3)
-        if len(names) > 1:
-            ax.legend(fontsize=7)
-        ax.set_title(f"{sweep.name}: success rate against {xlabel}")
-        fig.tight_layout()
-        fig.savefig(out / file, dpi=110)
-        plt.close(fig)
-        made.append(file)
+        save(fig, ax, xlabel, "success rate (%)", f"success rate against {xlabel}", file)
 
     rate_against("initial_error_norm", "initial error ||Delta y(0)||", "success_vs_initial_error.png")
     for d in sweep.random:
@@ -715,17 +719,8 @@ def plot(sweep, rows, groups, out):
         if g:
             ax.step([0.0] + t, [0.0] + [100.0 * (i + 1) / len(g) for i in range(len(t))],
                     where="post", label=name)
-    ax.set_xlabel("settle time (s, from the servo's start)")
-    ax.set_ylabel("runs settled (% of the group)")
-    ax.set_ylim(-5, 105)
-    ax.grid(alpha=0.3)
-    if len(names) > 1:
-        ax.legend(fontsize=7)
-    ax.set_title(f"{sweep.name}: settle time CDF")
-    fig.tight_layout()
-    fig.savefig(out / "settle_cdf.png", dpi=110)
-    plt.close(fig)
-    made.append("settle_cdf.png")
+    save(fig, ax, "settle time (s, from the servo's start)", "runs settled (% of the group)",
+         "settle time CDF", "settle_cdf.png")
 
     data = [[row["jacobian_rel_error"] for row in rows if row["group"] == name
              and row["status"] != "invalid" and row.get("jacobian_rel_error") is not None]
