@@ -433,9 +433,7 @@ class Progress:
 
     def add(self, status):
         self.done += 1
-        self.ok += status == "converged"
-        self.failed += status == "failed"
-        self.invalid += status == "invalid"
+        self.count(status)
         self.show()
 
     def count(self, status):

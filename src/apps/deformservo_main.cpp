@@ -81,11 +81,16 @@ std::string dataDir(const char* what, const char* source_dir) {
   return source_dir;
 }
 
+/// The Python that runs tools/ (plots, the sweep): $DEFORMSERVO_PYTHON, else the build's.
+std::string toolsPython() {
+  const char* env = std::getenv("DEFORMSERVO_PYTHON");
+  return env ? env : DEFORMSERVO_DEFAULT_PYTHON;
+}
+
 /// `deformservo sweep ...` is tools/sweep.py (Python: the distributed engine, the statistics and
 /// the plots live there), given this binary to run each experiment with.
 int sweep(int argc, char** argv) {
-  const std::string python = std::getenv("DEFORMSERVO_PYTHON") ? std::getenv("DEFORMSERVO_PYTHON")
-                                                               : DEFORMSERVO_DEFAULT_PYTHON;
+  const std::string python = toolsPython();
   const std::string script = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR) + "/sweep.py";
   const std::string self = selfDir() + "/deformservo";
   std::vector<std::string> args = {python, script, "--deformservo", self};
@@ -238,8 +243,7 @@ int run(const Options& o) {
                        (ec ? ec.message() : std::string("not a directory")) + ")");
     }
   }
-  ro.python = std::getenv("DEFORMSERVO_PYTHON") ? std::getenv("DEFORMSERVO_PYTHON")
-                                                : DEFORMSERVO_DEFAULT_PYTHON;
+  ro.python = toolsPython();
   ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);
   ro.lcm_url = o.lcm_url;
   ProgressPrinter printer(o.quiet);

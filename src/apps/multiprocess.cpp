@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -15,7 +14,6 @@
 #include <unistd.h>
 #include <vector>
 
-#include <deformservo/config/yaml.hpp>
 #include <deformservo/core/check.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>

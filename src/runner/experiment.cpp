@@ -492,6 +492,16 @@ ExperimentSpec loadExperiment(const std::string& path, const std::vector<std::st
   return e;
 }
 
+namespace {
+/// One experiment's document: the file with the overrides applied, without a compare section.
+YAML::Node withOverrides(const std::string& file, const std::vector<std::string>& overrides) {
+  YAML::Node root = config::loadFile(file);
+  for (const std::string& o : overrides) config::applyOverride(root, o);
+  root.remove("compare");
+  return root;
+}
+}  // namespace
+
 ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member) {
   const std::string where = "compare member '" + member.name + "'";
   for (const std::string& o : member.overrides) {
@@ -500,12 +510,10 @@ ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member) 
       throw ConfigError(base.file, 0, key, "a " + where + " cannot set '" + key + "'");
     }
   }
-  YAML::Node root = config::loadFile(base.file);
   std::vector<std::string> all = member.overrides;
   all.insert(all.end(), base.overrides.begin(), base.overrides.end());
   try {
-    for (const std::string& o : all) config::applyOverride(root, o);
-    root.remove("compare");
+    const YAML::Node root = withOverrides(base.file, all);
     const std::string dir = std::filesystem::path(base.file).parent_path().string();
     ExperimentSpec e = parseExperiment(root, {base.file, all}, dir.empty() ? "." : dir);
     e.name = base.name + "/" + member.name;
@@ -518,9 +526,7 @@ ExperimentSpec loadMember(const ExperimentSpec& base, const MemberSpec& member) 
 
 void writeExperimentFile(const std::string& file, const std::vector<std::string>& overrides,
                          const std::string& name, const std::string& path) {
-  YAML::Node root = config::loadFile(file);
-  for (const std::string& o : overrides) config::applyOverride(root, o);
-  root.remove("compare");
+  YAML::Node root = withOverrides(file, overrides);
   // The written file lives elsewhere: its scene by absolute path.
   const std::string dir = std::filesystem::path(file).parent_path().string();
   if (root["scene"] && root["scene"].IsScalar()) {

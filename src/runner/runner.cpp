@@ -159,13 +159,14 @@ class ExperimentPlant final : public ServoPlant {
     // The robot's state at this instant, as the sim's ROBOT_STATE carries it: the loops report
     // a tick after its command has moved the arm.
     measured_.xdot = xdot_;
-    measured_.tool_position =
-        arm_ ? arm_->arm().toolPose().translation() : Vec3(x_ + e_.robot.base_offset);
-    measured_.tool_orientation =
-        arm_ ? Eigen::Quaterniond(arm_->arm().toolPose().linear()) : Eigen::Quaterniond::Identity();
     if (arm_) {
+      const Pose& tool = arm_->arm().toolPose();
+      measured_.tool_position = tool.translation();
+      measured_.tool_orientation = Eigen::Quaterniond(tool.linear());
       measured_.q = arm_->arm().q();
       measured_.qdot = arm_->arm().qdot();
+    } else {
+      measured_.tool_position = x_ + e_.robot.base_offset;
     }
     s = meas_.s;
     valid = meas_.valid;
