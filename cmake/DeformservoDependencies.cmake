@@ -46,6 +46,9 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 
 find_package(yaml-cpp REQUIRED)
+# Command lines (every program's flags, --help, --version) and the summary's JSON.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 if(DEFORMSERVO_BUILD_TESTS)

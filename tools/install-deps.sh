@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake g++ make pkg-config
-  libeigen3-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev
+  libeigen3-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libopencv-dev libvisp-dev libbullet-dev
   liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
   clang-format python3 python3-venv python3-matplotlib python3-numpy python3-yaml

@@ -16,6 +16,13 @@ foreach(_proc sim track estimate command launch embedded replay)
   deformservo_strict(deformservo-${_proc})
 endforeach()
 
+# One argument parser (CLI11) for every program, each with --help and --version.
+foreach(_prog deformservo deformservo-sim deformservo-track deformservo-estimate
+        deformservo-command deformservo-launch deformservo-embedded deformservo-replay)
+  target_link_libraries(${_prog} PRIVATE CLI11::CLI11)
+  target_compile_definitions(${_prog} PRIVATE DEFORMSERVO_VERSION="${PROJECT_VERSION}")
+endforeach()
+
 # `deformservo run` from an install: the binary, the experiment files with the scenes they
 # name (same relative layout), and the plot tools.
 include(GNUInstallDirs)

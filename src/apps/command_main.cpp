@@ -7,13 +7,15 @@
 
 #include <deformservo/system/components.hpp>
 
-#include "process_common.hpp"
+#include "process.hpp"
 
 int main(int argc, char** argv) {
   using namespace deformservo;
   using apps::Clock;
-  return apps::guarded("deformservo-command", [&]() {
-    const apps::ProcessArgs args = apps::parseProcessArgs(apps::arguments(argc, argv));
+  apps::ProcessCommandLine cli("deformservo-command",
+                               "The control law and the resolver on LCM: COMMAND and DEFORMATION "
+                               "for each tick with ROBOT_STATE, FEATURE_POINTS and JACOBIAN.");
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     const SystemConfig& cfg = args.config;
     std::unique_ptr<CommandLaw> law =
         args.experiment ? makeCommandLaw(*args.experiment, cfg) : makeCommandLaw(cfg);

@@ -19,9 +19,11 @@
 #include <vector>
 
 #include <deformservo/config/yaml.hpp>
+#include <deformservo/runner/child_process.hpp>
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/system/experiment.hpp>
 
+#include "command_line.hpp"
 #include "multiprocess.hpp"
 
 namespace {
@@ -30,10 +32,10 @@ namespace fs = std::filesystem;
 using namespace deformservo;
 using namespace deformservo::runner;
 
-constexpr int kExitFailed = 1;
-constexpr int kExitBadInput = 2;
+using apps::kExitBadInput;
+using apps::kExitFailed;
 
-/// A malformed command line (exit 2, with the usage).
+/// A malformed command line found after parsing (exit 2, with a hint).
 class UsageError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
@@ -49,30 +51,7 @@ struct Options {
   bool quiet = false;
 };
 
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]..."
-               " [--multiprocess [--lcm-url URL]] [--quiet]\n"
-               "       deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...\n"
-               "       deformservo sweep SWEEP.yaml [--out DIR] [-j N] [--set KEY=VALUE]..."
-               " [--backend local|dask [--scheduler ADDRESS]]\n"
-               "  run      runs the experiment (default: config/default.yaml) and writes its\n"
-               "           results to DIR (default: results/<experiment>)\n"
-               "  check    validates the experiment file and prints what it would run\n"
-               "  sweep    runs an experiment over sampled targets, cameras, materials, ...\n"
-               "           (docs/sweeps.md; deformservo sweep --help)\n"
-               "  --set    overrides a key by its dotted path, e.g. --set controller.Ky=5\n"
-               "  --multiprocess  runs the four LCM processes (udpm, lockstep) instead of one\n"
-               "           process (a comparison runs its members one after the other)\n"
-               "  --lcm-url  the processes' LCM URL (default: udpm on 239.255.76.67:7667)\n");
-}
-
-std::string selfDir() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  return fs::path(std::string(buf, static_cast<std::size_t>(n))).parent_path().string();
-}
+std::string selfDir() { return executableDir(); }
 
 /// ../share/deformservo/<what> of an installed binary, else the source tree's.
 std::string dataDir(const char* what, const char* source_dir) {
@@ -89,62 +68,25 @@ std::string toolsPython() {
 
 /// `deformservo sweep ...` is tools/sweep.py (Python: the distributed engine, the statistics and
 /// the plots live there), given this binary to run each experiment with.
-int sweep(int argc, char** argv) {
+int sweep(const std::vector<std::string>& rest) {
   const std::string python = toolsPython();
   const std::string script = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR) + "/sweep.py";
   const std::string self = selfDir() + "/deformservo";
   std::vector<std::string> args = {python, script, "--deformservo", self};
-  for (int i = 2; i < argc; ++i) args.emplace_back(argv[i]);
+  args.insert(args.end(), rest.begin(), rest.end());
   std::vector<char*> cargs;
   for (std::string& a : args) cargs.push_back(a.data());
   cargs.push_back(nullptr);
   std::fflush(stdout);
-  execv(python.c_str(), cargs.data());
+  execvp(python.c_str(), cargs.data());
   std::fprintf(stderr, "deformservo sweep: cannot run %s %s: %s\n", python.c_str(), script.c_str(),
                std::strerror(errno));
   return kExitBadInput;
 }
 
-Options parse(int argc, char** argv) {
-  Options o;
-  o.command = argv[1];
-  if (o.command != "run" && o.command != "check") {
-    throw UsageError("unknown command '" + o.command + "' (expected run or check)");
-  }
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--out") {
-      o.out = value();
-    } else if (a == "--set") {
-      o.overrides.push_back(value());
-    } else if (a.rfind("--set=", 0) == 0) {
-      o.overrides.push_back(a.substr(6));
-    } else if (a == "--multiprocess") {
-      o.multiprocess = true;
-    } else if (a == "--lcm-url") {
-      o.lcm_url = value();
-    } else if (a == "--quiet") {
-      o.quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      throw UsageError("unknown option '" + a + "'");
-    } else if (o.file.empty()) {
-      o.file = a;
-    } else {
-      throw UsageError("one experiment file at a time, got '" + o.file + "' and '" + a + "'");
-    }
-  }
-  if (!o.lcm_url.empty() && !o.multiprocess) {
-    throw UsageError("--lcm-url needs --multiprocess");
-  }
-  if (o.file.empty()) {
-    if (o.command == "check") throw UsageError("check needs an experiment file");
-    o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
-  }
-  return o;
+/// The default experiment when `run` names none; the checks CLI11 cannot express.
+void finish(Options& o) {
+  if (o.file.empty()) o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
 }
 
 /// One line of progress: a bar on a terminal (rewritten in place), else a line per 10 %.
@@ -301,24 +243,49 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    usage(stderr);
-    return kExitBadInput;
-  }
-  const std::string first = argv[1];
-  if (first == "--help" || first == "-h" || first == "help") {
-    usage(stdout);
-    return 0;
-  }
-  if (first == "sweep") return sweep(argc, argv);
+  CLI::App app("Runs servo experiments: deformation servoing of elastic objects.", "deformservo");
+  apps::addVersion(app);
+  app.require_subcommand(1);
+  Options o;
+  CLI::App* run_cmd = app.add_subcommand("run", "runs an experiment and writes its results to DIR");
+  run_cmd->add_option("experiment", o.file, "EXPERIMENT.yaml (default: config/default.yaml)");
+  run_cmd->add_option("--out", o.out, "the output directory (default: results/<experiment>)");
+  run_cmd
+      ->add_option("--set", o.overrides,
+                   "KEY=VALUE: overrides a key by its dotted path, e.g. controller.Ky=5")
+      ->allow_extra_args(false);
+  CLI::Option* mp = run_cmd->add_flag(
+      "--multiprocess", o.multiprocess,
+      "runs the four LCM processes (udpm, lockstep) instead of one process (a comparison "
+      "runs its members one after the other)");
+  run_cmd
+      ->add_option("--lcm-url", o.lcm_url,
+                   "the processes' LCM URL (default: udpm on 239.255.76.67:7667)")
+      ->needs(mp);
+  run_cmd->add_flag("--quiet", o.quiet, "no progress, table or file list");
+  CLI::App* check_cmd =
+      app.add_subcommand("check", "validates an experiment file and prints what it would run");
+  check_cmd->add_option("experiment", o.file, "EXPERIMENT.yaml")->required();
+  check_cmd->add_option("--set", o.overrides, "KEY=VALUE: overrides a key by its dotted path")
+      ->allow_extra_args(false);
+  // Everything after `sweep` is tools/sweep.py's, --help included.
+  CLI::App* sweep_cmd =
+      app.add_subcommand("sweep",
+                         "runs an experiment over sampled targets, cameras, materials, ... "
+                         "(docs/sweeps.md; deformservo sweep --help)");
+  sweep_cmd->set_help_flag();
+  sweep_cmd->prefix_command();
+  if (const std::optional<int> code = apps::parseCommandLine(app, argc, argv)) return *code;
+  if (sweep_cmd->parsed()) return sweep(sweep_cmd->remaining());
+  o.command = run_cmd->parsed() ? "run" : "check";
+  finish(o);
   try {
-    return run(parse(argc, argv));
+    return run(o);
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "deformservo: %s\n", e.what());
     return kExitBadInput;
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "deformservo: %s\n", e.what());
-    usage(stderr);
+    std::fprintf(stderr, "deformservo: %s\nRun with --help for more information.\n", e.what());
     return kExitBadInput;
   } catch (const std::exception& e) {  // the input was valid: the run failed
     std::fprintf(stderr, "deformservo: run failed: %s\n", e.what());

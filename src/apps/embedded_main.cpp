@@ -6,13 +6,16 @@
 
 #include <deformservo/system/embedded.hpp>
 
-#include "process_common.hpp"
+#include "command_line.hpp"
 
 int main(int argc, char** argv) {
   using namespace deformservo;
-  return apps::guarded("deformservo-embedded", [&]() {
-    SystemConfig cfg;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg);
+  apps::ProcessCommandLine cli("deformservo-embedded",
+                               "The four components in one process, lockstep, deterministic. "
+                               "Exit status 0 when ||dy|| < small_val was reached, 3 otherwise.",
+                               false);
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
+    const SystemConfig& cfg = args.config;
     const EmbeddedResult r = runEmbedded(cfg);
     std::printf(
         "deformservo-embedded: %s scene, %s arm, %s tracker: converged %d after %ld "

@@ -5,12 +5,14 @@
 
 #include <deformservo/system/components.hpp>
 
-#include "process_common.hpp"
+#include "process.hpp"
 
 int main(int argc, char** argv) {
   using namespace deformservo;
-  return apps::guarded("deformservo-estimate", [&]() {
-    const apps::ProcessArgs args = apps::parseProcessArgs(apps::arguments(argc, argv));
+  apps::ProcessCommandLine cli("deformservo-estimate",
+                               "Filtered flows and the Jacobian estimator on LCM: JACOBIAN for "
+                               "each tick with FEATURE_POINTS and ROBOT_STATE.");
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     const SystemConfig& cfg = args.config;
     std::unique_ptr<Estimate> estimate =
         args.experiment ? makeEstimate(*args.experiment) : makeEstimate(cfg);

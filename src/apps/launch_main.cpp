@@ -14,12 +14,11 @@
 #include <cstring>
 #include <map>
 #include <set>
-#include <spawn.h>
 #include <sys/wait.h>
 
-#include "process_common.hpp"
+#include <deformservo/runner/child_process.hpp>
 
-extern char** environ;
+#include "process.hpp"
 
 namespace {
 
@@ -31,31 +30,6 @@ struct Child {
   bool exited = false;
   int status = 0;
 };
-
-pid_t spawn(const std::string& exe, const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(exe.c_str()));
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
-  return pid;
-}
-
-std::string describeExit(int status) {
-  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
-  return "stopped";
-}
-
-std::string selfDir() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return ".";
-  std::string p(buf, static_cast<std::size_t>(n));
-  return p.substr(0, p.find_last_of('/'));
-}
 
 /// SIGTERM (SIGINT for the logger, which flushes on it), then SIGKILL after 3 s.
 void stopAll(std::vector<Child>& children) {
@@ -84,19 +58,18 @@ void stopAll(std::vector<Child>& children) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return apps::guarded("deformservo-launch", [&]() {
-    const apps::ProcessArgs args = apps::parseProcessArgs(
-        apps::arguments(argc, argv), {"--bin-dir", "--start-timeout-s", "--sim-log"});
+  apps::ProcessCommandLine cli("deformservo-launch",
+                               "Starts the four processes (and lcm-logger with --log) for one "
+                               "run, and stops them all when it ends.");
+  std::string bin = runner::executableDir();
+  double start_timeout = 10.0;
+  std::string sim_log;
+  cli.app.add_option("--bin-dir", bin, "where the deformservo-* programs are");
+  cli.app.add_option("--start-timeout-s", start_timeout, "s to wait for every heartbeat")
+      ->check(CLI::PositiveNumber);
+  cli.app.add_option("--sim-log", sim_log, "the sim records the run (deformservo-sim --record)");
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     SystemConfig cfg = args.config;
-    const std::vector<std::string>& rest = args.rest;
-    std::string bin = selfDir();
-    double start_timeout = 10.0;
-    std::string sim_log;
-    for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
-      if (rest[i] == "--bin-dir") bin = rest[i + 1];
-      if (rest[i] == "--start-timeout-s") start_timeout = std::stod(rest[i + 1]);
-      if (rest[i] == "--sim-log") sim_log = rest[i + 1];
-    }
     if (cfg.lcm_url.empty()) cfg.lcm_url = defaultUdpmUrl();
     apps::installSignalHandlers();
     LcmBus bus(cfg.lcm_url);
@@ -106,8 +79,9 @@ int main(int argc, char** argv) {
 
     std::vector<Child> children;
     if (!cfg.log_path.empty()) {
-      children.push_back({"lcm-logger", spawn("/usr/bin/lcm-logger",
-                                              {"--lcm-url=" + cfg.lcm_url, "-f", cfg.log_path})});
+      children.push_back(
+          {"lcm-logger", runner::spawnChild("/usr/bin/lcm-logger",
+                                            {"--lcm-url=" + cfg.lcm_url, "-f", cfg.log_path})});
     }
     SystemConfig child_cfg = cfg;
     child_cfg.log_path.clear();
@@ -119,8 +93,8 @@ int main(int argc, char** argv) {
       sim_flags.push_back(sim_log);
     }
     for (const char* name : {"track", "estimate", "command"})
-      children.push_back({name, spawn(bin + "/deformservo-" + name, flags)});
-    children.push_back({"sim", spawn(bin + "/deformservo-sim", sim_flags)});
+      children.push_back({name, runner::spawnChild(bin + "/deformservo-" + name, flags)});
+    children.push_back({"sim", runner::spawnChild(bin + "/deformservo-sim", sim_flags)});
     std::fprintf(stderr, "deformservo-launch: started");
     for (const Child& c : children) std::fprintf(stderr, " %s (%d)", c.name.c_str(), c.pid);
     std::fprintf(stderr, " on %s\n", cfg.lcm_url.c_str());
@@ -144,7 +118,7 @@ int main(int argc, char** argv) {
                        seen.count("sim") ? seen["sim"].detail.c_str() : "");
         } else {
           std::fprintf(stderr, "deformservo-launch: FAILED: %s %s\n", c.name.c_str(),
-                       describeExit(c.status).c_str());
+                       runner::describeExit(c.status).c_str());
           code = 1;
         }
         ended = true;

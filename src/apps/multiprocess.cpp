@@ -8,52 +8,22 @@
 #include <functional>
 #include <limits>
 #include <optional>
-#include <spawn.h>
 #include <stdexcept>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
 #include <deformservo/core/check.hpp>
+#include <deformservo/runner/child_process.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
-
-extern char** environ;
 
 namespace deformservo::runner {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-/// Starts exe with args and waits for it; returns its wait status.
-/// Runs exe to its end; `poll` is called about every 100 ms meanwhile (it may block that long).
-int runToEnd(const std::string& exe, const std::vector<std::string>& args,
-             const std::function<void()>& poll) {
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(exe.c_str()));
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
-  int status = 0;
-  for (;;) {
-    const pid_t r = waitpid(pid, &status, WNOHANG);
-    if (r == pid) return status;
-    if (r < 0 && errno != EINTR) {
-      throw std::runtime_error("waiting for " + exe + ": " + std::strerror(errno));
-    }
-    if (poll) {
-      poll();
-    } else {
-      usleep(100000);
-    }
-  }
-}
-
-}  // namespace
+namespace {}  // namespace
 
 namespace {
 /// s of Algorithm 1 step 1 (ExplorationMotion: 3 x period).
@@ -128,7 +98,7 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
                 wall > 0 ? static_cast<double>(d->tick) / wall : 0.0});
   };
   const std::string launcher = bin_dir + "/deformservo-launch";
-  const int status = runToEnd(launcher, args, poll);
+  const int status = waitChild(spawnChild(launcher, args), launcher, poll);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     throw std::runtime_error(WIFEXITED(status)
                                  ? describe(launcher, " exited with status ", WEXITSTATUS(status),

@@ -6,21 +6,22 @@
 #include <cstdio>
 
 #include <deformservo/system/replay.hpp>
+#include <deformservo/transport/bus.hpp>
+#include <deformservo/transport/channels.hpp>
 
-#include "process_common.hpp"
+#include "command_line.hpp"
 
 int main(int argc, char** argv) {
   using namespace deformservo;
-  return apps::guarded("deformservo-replay", [&]() {
-    SystemConfig cfg;
-    std::vector<std::string> rest;
-    parseSystemFlags(apps::arguments(argc, argv), &cfg, &rest, {"--in", "--out"});
-    std::string in, out_path;
-    for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
-      if (rest[i] == "--in") in = rest[i + 1];
-      if (rest[i] == "--out") out_path = rest[i + 1];
-    }
-    if (in.empty()) throw std::invalid_argument("--in: the log to replay is required");
+  apps::ProcessCommandLine cli("deformservo-replay",
+                               "An estimator run offline over a recorded log: JACOBIAN from its "
+                               "FEATURE_POINTS and ROBOT_STATE.",
+                               false);
+  std::string in, out_path;
+  cli.app.add_option("--in", in, "the run's LCM log")->required();
+  cli.app.add_option("--out", out_path, "LCM log of the estimates (JACOBIAN)");
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
+    const SystemConfig& cfg = args.config;
     std::unique_ptr<LogWriter> log;
     std::unique_ptr<LcmBus> memq;
     std::unique_ptr<RecordingBus> rec;

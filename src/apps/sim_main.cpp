@@ -18,22 +18,19 @@
 
 #include <deformservo/system/components.hpp>
 
-#include "process_common.hpp"
+#include "process.hpp"
 
 int main(int argc, char** argv) {
   using namespace deformservo;
   using apps::Clock;
-  return apps::guarded("deformservo-sim", [&]() {
-    const apps::ProcessArgs args =
-        apps::parseProcessArgs(apps::arguments(argc, argv), {"--wait-peers", "--record"});
+  apps::ProcessCommandLine cli("deformservo-sim",
+                               "The arm, the deformable object and the camera on LCM.");
+  bool wait_peers = true;
+  std::string record;
+  cli.app.add_option("--wait-peers", wait_peers, "0|1: wait for the other three processes");
+  cli.app.add_option("--record", record, "LCM log of every message this process receives");
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     const SystemConfig& cfg = args.config;
-    const std::vector<std::string>& rest = args.rest;
-    bool wait_peers = true;
-    std::string record;
-    for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
-      if (rest[i] == "--wait-peers") wait_peers = rest[i + 1] != "0";
-      if (rest[i] == "--record") record = rest[i + 1];
-    }
 
     std::unique_ptr<Sim> sim = args.experiment ? makeSim(*args.experiment, cfg) : makeSim(cfg);
     apps::Process proc("sim", cfg);

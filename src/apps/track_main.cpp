@@ -5,12 +5,14 @@
 
 #include <deformservo/system/components.hpp>
 
-#include "process_common.hpp"
+#include "process.hpp"
 
 int main(int argc, char** argv) {
   using namespace deformservo;
-  return apps::guarded("deformservo-track", [&]() {
-    const apps::ProcessArgs args = apps::parseProcessArgs(apps::arguments(argc, argv));
+  apps::ProcessCommandLine cli("deformservo-track",
+                               "The marker tracker on LCM: FEATURE_POINTS from each tick's "
+                               "CAMERA_IMAGE (klt) or MARKERS_TRUTH (ideal).");
+  return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     const SystemConfig& cfg = args.config;
     std::unique_ptr<Track> track = args.experiment ? makeTrack(*args.experiment) : makeTrack(cfg);
     apps::Process proc("track", cfg);

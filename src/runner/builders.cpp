@@ -1,4 +1,3 @@
-#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
@@ -9,6 +8,7 @@
 #include <deformservo/estimation/flow_estimator.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/runner/builders.hpp>
+#include <deformservo/runner/child_process.hpp>
 #include <deformservo/servo/paper_setups.hpp>
 
 namespace deformservo::runner {
@@ -204,12 +204,6 @@ TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const V
   return ts;
 }
 
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
 void writePlots(const ExperimentSpec& e, const RunOptions& o, RunOutcome& out) {
   if (!e.outputs.plots) return;
   if (o.python.empty() || o.tools_dir.empty()) {
@@ -217,12 +211,10 @@ void writePlots(const ExperimentSpec& e, const RunOptions& o, RunOutcome& out) {
     return;
   }
   const bool adaptive = e.controller.law == LawKind::kAdaptive;
-  const std::string cmd = shellQuote(o.python) + " " + shellQuote(o.tools_dir + "/plot_run.py") +
-                          " " + shellQuote(o.out_dir) + " --out " + shellQuote(o.out_dir) +
-                          " --title " + shellQuote(e.name) + " --phase " +
-                          (adaptive ? "servo" : "all") + " > " +
-                          shellQuote(o.out_dir + "/plots.txt") + " 2>&1";
-  if (std::system(cmd.c_str()) != 0) {
+  if (!runChild(o.python,
+                {o.tools_dir + "/plot_run.py", o.out_dir, "--out", o.out_dir, "--title", e.name,
+                 "--phase", adaptive ? "servo" : "all"},
+                {o.out_dir + "/plots.txt"})) {
     out.notes.push_back("tools/plot_run.py failed; see " + o.out_dir + "/plots.txt");
     return;
   }

@@ -1,7 +1,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -24,6 +23,7 @@
 #include <deformservo/plant/soft_body_plant.hpp>
 #include <deformservo/robot/arm.hpp>
 #include <deformservo/runner/builders.hpp>
+#include <deformservo/runner/child_process.hpp>
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/servo/loops.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -456,14 +456,14 @@ std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions&
   fs::create_directories(o.out_dir);
   std::vector<RunOutcome> outs;
   std::vector<RunSummary> summaries;
-  std::string dirs;
+  std::vector<std::string> dirs;
   for (const MemberSpec& m : e.members) {
     const ExperimentSpec member = loadMember(e, m);
     RunOptions mo = o;
     mo.out_dir = o.out_dir + "/" + m.name;
     outs.push_back(run ? run(member, mo) : runSingle(member, mo));
     summaries.push_back(outs.back().summary);
-    dirs += " " + shellQuote(mo.out_dir);
+    dirs.push_back(mo.out_dir);
   }
   saveSummaryTables(summaries, o.out_dir + "/summary");
   if (files) {
@@ -471,11 +471,15 @@ std::vector<RunOutcome> runComparison(const ExperimentSpec& e, const RunOptions&
     files->push_back("summary.csv");
   }
   if (e.outputs.plots && !o.python.empty() && !o.tools_dir.empty()) {
-    const std::string cmd = shellQuote(o.python) + " " +
-                            shellQuote(o.tools_dir + "/plot_compare.py") + " --by " + e.compare_by +
-                            " --title " + shellQuote(e.name) + " --out " + shellQuote(o.out_dir) +
-                            dirs + " > " + shellQuote(o.out_dir + "/plots.txt") + " 2>&1";
-    if (std::system(cmd.c_str()) != 0) {
+    std::vector<std::string> args = {o.tools_dir + "/plot_compare.py",
+                                     "--by",
+                                     e.compare_by,
+                                     "--title",
+                                     e.name,
+                                     "--out",
+                                     o.out_dir};
+    args.insert(args.end(), dirs.begin(), dirs.end());
+    if (!runChild(o.python, args, {o.out_dir + "/plots.txt"})) {
       outs.front().notes.push_back("tools/plot_compare.py failed; see " + o.out_dir + "/plots.txt");
     } else if (files) {
       for (const auto& entry : fs::directory_iterator(o.out_dir)) {

@@ -5,6 +5,7 @@ add_library(deformservo::system ALIAS deformservo_system)
 set_target_properties(deformservo_system PROPERTIES EXPORT_NAME system POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(deformservo_system PUBLIC deformservo::core deformservo::robot
                       deformservo::camera deformservo::tracking deformservo::transport)
+target_link_libraries(deformservo_system PRIVATE CLI11::CLI11)
 deformservo_strict(deformservo_system)
 
 # The components built from an experiment file, and a run's log turned into the experiment

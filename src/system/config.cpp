@@ -1,4 +1,6 @@
+#include <CLI/CLI.hpp>
 #include <cmath>
+#include <initializer_list>
 #include <stdexcept>
 
 #include <deformservo/core/check.hpp>
@@ -12,30 +14,6 @@ bool oneOf(const std::string& v, std::initializer_list<const char*> values) {
   for (const char* s : values)
     if (v == s) return true;
   return false;
-}
-
-double toDouble(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  double d = 0.0;
-  try {
-    d = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  DS_REQUIRE(used == v.size() && !v.empty(), flag, describe("expected a number, got '", v, "'"));
-  return d;
-}
-
-long toLong(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  long n = 0;
-  try {
-    n = std::stol(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  DS_REQUIRE(used == v.size() && !v.empty(), flag, describe("expected an integer, got '", v, "'"));
-  return n;
 }
 
 std::string number(double d) {
@@ -76,60 +54,57 @@ void SystemConfig::validate() const {
              describe("expected >= 1 ms, got ", command_timeout_ms));
 }
 
-void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* c,
-                      std::vector<std::string>* rest, const std::vector<std::string>& extra) {
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& f = args[i];
-    DS_REQUIRE(i + 1 < args.size(), f, "needs a value");
-    const std::string& v = args[++i];
-    if (f == "--scene") {
-      c->scene = v;
-    } else if (f == "--law") {
-      c->law = v;
-    } else if (f == "--estimator") {
-      c->estimator = v;
-    } else if (f == "--tracker") {
-      c->tracker = v;
-    } else if (f == "--arm") {
-      DS_REQUIRE(oneOf(v, {"tx60", "kinematic"}), f,
-                 describe("expected tx60 or kinematic, got '", v, "'"));
-      c->arm = v == "tx60" ? ArmMode::kTx60 : ArmMode::kKinematic;
-    } else if (f == "--mode") {
-      DS_REQUIRE(oneOf(v, {"lockstep", "realtime"}), f,
-                 describe("expected lockstep or realtime, got '", v, "'"));
-      c->mode = v == "lockstep" ? TimingMode::kLockstep : TimingMode::kRealtime;
-    } else if (f == "--period") {
-      c->period = toDouble(f, v);
-    } else if (f == "--duration") {
-      c->duration = toDouble(f, v);
-    } else if (f == "--camera-fps") {
-      c->camera_fps = toDouble(f, v);
-    } else if (f == "--pixel-noise") {
-      c->pixel_noise = toDouble(f, v);
-    } else if (f == "--seed") {
-      const long n = toLong(f, v);
-      DS_REQUIRE(n >= 0, f, "expected a non-negative seed");
-      c->seed = static_cast<std::uint64_t>(n);
-    } else if (f == "--stale-ticks") {
-      c->stale_ticks = static_cast<int>(toLong(f, v));
-    } else if (f == "--hold-ticks") {
-      c->hold_ticks = static_cast<int>(toLong(f, v));
-    } else if (f == "--command-timeout-ms") {
-      c->command_timeout_ms = static_cast<int>(toLong(f, v));
-    } else if (f == "--stop-on-convergence") {
-      DS_REQUIRE(v == "0" || v == "1", f, describe("expected 0 or 1, got '", v, "'"));
-      c->stop_on_convergence = v == "1";
-    } else if (f == "--lcm-url") {
-      c->lcm_url = v;
-    } else if (f == "--log") {
-      c->log_path = v;
-    } else {
-      bool known = false;
-      for (const std::string& e : extra) known = known || e == f;
-      DS_REQUIRE(known && rest != nullptr, f, "unknown flag (see --help)");
-      rest->push_back(f);
-      rest->push_back(v);
-    }
+void addSystemFlags(CLI::App& app, SystemConfig* c) {
+  // Strings stay strings (validate() names the field); the enums and 0|1 are checked here.
+  const auto member = [](std::initializer_list<const char*> values) {
+    return CLI::IsMember(std::vector<std::string>(values.begin(), values.end()));
+  };
+  app.add_option("--scene", c->scene, "analytic scene")->check(member({"beam", "foam", "point"}));
+  app.add_option("--law", c->law, "control law (eqs 34-36 or eq 73)")
+      ->check(member({"dynamic", "static"}));
+  app.add_option("--estimator", c->estimator, "deformation Jacobian estimator")
+      ->check(member({"perspective", "broyden", "affine"}));
+  app.add_option("--tracker", c->tracker, "ideal (truth pixels) or klt (rendered images)")
+      ->check(member({"ideal", "klt"}));
+  app.add_option_function<std::string>(
+         "--arm",
+         [c](const std::string& v) { c->arm = v == "tx60" ? ArmMode::kTx60 : ArmMode::kKinematic; },
+         "tx60 (joint velocities) or kinematic (x integrates v)")
+      ->check(member({"tx60", "kinematic"}));
+  app.add_option_function<std::string>(
+         "--mode",
+         [c](const std::string& v) {
+           c->mode = v == "lockstep" ? TimingMode::kLockstep : TimingMode::kRealtime;
+         },
+         "lockstep or realtime")
+      ->check(member({"lockstep", "realtime"}));
+  app.add_option("--period", c->period, "s, control tick");
+  app.add_option("--duration", c->duration, "s, longest servo phase");
+  app.add_option("--camera-fps", c->camera_fps, "camera frames/s (0: one per tick)");
+  app.add_option("--pixel-noise", c->pixel_noise, "px, ideal tracker noise");
+  app.add_option("--seed", c->seed, "seed of the tracker noise");
+  app.add_option("--stale-ticks", c->stale_ticks,
+                 "command: zero velocity after this many stale ticks");
+  app.add_option("--hold-ticks", c->hold_ticks,
+                 "sim: hold the arm after this many ticks without command");
+  app.add_option("--command-timeout-ms", c->command_timeout_ms,
+                 "lockstep: ms the sim waits for a tick's command");
+  app.add_option_function<std::string>(
+         "--stop-on-convergence", [c](const std::string& v) { c->stop_on_convergence = v == "1"; },
+         "0|1: stop at ||dy|| < small_val")
+      ->check(member({"0", "1"}));
+  app.add_option("--lcm-url", c->lcm_url, "LCM URL (default: udpm on 239.255.76.67:7667)");
+  app.add_option("--log", c->log_path, "LCM log of every channel");
+}
+
+void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* c) {
+  CLI::App app("system flags");
+  addSystemFlags(app, c);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them reversed
+  try {
+    app.parse(std::move(reversed));
+  } catch (const CLI::ParseError& e) {
+    throw std::invalid_argument(e.what());
   }
   c->validate();
 }

@@ -1,5 +1,5 @@
 # Experiment files and the embedded experiment runner.
-deformservo_add_gtest(test_runner SOURCES experiment_test.cpp runner_test.cpp
+deformservo_add_gtest(test_runner SOURCES experiment_test.cpp runner_test.cpp child_process_test.cpp
                       LIBS deformservo::runner)
 target_compile_definitions(test_runner PRIVATE
   DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
@@ -56,7 +56,37 @@ add_test(NAME runner_cli_bad_override
 add_test(NAME runner_cli_missing_file
   COMMAND ${_cli} 2 --stderr "nowhere.yaml" -- run nowhere.yaml)
 add_test(NAME runner_cli_unknown_option
-  COMMAND ${_cli} 2 --stderr "unknown option '--fast'" -- run --fast)
+  COMMAND ${_cli} 2 --stderr "not expected: --fast" --stderr "--help" -- run --fast)
+
+# Every program has --help (usage on stdout, exit 0), --version and exit 2 on a bad flag.
+foreach(_prog deformservo deformservo-sim deformservo-track deformservo-estimate
+        deformservo-command deformservo-launch deformservo-embedded deformservo-replay)
+  set(_p ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py $<TARGET_FILE:${_prog}>)
+  add_test(NAME cli_${_prog}_help COMMAND ${_p} 0 --stdout "Usage: ${_prog}" -- --help)
+  add_test(NAME cli_${_prog}_version
+    COMMAND ${_p} 0 --stdout "${_prog} ${PROJECT_VERSION}" -- --version)
+  set(_args --bogus 1)
+  if(_prog STREQUAL "deformservo")
+    set(_args run --bogus 1)
+  elseif(_prog STREQUAL "deformservo-replay")
+    set(_args --in run.lcmlog --bogus 1)
+  endif()
+  add_test(NAME cli_${_prog}_bad_flag
+    COMMAND ${_p} 2 --stderr "${_prog}: " --stderr "--bogus" -- ${_args})
+endforeach()
+add_test(NAME cli_deformservo_run_help
+  COMMAND ${_cli} 0 --stdout "Usage: deformservo run" --stdout "--multiprocess" -- run --help)
+add_test(NAME cli_deformservo_sweep_help
+  COMMAND ${_cli} 0 --stdout "usage: deformservo sweep" -- sweep --help)
+add_test(NAME cli_deformservo_lcm_url_needs_multiprocess
+  COMMAND ${_cli} 2 --stderr "--lcm-url requires --multiprocess" -- run --lcm-url memq://)
+add_test(NAME cli_process_bad_value_names_the_flag
+  COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
+          $<TARGET_FILE:deformservo-sim> 2 --stderr "--period" --stderr "4ms" -- --period 4ms)
+add_test(NAME cli_process_set_needs_experiment
+  COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
+          $<TARGET_FILE:deformservo-command> 2 --stderr "--set requires --experiment" --
+          --set controller.Ky=5)
 add_test(NAME runner_cli_failed_run
   COMMAND ${_cli} 1 --stdout "NO" --summary-is-trace ${_out}/failed --
           run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml

@@ -128,7 +128,7 @@ TEST(SystemConfig, BadFlagsNameTheFlag) {
     parseSystemFlags({"--scene", "cube"}, &c);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("SystemConfig.scene"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--scene"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parseSystemFlags({"--bogus", "1"}, &c), std::invalid_argument);
   EXPECT_THROW(parseSystemFlags({"--period"}, &c), std::invalid_argument);

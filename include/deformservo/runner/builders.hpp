@@ -103,7 +103,4 @@ class RunImages {
 /// out.files (or a note when it failed or no Python is configured).
 void writePlots(const ExperimentSpec& e, const RunOptions& options, RunOutcome& out);
 
-/// A string quoted for /bin/sh.
-std::string shellQuote(const std::string& s);
-
 }  // namespace deformservo::runner

@@ -10,6 +10,10 @@
 
 #include <deformservo/transport/messages.hpp>
 
+namespace CLI {
+class App;
+}
+
 namespace deformservo {
 
 /// How the sim moves the end effector.
@@ -45,15 +49,15 @@ struct SystemConfig {
   void validate() const;
 };
 
-/// Parses "--name value" flags into *config (names as the fields, '-' for '_': --scene,
-/// --law, --estimator, --tracker, --arm tx60|kinematic, --mode lockstep|realtime, --period,
-/// --duration, --camera-fps, --pixel-noise, --seed, --stale-ticks, --hold-ticks,
-/// --command-timeout-ms, --stop-on-convergence 0|1, --lcm-url, --log). Flags in `extra`
-/// (without their value) are left in *rest with their values, in order. Throws
+/// Registers the system flags on a program's command line (CLI11), each writing into *config:
+/// names as the fields, '-' for '_' (--scene, --law, --estimator, --tracker, --arm
+/// tx60|kinematic, --mode lockstep|realtime, --period, --duration, --camera-fps, --pixel-noise,
+/// --seed, --stale-ticks, --hold-ticks, --command-timeout-ms, --stop-on-convergence 0|1,
+/// --lcm-url, --log). Call config->validate() after parsing.
+void addSystemFlags(CLI::App& app, SystemConfig* config);
+/// The system flags alone: parses args into *config and validates it. Throws
 /// std::invalid_argument naming the flag on an unknown flag, a missing or malformed value.
-void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* config,
-                      std::vector<std::string>* rest = nullptr,
-                      const std::vector<std::string>& extra = {});
+void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* config);
 /// The flags that reproduce config (for the launcher to hand to each process).
 std::vector<std::string> toFlags(const SystemConfig& config);
 

@@ -1,7 +1,6 @@
 #pragma once
-// What the four process mains share: flags into a SystemConfig (or an experiment file with
-// --experiment FILE [--set KEY=VALUE]...), the bus, Ctrl-C / SIGTERM, and the STATUS heartbeat
-// (10 Hz) that the launcher waits for.
+// What the four process mains share: the command line (command_line.hpp), the bus,
+// Ctrl-C / SIGTERM, and the STATUS heartbeat (10 Hz) that the launcher waits for.
 
 #include <algorithm>
 #include <atomic>
@@ -21,6 +20,8 @@
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
+
+#include "command_line.hpp"
 
 namespace deformservo::apps {
 
@@ -92,74 +93,5 @@ class Process {
   ProcessStatus status_;
   Clock::time_point last_{};
 };
-
-/// argv[1..] as strings.
-inline std::vector<std::string> arguments(int argc, char** argv) {
-  return std::vector<std::string>(argv + 1, argv + argc);
-}
-
-/// A process's command line: the system flags, optionally an experiment, and the process's own
-/// flags.
-struct ProcessArgs {
-  /// With an experiment: the flags given, then the experiment's period, duration, law,
-  /// estimator, tracker, arm and seed (systemConfigFor). Mode, URL, stale and hold ticks and
-  /// timeouts are the flags'.
-  SystemConfig config;
-  std::optional<runner::ExperimentSpec> experiment;
-  /// --experiment FILE and its --set KEY=VALUE flags, as given (for the launcher to forward).
-  std::vector<std::string> experiment_flags;
-  /// The flags of `extra`, with their values, in order.
-  std::vector<std::string> rest;
-};
-
-/// Parses args; `extra` are the process's own flags. --set needs --experiment. Throws
-/// std::invalid_argument (config::ConfigError for the experiment file) naming the flag or key.
-inline ProcessArgs parseProcessArgs(const std::vector<std::string>& args,
-                                    std::vector<std::string> extra = {}) {
-  ProcessArgs a;
-  extra.push_back("--experiment");
-  extra.push_back("--set");
-  std::vector<std::string> rest;
-  parseSystemFlags(args, &a.config, &rest, extra);
-  std::string file;
-  std::vector<std::string> sets;
-  for (std::size_t i = 0; i + 1 < rest.size(); i += 2) {
-    if (rest[i] == "--experiment") {
-      if (!file.empty()) throw std::invalid_argument("--experiment: one experiment file at a time");
-      file = rest[i + 1];
-    } else if (rest[i] == "--set") {
-      sets.push_back(rest[i + 1]);
-    } else {
-      a.rest.push_back(rest[i]);
-      a.rest.push_back(rest[i + 1]);
-      continue;
-    }
-    a.experiment_flags.push_back(rest[i]);
-    a.experiment_flags.push_back(rest[i + 1]);
-  }
-  if (file.empty()) {
-    if (!sets.empty()) throw std::invalid_argument("--set: needs --experiment FILE");
-    return a;
-  }
-  a.experiment = runner::loadExperiment(file, sets);
-  DS_REQUIRE(!a.experiment->isComparison(), file,
-             "a comparison runs embedded; give the processes one of its members");
-  a.config = systemConfigFor(*a.experiment, a.config);
-  return a;
-}
-
-/// Runs body(); prints an error naming the process and returns 2 (bad input) or 1.
-template <typename Body>
-int guarded(const char* name, Body&& body) {
-  try {
-    return body();
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "%s: %s\n", name, e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", name, e.what());
-    return 1;
-  }
-}
 
 }  // namespace deformservo::apps
