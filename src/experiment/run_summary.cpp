@@ -1,13 +1,14 @@
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
 
 #include <deformservo/core/check.hpp>
-#include <deformservo/experiment/json_writer.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 
 namespace deformservo {
@@ -133,33 +134,50 @@ RunSummary RunSummaryAccumulator::summary(double wall_time_s) const {
   return r;
 }
 
+namespace {
+
+/// JSON has no NaN or infinity: those are null, as an empty optional is.
+nlohmann::ordered_json number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+nlohmann::ordered_json number(const std::optional<double>& v) {
+  return v ? number(*v) : nlohmann::ordered_json(nullptr);
+}
+nlohmann::ordered_json numbers(const VecX& v) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(number(v(i)));
+  return a;
+}
+
+}  // namespace
+
 void writeSummaryJson(const RunSummary& s, std::ostream& out) {
-  JsonWriter w(out);
-  w.beginObject();
-  w.member("experiment", s.experiment);
-  w.member("controller", s.controller);
-  w.member("estimator", s.estimator);
-  w.member("threshold", s.threshold);
-  w.member("dt", s.dt);
-  w.member("converged", s.converged);
-  w.member("settle_time_s", s.settle_time_s);
-  w.member("initial_error", s.initial_error);
-  w.member("final_error", s.final_error);
-  w.member("initial_error_norm", s.initial_error_norm);
-  w.member("final_error_norm", s.final_error_norm);
-  w.member("sim_time_s", s.sim_time_s);
-  w.member("wall_time_s", s.wall_time_s);
-  w.member("ticks", s.ticks);
-  w.member("init_ticks", s.init_ticks);
-  w.member("max_ee_speed", s.max_ee_speed);
-  w.member("flow_rms", s.flow_rms);
-  w.member("flow_rms_per_feature", s.flow_rms_per_feature);
-  w.member("flow_roughness", s.flow_roughness);
-  w.member("jacobian_rel_error", s.jacobian_rel_error);
-  w.member("deadline_misses", s.deadline_misses);
-  w.member("saturated_ticks", s.saturated_ticks);
-  w.member("rank_deficient_ticks", s.rank_deficient_ticks);
-  w.endObject();
+  nlohmann::ordered_json j;
+  j["experiment"] = s.experiment;
+  j["controller"] = s.controller;
+  j["estimator"] = s.estimator;
+  j["threshold"] = number(s.threshold);
+  j["dt"] = number(s.dt);
+  j["converged"] = s.converged;
+  j["settle_time_s"] = number(s.settle_time_s);
+  j["initial_error"] = numbers(s.initial_error);
+  j["final_error"] = numbers(s.final_error);
+  j["initial_error_norm"] = number(s.initial_error_norm);
+  j["final_error_norm"] = number(s.final_error_norm);
+  j["sim_time_s"] = number(s.sim_time_s);
+  j["wall_time_s"] = number(s.wall_time_s);
+  j["ticks"] = s.ticks;
+  j["init_ticks"] = s.init_ticks;
+  j["max_ee_speed"] = number(s.max_ee_speed);
+  j["flow_rms"] = number(s.flow_rms);
+  j["flow_rms_per_feature"] = numbers(s.flow_rms_per_feature);
+  j["flow_roughness"] = number(s.flow_roughness);
+  j["jacobian_rel_error"] = number(s.jacobian_rel_error);
+  j["deadline_misses"] = s.deadline_misses;
+  j["saturated_ticks"] = s.saturated_ticks;
+  j["rank_deficient_ticks"] = s.rank_deficient_ticks;
+  // Invalid UTF-8 in a name (from a file) is replaced, not thrown.
+  out << j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << '\n';
 }
 
 namespace {
@@ -180,7 +198,11 @@ std::vector<std::string> rowCells(const RunSummary& s, bool full) {
   const std::string none = full ? "" : "-";
   auto num = [&](double v) -> std::string {
     if (!std::isfinite(v)) return none;
-    if (full) return JsonWriter::number(v);
+    if (full) {  // the shortest text that reads back as v
+      char buf[32];
+      const auto r = std::to_chars(buf, buf + sizeof buf, v);
+      return std::string(buf, r.ptr);
+    }
     std::ostringstream os;
     os << std::setprecision(4) << v;
     return os.str();

@@ -1,7 +1,7 @@
 # Run outputs: summaries and tables against hand-computed values, traces, and the plots drawn
 # from real closed-loop traces.
 deformservo_add_gtest(test_experiment SOURCES summary_test.cpp trace_test.cpp
-                      LIBS deformservo::experiment)
+                      LIBS deformservo::experiment nlohmann_json::nlohmann_json)
 
 add_executable(write_sample_runs write_sample_runs.cpp)
 target_include_directories(write_sample_runs PRIVATE ${PROJECT_SOURCE_DIR}/tests)

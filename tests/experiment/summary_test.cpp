@@ -3,11 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
-#include <deformservo/experiment/json_writer.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
@@ -207,31 +210,42 @@ TEST(SummaryTable, MarkdownAndCsvHaveOneRowPerRunAndQuoteStrings) {
   EXPECT_EQ(summaryTableColumns().size(), 15u);
 }
 
-TEST(JsonWriter, EscapesNumbersAndNulls) {
+// summary.json parsed back by a strict JSON parser (check_summary.py reads it with Python's).
+TEST(SummaryJson, RoundTripsNumbersAndWritesNullForNone) {
+  RunSummary s;
+  s.experiment = "a\"b\\c\n\x01";
+  s.controller = "dynamic";
+  s.estimator = "perspective";
+  s.threshold = 1.0 / 3.0;
+  s.dt = 0.004;
+  s.converged = true;
+  s.initial_error = VecX::Constant(2, 0.1);
+  s.final_error = VecX(2);
+  s.final_error << std::nan(""), -1e-300;
+  s.initial_error_norm = std::numeric_limits<double>::infinity();
+  s.ticks = 1234567890123L;
+  s.flow_rms_per_feature = VecX(0);
   std::ostringstream os;
-  JsonWriter w(os);
-  w.beginObject();
-  w.member("s", "a\"b\\c\n\x01");
-  w.member("nan", std::nan(""));
-  w.member("none", std::optional<double>{});
-  w.member("third", 1.0 / 3.0);
-  w.key("empty");
-  w.beginArray();
-  w.endArray();
-  w.endObject();
-  const std::string j = os.str();
-  EXPECT_NE(j.find(R"("s": "a\"b\\c\n\u0001")"), std::string::npos) << j;
-  EXPECT_NE(j.find(R"("nan": null)"), std::string::npos) << j;
-  EXPECT_NE(j.find(R"("none": null)"), std::string::npos) << j;
-  EXPECT_NE(j.find("0.3333333333333333"), std::string::npos) << j;
-  EXPECT_NE(j.find(R"("empty": [])"), std::string::npos) << j;
-  EXPECT_EQ(std::stod(JsonWriter::number(0.1)), 0.1);
-  EXPECT_THROW(w.beginObject(), std::logic_error) << "one top-level value";
-  std::ostringstream os2;
-  JsonWriter w2(os2);
-  w2.beginObject();
-  EXPECT_THROW(w2.value(1.0), std::logic_error) << "a value without a key";
-  EXPECT_THROW(w2.endArray(), std::logic_error);
+  writeSummaryJson(s, os);
+  const std::string text = os.str();
+  EXPECT_NE(text.find(R"("experiment": "a\"b\\c\n\u0001")"), std::string::npos) << text;
+  const auto j = nlohmann::ordered_json::parse(text);
+  std::vector<std::string> keys;
+  for (const auto& item : j.items()) keys.push_back(item.key());
+  ASSERT_EQ(keys.size(), 23u) << text;
+  EXPECT_EQ(keys.front(), "experiment");
+  EXPECT_EQ(keys.back(), "rank_deficient_ticks");
+  EXPECT_EQ(j["experiment"], s.experiment);
+  EXPECT_EQ(j["threshold"].get<double>(), 1.0 / 3.0) << "shortest round-trip text";
+  EXPECT_EQ(j["dt"].get<double>(), 0.004);
+  EXPECT_EQ(j["converged"], true);
+  EXPECT_EQ(j["initial_error"][1].get<double>(), 0.1);
+  EXPECT_TRUE(j["final_error"][0].is_null()) << "NaN is null";
+  EXPECT_EQ(j["final_error"][1].get<double>(), -1e-300);
+  EXPECT_TRUE(j["initial_error_norm"].is_null()) << "infinity is null";
+  EXPECT_TRUE(j["settle_time_s"].is_null()) << "an empty optional is null";
+  EXPECT_EQ(j["ticks"].get<long>(), 1234567890123L);
+  EXPECT_TRUE(j["flow_rms_per_feature"].is_array() && j["flow_rms_per_feature"].empty());
 }
 
 }  // namespace
