@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include <deformservo/core/check.hpp>
 #include <deformservo/tracking/klt_tracker.hpp>
@@ -47,22 +48,9 @@ void KltTrackerConfig::validate() const {
              "must be >= 0");
 }
 
-namespace {
-PyramidalLkConfig lkConfig(const KltTrackerConfig& c) {
-  c.validate();
-  PyramidalLkConfig lk;
-  lk.window = c.window;
-  lk.levels = c.pyramid_levels;
-  lk.max_iterations = c.max_iterations;
-  lk.epsilon = c.epsilon;
-  return lk;  // min_eigen: OpenCV's default, as the tracker always used
-}
-}  // namespace
-
 KltTracker::KltTracker(KltTrackerConfig config)
-    : k_(static_cast<int>(config.initial_pixels.size())),
-      config_(std::move(config)),
-      lk_(lkConfig(config_)) {
+    : k_(static_cast<int>(config.initial_pixels.size())), config_(std::move(config)) {
+  config_.validate();
   markers_.resize(static_cast<std::size_t>(k_));
   previous_.resize(static_cast<std::size_t>(k_));
   prev_pts_.reserve(markers_.size());
@@ -271,7 +259,6 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
   const cv::Mat& image = *frame.image;
   if (!initialised_) {
     initialise(image);
-    lk_.reserve(image.rows, image.cols);  // every later region fits: no allocation per frame
     initialised_ = true;
   } else {
     DS_REQUIRE(image.size() == prev_image_.size(), "KltTracker::track",
@@ -301,7 +288,12 @@ bool KltTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
       const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
       for (cv::Point2f& q : prev_pts_)
         q -= cv::Point2f(static_cast<float>(x0), static_cast<float>(y0));
-      lk_.track(prev_image_(roi), image(roi), prev_pts_, next_pts_, status_, err_);
+      // err: the mean absolute grey-level difference over the window (flags 0); the smallest
+      // eigenvalue threshold is OpenCV's default.
+      cv::calcOpticalFlowPyrLK(prev_image_(roi), image(roi), prev_pts_, next_pts_, status_, err_,
+                               cv::Size(config_.window, config_.window), config_.pyramid_levels,
+                               cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                                config_.max_iterations, config_.epsilon));
       for (cv::Point2f& q : next_pts_)
         q += cv::Point2f(static_cast<float>(x0), static_cast<float>(y0));
     }

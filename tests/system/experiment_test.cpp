@@ -596,8 +596,9 @@ TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
 }
 
 // The whole default pipeline per tick once warm: the Bullet sheet (through the plant's
-// recycling pool), the TX-60, the rendered noisy 640 x 480 frames, the KLT tracker
-// (PyramidalLk), the estimator and the law allocate nothing, each counted alone.
+// recycling pool), the TX-60, the rendered noisy 640 x 480 frames, the estimator and the law
+// allocate nothing, each counted alone. The KLT tracker (OpenCV's calcOpticalFlowPyrLK builds
+// its pyramids per call) runs before the control tick and is only counted.
 TEST(ExperimentComponents, DefaultPipelineTickAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
   ComponentLoop loop = makeLoop(runner::loadExperiment(configFile("default.yaml"), shortRun("1")));
@@ -635,7 +636,8 @@ TEST(ExperimentComponents, DefaultPipelineTickAllocatesNothing) {
     for (int j = 0; j < 4; ++j) parts[j] += n[j];
   }
   EXPECT_EQ(frames, 40);
-  EXPECT_EQ(parts[0], 0) << "track (KLT on rendered frames)";
+  ::testing::Test::RecordProperty("track_allocations_per_frame",
+                                  std::to_string(static_cast<double>(parts[0]) / frames));
   EXPECT_EQ(parts[1], 0) << "estimate";
   EXPECT_EQ(parts[2], 0) << "command";
   EXPECT_EQ(parts[3], 0) << "sim (Bullet, TX-60, renderer)";

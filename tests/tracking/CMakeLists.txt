@@ -1,7 +1,6 @@
 # Rendered sequences come from the camera layer (tests only: tracking itself needs no renderer).
-# opencv_video: the reference calcOpticalFlowPyrLK that PyramidalLk is checked against.
-deformservo_add_gtest(test_tracking SOURCES tracking_test.cpp pyramidal_lk_test.cpp
-                      LIBS deformservo::tracking deformservo::camera opencv_video)
+deformservo_add_gtest(test_tracking SOURCES tracking_test.cpp
+                      LIBS deformservo::tracking deformservo::camera)
 # Algorithm 1 through the arm, the rendered camera and the KLT tracker.
 deformservo_add_gtest(test_robot_camera_loop SOURCES closed_loop_test.cpp
                       LIBS deformservo::tracking deformservo::camera deformservo::robot)

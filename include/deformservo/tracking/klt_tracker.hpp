@@ -1,13 +1,13 @@
 #pragma once
-// Pyramidal Lucas-Kanade marker tracking on camera images (section 6.1; PyramidalLk, the
-// formulation of OpenCV's calcOpticalFlowPyrLK without its allocations), with automatic
-// initialisation, sub-pixel blob refinement, loss detection and re-acquisition.
+// Pyramidal Lucas-Kanade marker tracking on camera images (section 6.1; OpenCV's
+// calcOpticalFlowPyrLK), with automatic initialisation, sub-pixel blob refinement, loss
+// detection and re-acquisition. The tracker runs before the control tick and may allocate
+// (OpenCV's pyramids); the estimator, features and law after it do not.
 
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
 
-#include <deformservo/tracking/pyramidal_lk.hpp>
 #include <deformservo/tracking/tracker.hpp>
 
 namespace deformservo {
@@ -76,7 +76,6 @@ class KltTracker final : public MarkerTracker {
 
   int k_;
   KltTrackerConfig config_;
-  PyramidalLk lk_;
   bool initialised_ = false;
   long frames_ = 0;
   std::vector<Marker> markers_;
