@@ -44,71 +44,6 @@ void holdLostMarkers(VecX& s, MarkerMask& valid, VecX& held) {
   }
 }
 
-/// Algorithm 1's tick as FlowServoLoop and FeedForwardLoop share it: sense() measures, filters
-/// the flows (eq 70), updates the estimator and evaluates y, dy, ydot and m (steps 4-6); act()
-/// limits v by eq 2, applies it and reports the tick. Buffers are sized once.
-class FlowTick {
- public:
-  FlowTick(const FeatureStack& features, const VecX& y_star, PointJacobianEstimator& estimator,
-           double dt, double flow_gamma, const RateObserverConfig& sdot_observer,
-           const Vec3& limits, SaturationMode saturation)
-      : features_(features),
-        y_star_(y_star),
-        estimator_(estimator),
-        dt_(dt),
-        s(VecX::Zero(2 * features.markerCount())),
-        y(VecX::Zero(features.dimension())),
-        dy(VecX::Zero(features.dimension())),
-        ydot(VecX::Zero(features.dimension())),
-        m(VecX::Zero(features.dimension())),
-        valid(static_cast<std::size_t>(features.markerCount()), 1),
-        J(DeformationJacobian::Zero(features.dimension(), kDof)),
-        sdiff_(2 * features.markerCount(), flow_gamma, sdot_observer),
-        xdot_filter_(kDof, flow_gamma),  // same lag as s-dot (Algorithm 1 step 5)
-        limiter_(limits, saturation),
-        s_held_(
-            VecX::Constant(2 * features.markerCount(), std::numeric_limits<double>::quiet_NaN())) {}
-
-  void sense(ServoPlant& plant) {
-    plant.measure(x, s, valid);
-    holdLostMarkers(s, valid, s_held_);
-    const VecX& sdot = sdiff_.update(s, dt_);
-    xdot = xdot_filter_.update(v_prev_, dt_);
-    estimator_.update({dt_, x, xdot, s, sdot, &valid});
-    features_.evaluate(s, estimator_.pointJacobian(), y, J);
-    features_.error(y, y_star_, dy);
-    features_.flow(s, sdot, ydot);
-    m.noalias() = J.lazyProduct(xdot);  // eq 71
-  }
-
-  void act(ServoPlant& plant, ServoPhase phase, double t, bool rank_deficient, ServoResult& result,
-           const TickObserver& observer) {
-    const auto lim = limiter_.apply(v);
-    if (lim.non_finite) result.non_finite_command = true;
-    plant.command(v, dt_);
-    v_prev_ = v;
-    if (observer) observer({t, phase, x, v, s, y, dy, ydot, m, J, lim.saturated, rank_deficient});
-  }
-
- private:
-  const FeatureStack& features_;
-  const VecX& y_star_;
-  PointJacobianEstimator& estimator_;
-  double dt_;
-
- public:
-  Vec3 x = Vec3::Zero(), v = Vec3::Zero(), xdot = Vec3::Zero();
-  VecX s, y, dy, ydot, m;
-  MarkerMask valid;
-  DeformationJacobian J;
-
- private:
-  RateObserver sdiff_;
-  LowPassFilter xdot_filter_;
-  VelocityLimiter limiter_;
-  VecX s_held_;
-  Vec3 v_prev_ = Vec3::Zero();  ///< the previous command: x-dot of section 4.4
-};
 }  // namespace
 
 ExplorationMotion::ExplorationMotion(const Vec3& v_slow, double period, double dt)
@@ -162,48 +97,45 @@ FlowServoLoop::FlowServoLoop(FeatureStack features, VecX y_star, PointJacobianEs
   config_.validate(features_.dimension());
 }
 
+namespace {
+
+/// Algorithm 1 on a plant: measure, hold lost markers, the stepper's rates, the estimator
+/// (x-dot: the previous command, section 4.4), the stepper's decision, the command.
+ServoResult driveFlow(FlowServoStepper& stepper, PointJacobianEstimator& estimator,
+                      ServoPlant& plant, const TickObserver& observer) {
+  const int k = plant.markerCount();
+  const double dt = stepper.dt();
+  Vec3 x = Vec3::Zero(), v_prev = Vec3::Zero();
+  VecX s = VecX::Zero(2 * k);
+  VecX held = VecX::Constant(2 * k, std::numeric_limits<double>::quiet_NaN());
+  MarkerMask valid(static_cast<std::size_t>(k), 1);
+  for (long tick = 0;; ++tick) {
+    plant.measure(x, s, valid);
+    holdLostMarkers(s, valid, held);
+    stepper.measure(s, v_prev);
+    const FlowRates& r = stepper.rates();
+    estimator.update({dt, x, r.xdot(), s, r.sdot(), &valid});
+    const FlowStep& st = stepper.step(tick, s, estimator.pointJacobian());
+    if (st.final) break;
+    const Vec3& v = stepper.velocity();
+    plant.command(v, dt);
+    v_prev = v;
+    if (observer) {
+      observer({st.t, st.phase, x, v, s, stepper.y(), stepper.error(), stepper.flow(),
+                stepper.modelFlow(), stepper.jacobian(), st.saturated, st.rank_deficient});
+    }
+  }
+  return stepper.result();
+}
+
+}  // namespace
+
 ServoResult FlowServoLoop::run(ServoPlant& plant, const TickObserver& observer) {
   const int k = features_.markerCount();
-  const int h = features_.dimension();
   DS_REQUIRE(plant.markerCount() == k, "FlowServoLoop::run",
              describe("plant has ", plant.markerCount(), " markers, features expect ", k));
-  const double dt = config_.dt;
-  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.sdot_observer,
-                config_.velocity_limits, config_.saturation);
-  std::optional<DynamicStateController> dynamic;
-  std::optional<StaticStateController> stat;
-  if (config_.law == FlowLaw::kDynamic) {
-    dynamic.emplace(h, config_.dynamic);
-  } else {
-    stat.emplace(h, config_.stat);
-  }
-  ServoResult result;
-
-  // Step 1: slow exploratory motion around x(0).
-  const ExplorationMotion explore(config_.v_slow, config_.init_period, dt);
-  for (long i = 0; i < explore.ticks(); ++i) {
-    tick.sense(plant);
-    tick.v = explore.velocity(i);
-    tick.act(plant, ServoPhase::kInitialisation, static_cast<double>(result.init_ticks) * dt, false,
-             result, observer);
-    ++result.init_ticks;
-  }
-
-  // Steps 2-10.
-  const long max_ticks = tickCount(config_.duration, dt);
-  for (long i = 0; i <= max_ticks; ++i) {
-    tick.sense(plant);
-    const double t = static_cast<double>(i) * dt;
-    if (reachedTarget(result, i, t, tick.dy, config_.small_val)) break;
-    if (i == max_ticks) break;
-    const ControlOutput out =
-        dynamic ? dynamic->step(tick.dy, tick.J, dt) : stat->step(tick.dy, tick.J);
-    tick.v = out.v;
-    tick.act(plant, ServoPhase::kServo, t, out.pinv.rank_deficient, result, observer);
-    result.max_speed = std::max(result.max_speed, tick.v.norm());
-    ++result.ticks;
-  }
-  return result;
+  FlowServoStepper stepper(features_, y_star_, config_);
+  return driveFlow(stepper, estimator_, plant, observer);
 }
 
 void FeedForwardConfig::validate() const {
@@ -258,35 +190,110 @@ ServoResult FeedForwardLoop::run(ServoPlant& plant, const TickObserver& observer
   const int k = features_.markerCount();
   DS_REQUIRE(plant.markerCount() == k, "FeedForwardLoop::run",
              describe("plant has ", plant.markerCount(), " markers, features expect ", k));
-  const double dt = config_.dt;
   // The same tick as FlowServoLoop's, so that m and ydot compare across the two.
-  FlowTick tick(features_, y_star_, estimator_, dt, config_.flow_gamma, config_.sdot_observer,
-                config_.velocity_limits, config_.saturation);
-  ServoResult result;
-  const FeedForwardPath path(config_);
-  const long n0 = path.explorationTicks();
-  for (long i = 0; i < n0; ++i) {
-    tick.sense(plant);
-    tick.v = path.velocity(i);
-    tick.act(plant, ServoPhase::kInitialisation, static_cast<double>(i) * dt, false, result,
-             observer);
-    ++result.init_ticks;
+  FlowServoStepper stepper(features_, y_star_, config_);
+  return driveFlow(stepper, estimator_, plant, observer);
+}
+
+// ---------------------------------------------------------------------------------------------
+FlowRates::FlowRates(int k, double flow_gamma, const RateObserverConfig& sdot_observer)
+    : sdiff_(2 * k, flow_gamma, sdot_observer), xdot_filter_(kDof, flow_gamma) {}
+
+void FlowRates::update(const VecX& s, const Vec3& xdot_in, double dt) {
+  sdiff_.update(s, dt);
+  xdot_ = xdot_filter_.update(xdot_in, dt);
+}
+
+FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star, double dt, double flow_gamma,
+                                   const RateObserverConfig& sdot_observer, const Vec3& limits,
+                                   SaturationMode saturation, const ExplorationMotion& explore)
+    : features_(std::move(features)),
+      y_star_(std::move(y_star)),
+      dt_(dt),
+      rates_(features_.markerCount(), flow_gamma, sdot_observer),
+      limiter_(limits, saturation),
+      explore_(explore),
+      y_(VecX::Zero(features_.dimension())),
+      dy_(VecX::Zero(features_.dimension())),
+      ydot_(VecX::Zero(features_.dimension())),
+      m_(VecX::Zero(features_.dimension())),
+      J_(DeformationJacobian::Zero(features_.dimension(), kDof)) {
+  DS_REQUIRE(y_star_.size() == features_.dimension(), "FlowServoStepper",
+             describe("y* has ", y_star_.size(),
+                      " entries, the features have h = ", features_.dimension()));
+}
+
+FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star,
+                                   const FlowServoConfig& config)
+    : FlowServoStepper(std::move(features), std::move(y_star), config.dt, config.flow_gamma,
+                       config.sdot_observer, config.velocity_limits, config.saturation,
+                       ExplorationMotion(config.v_slow, config.init_period, config.dt)) {
+  const int h = features_.dimension();
+  config.validate(h);
+  small_val_ = config.small_val;
+  max_servo_ = tickCount(config.duration, config.dt);
+  if (config.law == FlowLaw::kDynamic) {
+    dynamic_.emplace(h, config.dynamic);
+  } else {
+    static_.emplace(h, config.stat);
   }
-  const long n = path.ticks() - n0;
-  for (long i = 0; i < n; ++i) {
-    tick.sense(plant);
-    const double t = static_cast<double>(i) * dt;
-    if (i == 0) result.initial_error = tick.dy;
-    tick.v = path.velocity(n0 + i);
-    tick.act(plant, ServoPhase::kServo, t, false, result, observer);
-    result.max_speed = std::max(result.max_speed, tick.v.norm());
-    ++result.ticks;
+}
+
+FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star,
+                                   const FeedForwardConfig& config)
+    : FlowServoStepper(std::move(features), std::move(y_star), config.dt, config.flow_gamma,
+                       config.sdot_observer, config.velocity_limits, config.saturation,
+                       ExplorationMotion(config.v_slow, config.init_period, config.dt)) {
+  config.validate();
+  path_.emplace(config);
+  max_servo_ = path_->ticks() - path_->explorationTicks();
+}
+
+const FlowStep& FlowServoStepper::step(long tick, const VecX& s, const PointJacobian& Js) {
+  features_.evaluate(s, Js, y_, J_);
+  features_.error(y_, y_star_, dy_);
+  features_.flow(s, rates_.sdot(), ydot_);
+  m_.noalias() = J_.lazyProduct(rates_.xdot());  // eq 71
+  FlowStep& st = step_;
+  const long n0 = explore_.ticks();
+  st.final = st.converged = st.rank_deficient = false;
+  if (tick < n0) {  // step 1
+    st.phase = ServoPhase::kInitialisation;
+    st.index = tick;
+    v_ = path_ ? path_->velocity(tick) : explore_.velocity(tick);
+  } else {
+    st.phase = ServoPhase::kServo;
+    st.index = tick - n0;
   }
-  tick.sense(plant);
-  result.final_error = tick.dy;
-  result.final_error_norm = tick.dy.norm();
-  result.settle_time = static_cast<double>(n) * dt;
-  return result;
+  st.t = static_cast<double>(st.index) * dt_;
+  if (st.phase == ServoPhase::kServo) {
+    // The result is the run's up to its first convergence (where FlowServoLoop stops); the
+    // path never converges.
+    const double small_val = path_ ? 0.0 : small_val_;
+    st.converged = result_.converged ? dy_.norm() < small_val
+                                     : reachedTarget(result_, st.index, st.t, dy_, small_val);
+    if (path_) {
+      v_ = path_->velocity(tick);  // section 6.6: no feedback
+    } else {
+      const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt_) : static_->step(dy_, J_);
+      v_ = o.v;
+      st.rank_deficient = o.pinv.rank_deficient;
+    }
+    st.final = st.converged || st.index >= max_servo_;
+  }
+  const VelocityLimiter::Result lim = limiter_.apply(v_);  // eq 2
+  st.saturated = lim.saturated;
+  st.non_finite = lim.non_finite;
+  if (!st.final) {
+    if (st.phase == ServoPhase::kInitialisation) {
+      ++result_.init_ticks;
+    } else if (!result_.converged) {
+      ++result_.ticks;
+      result_.max_speed = std::max(result_.max_speed, v_.norm());
+    }
+    if (st.non_finite) result_.non_finite_command = true;
+  }
+  return st;
 }
 
 void AdaptiveServoConfig::validate() const {

@@ -268,8 +268,7 @@ Estimate::Estimate(FeatureStack features, std::unique_ptr<PointJacobianEstimator
     : features_(std::move(features)),
       config_(std::move(config)),
       estimator_(std::move(estimator)),
-      sdiff_(2 * features_.markerCount(), config_.flow_gamma, config_.sdot_observer),
-      xdot_filter_(kDof, config_.flow_gamma),
+      rates_(features_.markerCount(), config_.flow_gamma, config_.sdot_observer),
       y_(features_.dimension()) {
   DS_REQUIRE(estimator_ != nullptr, "Estimate", "needs an estimator");
   DS_REQUIRE(config_.period > 0, "EstimateConfig.period", "must be positive");
@@ -280,9 +279,8 @@ void Estimate::step(const FeaturePoints& points, const RobotState& state, Jacobi
   DS_REQUIRE(points.s.size() == 2 * k && points.valid.size() == static_cast<std::size_t>(k),
              "Estimate::step", describe("expected the pixels of ", k, " markers"));
   const double dt = config_.period;
-  const VecX& sdot = sdiff_.update(points.s, dt);
-  const Vec3 xdot = xdot_filter_.update(state.xdot, dt);
-  estimator_->update({dt, state.x, xdot, points.s, sdot, &points.valid});
+  rates_.update(points.s, state.xdot, dt);  // x-dot: the arm's measured one
+  estimator_->update({dt, state.x, rates_.xdot(), points.s, rates_.sdot(), &points.valid});
   out.tick = points.tick;
   out.capture_utime = points.capture_utime;
   out.estimator = config_.estimator;
@@ -295,38 +293,26 @@ void Estimate::step(const FeaturePoints& points, const RobotState& state, Jacobi
 
 // ---------------------------------------------------------------------------------------------
 CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
-    : features_(std::move(features)),
-      y_star_(std::move(y_star)),
-      config_(std::move(config)),
-      explore_(config_.flow.v_slow, config_.flow.init_period, config_.flow.dt),
-      limiter_(config_.flow.velocity_limits, config_.flow.saturation),
-      sdiff_(2 * features_.markerCount(), config_.flow.flow_gamma, config_.flow.sdot_observer),
-      xdot_filter_(kDof, config_.flow.flow_gamma) {
+    : features_(std::move(features)), y_star_(std::move(y_star)), config_(std::move(config)) {
   const int h = features_.dimension();
   DS_REQUIRE(y_star_.size() == h, "CommandLaw",
              describe("y* has ", y_star_.size(), " entries, the features have h = ", h));
   DS_REQUIRE(config_.stale_ticks >= 1, "CommandConfig.stale_ticks", "must be >= 1");
   config_.flow.validate(h);
-  max_servo_ticks_ = std::llround(config_.flow.duration / config_.flow.dt);
   if (config_.kind == CommandLawKind::kFeedForward) {
-    path_.emplace(config_.feedforward);
-    max_servo_ticks_ = path_->ticks() - path_->explorationTicks();
+    flow_.emplace(features_, y_star_, config_.feedforward);
   } else if (config_.kind == CommandLawKind::kAdaptive) {
     DS_REQUIRE(h == 2, "CommandLaw",
                describe("the adaptive law servoes one pixel (h = 2), got ", h));
     adaptive_.emplace(config_.adaptive_marker, y_star_.head<2>(), config_.adaptive);
-  }
-  if (config_.flow.law == FlowLaw::kDynamic) {
-    dynamic_.emplace(h, config_.flow.dynamic);
   } else {
-    static_.emplace(h, config_.flow.stat);
+    flow_.emplace(features_, y_star_, config_.flow);
   }
   if (config_.arm == ArmMode::kTx60) resolver_.emplace(config_.kinematics, config_.resolver);
   y_ = VecX::Zero(h);
   dy_ = VecX::Zero(h);
   ydot_ = VecX::Zero(h);
   m_ = VecX::Zero(h);
-  J_ = DeformationJacobian::Zero(h, kDof);
 }
 
 void CommandLaw::zero(std::int64_t tick, CommandStatus status, Command& out) {
@@ -340,10 +326,7 @@ void CommandLaw::zero(std::int64_t tick, CommandStatus status, Command& out) {
   out.status = status;
 }
 
-long CommandLaw::explorationTicks() const {
-  if (adaptive_) return 0;
-  return path_ ? path_->explorationTicks() : explore_.ticks();
-}
+long CommandLaw::explorationTicks() const { return flow_ ? flow_->explorationTicks() : 0; }
 
 void CommandLaw::stale(std::int64_t tick, Command& out) {
   zero(tick, CommandStatus::kStaleInput, out);
@@ -375,7 +358,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
     have_hold_ = true;
   }
   Vec3 v = Vec3::Zero();
-  bool saturated = false;
+  bool saturated = false, non_finite = false;
   if (adaptive_) {
     const AdaptiveTick& a = adaptive_->step(state->x, points->s, points->valid);
     v = adaptive_->velocity();  // after eq 2
@@ -392,36 +375,22 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
       converged_ticks_ = adaptive_->result().ticks;
     }
   } else {
-    const double dt = config_.flow.dt;
-    const VecX& sdot = sdiff_.update(points->s, dt);
-    const Vec3 xdot = xdot_filter_.update(state->xdot, dt);
-    features_.evaluate(points->s, jacobian->point, y_, J_);
-    features_.error(y_, y_star_, dy_);
-    features_.flow(points->s, sdot, ydot_);
-    m_.noalias() = J_.lazyProduct(xdot);  // eq 71
-    const long n0 = explorationTicks();
-    const long i = static_cast<long>(tick) - n0;  // servo tick
-    if (i < 0) {
-      v = path_ ? path_->velocity(static_cast<long>(tick)) : explore_.velocity(tick);  // step 1
-      phase_ = RunPhase::kInit;
-    } else if (path_) {
-      v = path_->velocity(static_cast<long>(tick));  // section 6.6: no feedback
-      error_norm_ = dy_.norm();
-      phase_ = i >= max_servo_ticks_ ? RunPhase::kFinal : RunPhase::kServo;
-    } else {
-      error_norm_ = dy_.norm();
-      phase_ = RunPhase::kServo;
-      if (error_norm_ < config_.flow.small_val) {
-        phase_ = RunPhase::kFinal;
-        if (!converged_) {
-          converged_ = true;
-          converged_ticks_ = i;
-        }
-      }
-      if (i >= max_servo_ticks_) phase_ = RunPhase::kFinal;
-      const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt) : static_->step(dy_, J_);
-      v = o.v;
+    flow_->measure(points->s, state->xdot);
+    const FlowStep& st = flow_->step(static_cast<long>(tick), points->s, jacobian->point);
+    v = flow_->velocity();  // after eq 2
+    saturated = st.saturated;
+    y_ = flow_->y();
+    dy_ = flow_->error();
+    ydot_ = flow_->flow();
+    m_ = flow_->modelFlow();
+    phase_ = st.final ? RunPhase::kFinal
+                      : (st.phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit);
+    if (st.phase == ServoPhase::kServo) error_norm_ = dy_.norm();
+    if (st.converged && !converged_) {
+      converged_ = true;
+      converged_ticks_ = st.index;
     }
+    non_finite = st.non_finite;
   }
   deformation.tick = tick;
   deformation.y = y_;
@@ -430,10 +399,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
   deformation.m = m_;
   deformation.ydot = ydot_;
   deformation.phase = phase_;
-
-  VelocityLimiter::Result lim = limiter_.apply(v);  // eq 2 on v
-  if (adaptive_) lim.saturated = saturated;         // the stepper applied eq 2 already
-  if (lim.non_finite) {
+  if (non_finite || !v.allFinite()) {  // the steppers zero a non-finite law output
     non_finite_ = true;
     zero(tick, CommandStatus::kInvalidInput, out);
     return out.status;
@@ -442,8 +408,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
   out.v = v;
   for (int i = 0; i < kDof; ++i) {
     const double c = config_.flow.velocity_limits(i);
-    out.v_saturated[static_cast<std::size_t>(i)] =
-        lim.saturated && std::abs(v(i)) >= c * (1.0 - 1e-12);
+    out.v_saturated[static_cast<std::size_t>(i)] = saturated && std::abs(v(i)) >= c * (1.0 - 1e-12);
   }
   if (resolver_) {
     const JointVector q = state->q;

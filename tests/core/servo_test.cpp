@@ -270,6 +270,72 @@ TEST(FeedForwardLoop, FollowsThePathAndTheEstimatorsReconstructTheFlow) {
   }
 }
 
+// The stepper driven by hand: step 1's velocities are ExplorationMotion's, the first servo
+// tick is index 0, its result is FlowServoLoop's, and a driver that goes on after the final
+// tick keeps the result of the first convergence.
+TEST(FlowServoStepper, DrivenByHandIsFlowServoLoopAndKeepsItsFirstConvergence) {
+  const AnalyticScene scene = makeFoamScene();
+  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  cfg.init_period = 0.2;
+  auto loop_estimator = makePaperEstimator("affine", scene.plant.markerCount());
+  AnalyticServoPlant loop_plant(scene.plant, scene.x0);
+  const ServoResult want =
+      FlowServoLoop(scene.features, scene.y_star, *loop_estimator, cfg).run(loop_plant);
+  ASSERT_TRUE(want.converged);
+
+  auto estimator = makePaperEstimator("affine", scene.plant.markerCount());
+  AnalyticServoPlant plant(scene.plant, scene.x0);
+  FlowServoStepper stepper(scene.features, scene.y_star, cfg);
+  const ExplorationMotion explore(cfg.v_slow, cfg.init_period, cfg.dt);
+  ASSERT_EQ(stepper.explorationTicks(), explore.ticks());
+  const int k = scene.plant.markerCount();
+  Vec3 x, v_prev = Vec3::Zero();
+  VecX s(2 * k);
+  MarkerMask valid;
+  long final_tick = -1, finals_after = 0;
+  for (long tick = 0; tick < explore.ticks() + want.ticks + 400; ++tick) {
+    plant.measure(x, s, valid);
+    stepper.measure(s, v_prev);
+    estimator->update({cfg.dt, x, stepper.rates().xdot(), s, stepper.rates().sdot(), &valid});
+    const FlowStep& st = stepper.step(tick, s, estimator->pointJacobian());
+    ASSERT_TRUE(stepper.velocity().allFinite()) << "tick " << tick;
+    EXPECT_LE((stepper.velocity().cwiseAbs().array() / cfg.velocity_limits.array()).maxCoeff(),
+              1.0 + 1e-12)
+        << "eq 2 at tick " << tick;
+    if (tick < explore.ticks()) {
+      ASSERT_EQ(st.phase, ServoPhase::kInitialisation);
+      Vec3 e = explore.velocity(tick);
+      VelocityLimiter(cfg.velocity_limits, cfg.saturation).apply(e);
+      EXPECT_EQ(stepper.velocity(), e) << "tick " << tick;
+    } else {
+      ASSERT_EQ(st.phase, ServoPhase::kServo);
+      EXPECT_EQ(st.index, tick - explore.ticks());
+      EXPECT_DOUBLE_EQ(st.t, static_cast<double>(st.index) * cfg.dt);
+      EXPECT_EQ(st.converged, stepper.error().norm() < cfg.small_val);
+    }
+    if (st.final && final_tick < 0) {
+      final_tick = tick;
+      EXPECT_TRUE(st.converged);
+      EXPECT_EQ(stepper.result().ticks, want.ticks);
+      EXPECT_EQ(stepper.result().init_ticks, want.init_ticks);
+      EXPECT_EQ(stepper.result().final_error_norm, want.final_error_norm);
+      EXPECT_EQ(stepper.result().settle_time, want.settle_time);
+      EXPECT_EQ(stepper.result().max_speed, want.max_speed);
+    } else if (final_tick >= 0) {
+      // Going on: the result stays the first convergence's.
+      EXPECT_TRUE(stepper.result().converged);
+      EXPECT_EQ(stepper.result().ticks, want.ticks);
+      EXPECT_EQ(stepper.result().settle_time, want.settle_time);
+      finals_after += st.final ? 1 : 0;
+      if (tick - final_tick > 200) break;
+    }
+    plant.command(stepper.velocity(), cfg.dt);
+    v_prev = stepper.velocity();
+  }
+  ASSERT_GE(final_tick, 0) << "never converged";
+  EXPECT_GT(finals_after, 0) << "at the target, later ticks are final too";
+}
+
 TEST(FeedForwardLoop, RejectsABadPath) {
   const AnalyticScene scene = makePointScene();
   auto estimator = makePaperEstimator("affine", 1);

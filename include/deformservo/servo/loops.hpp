@@ -168,6 +168,102 @@ class FeedForwardLoop {
   FeedForwardConfig config_;
 };
 
+/// Step 4's measured rates as every driver of Algorithm 1 takes them: s-dot by the
+/// RateObserver (eq 70's filtered difference, or the Kalman observer) and x-dot by eq 70's
+/// low-pass of the velocity given (the previous command, section 4.4, or the arm's measured
+/// x-dot), with the same lag as s-dot (Algorithm 1 step 5).
+class FlowRates {
+ public:
+  /// k markers; flow_gamma: eq 70 (1/s).
+  FlowRates(int k, double flow_gamma, const RateObserverConfig& sdot_observer);
+  /// s: 2k px; xdot_in: m/s; dt: s. Allocates nothing.
+  void update(const VecX& s, const Vec3& xdot_in, double dt);
+  const VecX& sdot() const { return sdiff_.rate(); }  ///< 2k px/s
+  const Vec3& xdot() const { return xdot_; }          ///< m/s
+
+ private:
+  RateObserver sdiff_;
+  LowPassFilter xdot_filter_;
+  Vec3 xdot_ = Vec3::Zero();
+};
+
+/// What FlowServoStepper::step decided for one measurement.
+struct FlowStep {
+  ServoPhase phase = ServoPhase::kInitialisation;
+  long index = 0;  ///< tick within its phase
+  double t = 0.0;  ///< s since the start of the phase
+  /// The run's last measurement (step 10: converged, or the duration or the path ended): its
+  /// velocity is not for applying.
+  bool final = false;
+  bool converged = false;       ///< ||dy|| < small_val at this tick (feedback only)
+  bool saturated = false;       ///< eq 2 was active
+  bool rank_deficient = false;  ///< the law's pseudo-inverse was damped
+  bool non_finite = false;      ///< the law gave a non-finite v, replaced by zero
+};
+
+/// Algorithm 1 (or section 6.6's feed-forward path) one measurement at a time, for any driver
+/// that owns the tick and the estimator: FlowServoLoop, FeedForwardLoop and the command
+/// component. Per tick: measure() (step 4's rates), the driver's estimator update, then
+/// step(): y, dy, y-dot and m (eqs 19, 32, 71), the exploration of step 1, the law of steps
+/// 8-9 or the path, the stop rule of step 10 and eq 2. Allocates nothing per tick.
+class FlowServoStepper {
+ public:
+  /// Feedback: config.law (eqs 34-36 or 73). Throws std::invalid_argument on size mismatches
+  /// or an invalid config.
+  FlowServoStepper(FeatureStack features, VecX y_star, const FlowServoConfig& config);
+  /// Feed-forward: FeedForwardPath's velocities; dy is reported against y_star.
+  FlowServoStepper(FeatureStack features, VecX y_star, const FeedForwardConfig& config);
+
+  /// Ticks of step 1.
+  long explorationTicks() const { return explore_.ticks(); }
+  /// Servo ticks after which the run ends (the duration, or the path's length).
+  long maxServoTicks() const { return max_servo_; }
+  double dt() const { return dt_; }
+  const VecX& velocityLimits() const { return limiter_.limits(); }  ///< c of eq 2, m/s
+
+  /// Step 4: the rates of this tick's s (2k px) and x-dot source xdot_in (m/s).
+  void measure(const VecX& s, const Vec3& xdot_in) { rates_.update(s, xdot_in, dt_); }
+  const FlowRates& rates() const { return rates_; }
+
+  /// tick counts from the run's start (step 1 included); s: 2k px (lost markers holding their
+  /// last pixel), Js: the estimate in use (2k x 3, px/m). Sets velocity() (m/s, after eq 2).
+  /// A final tick still runs the law, so that a driver that goes on (the embedded runner
+  /// without stop_on_convergence) goes on with it.
+  const FlowStep& step(long tick, const VecX& s, const PointJacobian& Js);
+
+  const Vec3& velocity() const { return v_; }
+  const VecX& y() const { return y_; }                        ///< h
+  const VecX& error() const { return dy_; }                   ///< h, angles wrapped
+  const VecX& flow() const { return ydot_; }                  ///< measured y-dot, h per s
+  const VecX& modelFlow() const { return m_; }                ///< J-hat x-dot (eq 71), h per s
+  const DeformationJacobian& jacobian() const { return J_; }  ///< h x 3
+  /// Ticks, errors and speeds so far: converged and its tick count are those of the first
+  /// convergence; the errors those of the last servo tick.
+  const ServoResult& result() const { return result_; }
+
+ private:
+  FlowServoStepper(FeatureStack features, VecX y_star, double dt, double flow_gamma,
+                   const RateObserverConfig& sdot_observer, const Vec3& limits,
+                   SaturationMode saturation, const ExplorationMotion& explore);
+
+  FeatureStack features_;
+  VecX y_star_;
+  double dt_;
+  double small_val_ = 0.0;
+  FlowRates rates_;
+  VelocityLimiter limiter_;
+  ExplorationMotion explore_;
+  std::optional<FeedForwardPath> path_;
+  std::optional<DynamicStateController> dynamic_;
+  std::optional<StaticStateController> static_;
+  long max_servo_ = 0;
+  Vec3 v_ = Vec3::Zero();
+  VecX y_, dy_, ydot_, m_;
+  DeformationJacobian J_;
+  FlowStep step_;
+  ServoResult result_;
+};
+
 struct AdaptiveServoConfig {
   double dt = 0.004;
   double duration = 60.0;

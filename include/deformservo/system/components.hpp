@@ -189,8 +189,7 @@ class Estimate {
   FeatureStack features_;
   EstimateConfig config_;
   std::unique_ptr<PointJacobianEstimator> estimator_;
-  RateObserver sdiff_;
-  LowPassFilter xdot_filter_;
+  FlowRates rates_;
   VecX y_;
 };
 
@@ -251,19 +250,11 @@ class CommandLaw {
   FeatureStack features_;
   VecX y_star_;
   CommandConfig config_;
-  ExplorationMotion explore_;
-  VelocityLimiter limiter_;
   std::optional<VelocityResolver> resolver_;
-  std::optional<DynamicStateController> dynamic_;
-  std::optional<StaticStateController> static_;
-  std::optional<FeedForwardPath> path_;
+  std::optional<FlowServoStepper> flow_;  ///< kFlow, kFeedForward
   std::optional<AdaptiveServoStepper> adaptive_;
-  long max_servo_ticks_ = 0;
   RunPhase phase_ = RunPhase::kInit;
-  RateObserver sdiff_;
-  LowPassFilter xdot_filter_;
-  VecX y_, dy_, ydot_, m_;
-  DeformationJacobian J_;
+  VecX y_, dy_, ydot_, m_;  ///< the tick's, from the stepper in use
   Mat3 R_hold_ = Mat3::Identity();
   bool have_hold_ = false;
   bool converged_ = false;
