@@ -39,7 +39,7 @@ void BM_Tick(benchmark::State& state) {
   const FeatureStack features = makeFeatures(k);
   const int h = features.dimension();
   FlowEstimator est(k);
-  DynamicStateController ctrl(h, paperFlowConfig(features, FlowLaw::kDynamic).dynamic);
+  DynamicStateController ctrl(h, paperFlowConfig(features, LawKind::kDynamic).dynamic);
   VelocityLimiter limiter(Vec3::Constant(0.05));
   const Signals sig(plant);
   VecX y(h), dy(h);
@@ -64,7 +64,7 @@ void BM_TickDenseTextbook(benchmark::State& state) {
   const AnalyticPlant plant = makeSheetPlant(k);
   const FeatureStack features = makeFeatures(k);
   const int h = features.dimension();
-  DynamicStateController ctrl(h, paperFlowConfig(features, FlowLaw::kDynamic).dynamic);
+  DynamicStateController ctrl(h, paperFlowConfig(features, LawKind::kDynamic).dynamic);
   VelocityLimiter limiter(Vec3::Constant(0.05));
   const Signals sig(plant);
   const Vec11 gamma = FlowEstimatorConfig{}.gamma;

@@ -56,10 +56,9 @@ int main(int argc, char** argv) {
                                                          [&](const FeaturePoints&) { tryStep(); });
     jacobians = std::make_unique<Subscriber<JacobianEstimate>>(
         bus, std::string(channels::kJacobian), [&](const JacobianEstimate&) { tryStep(); });
-    proc.setState(
-        ProcessState::kRunning,
-        std::string("law ") + (args.experiment ? runner::toString(args.experiment->controller.law)
-                                               : cfg.law.c_str()));
+    proc.setState(ProcessState::kRunning,
+                  std::string("law ") + (args.experiment ? toString(args.experiment->controller.law)
+                                                         : cfg.law.c_str()));
     const auto period = std::chrono::microseconds(std::llround(cfg.period * 1e6));
     // Lockstep ticks advance only when the sim steps, so a slow tick is not a stale one: there
     // the watchdog waits as long as the sim waits for a command (else a zero command could

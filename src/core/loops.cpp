@@ -46,6 +46,20 @@ void holdLostMarkers(VecX& s, MarkerMask& valid, VecX& held) {
 
 }  // namespace
 
+const char* toString(LawKind law) {
+  switch (law) {
+    case LawKind::kDynamic:
+      return "dynamic";
+    case LawKind::kStatic:
+      return "static";
+    case LawKind::kAdaptive:
+      return "adaptive";
+    case LawKind::kFeedForward:
+      return "feedforward";
+  }
+  return "?";
+}
+
 ExplorationMotion::ExplorationMotion(const Vec3& v_slow, double period, double dt)
     : v_slow_(v_slow), n_(period > 0 ? std::max(1L, tickCount(kDof * period, dt)) : 0) {
   DS_REQUIRE(v_slow.allFinite() && (v_slow.array() >= 0).all(), "ExplorationMotion",
@@ -73,7 +87,9 @@ void FlowServoConfig::validate(int h) const {
              "must be finite and non-negative");
   DS_REQUIRE(flow_gamma > 0, "FlowServoConfig.flow_gamma", "must be positive");
   sdot_observer.validate();
-  if (law == FlowLaw::kDynamic) {
+  DS_REQUIRE(law == LawKind::kDynamic || law == LawKind::kStatic, "FlowServoConfig.law",
+             describe("Algorithm 1 runs the dynamic or the static law, got ", toString(law)));
+  if (law == LawKind::kDynamic) {
     dynamic.validate(h);
   } else {
     stat.validate();
@@ -232,7 +248,7 @@ FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star,
   config.validate(h);
   small_val_ = config.small_val;
   max_servo_ = tickCount(config.duration, config.dt);
-  if (config.law == FlowLaw::kDynamic) {
+  if (config.law == LawKind::kDynamic) {
     dynamic_.emplace(h, config.dynamic);
   } else {
     static_.emplace(h, config.stat);

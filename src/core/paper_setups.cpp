@@ -15,7 +15,7 @@ VecX paperSaturationBounds(const FeatureStack& features) {
   return alpha;
 }
 
-FlowServoConfig paperFlowConfig(const FeatureStack& features, FlowLaw law) {
+FlowServoConfig paperFlowConfig(const FeatureStack& features, LawKind law) {
   const int h = features.dimension();
   const bool point_task =
       features.featureCount() == 1 && dynamic_cast<const PointFeature*>(&features.feature(0));

@@ -9,6 +9,8 @@
 
 namespace deformservo {
 
+const char* toString(ArmKind arm) { return arm == ArmKind::kIdeal ? "ideal" : "tx60"; }
+
 SimulatedArm::SimulatedArm(ArmKinematics kinematics, const JointVector& q0)
     : kin_(std::move(kinematics)) {
   reset(q0);

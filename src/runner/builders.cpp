@@ -54,7 +54,7 @@ void projectMarkers(const Rig& rig, const std::vector<Vec3>& r, VecX& s) {
 
 RunImages::RunImages(const ExperimentSpec& e, const Rig& rig, const VecX& target_pixels,
                      const std::string& video_path)
-    : klt_(e.tracker.type == TrackerType::kKlt), clock_(rig.frame_rate) {
+    : klt_(e.tracker.type == TrackerKind::kKlt), clock_(rig.frame_rate) {
   const bool video = !video_path.empty();
   if (klt_ || video) {
     RenderConfig rc;
@@ -121,7 +121,7 @@ std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, in
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
   const ControllerSpec& c = e.controller;
   FlowServoConfig cfg =
-      paperFlowConfig(f, c.law == LawKind::kStatic ? FlowLaw::kStatic : FlowLaw::kDynamic);
+      paperFlowConfig(f, c.law == LawKind::kStatic ? LawKind::kStatic : LawKind::kDynamic);
   cfg.dt = e.period;
   cfg.duration = e.duration;
   cfg.small_val = e.small_val;
@@ -191,7 +191,7 @@ TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const V
   const int k = static_cast<int>(truth0.size() / 2);
   TrackerSettings ts;
   ts.markers = k;
-  ts.kind = e.tracker.type == TrackerType::kIdeal ? TrackerKind::kIdeal : TrackerKind::kKlt;
+  ts.kind = e.tracker.type;
   ts.ideal.noise_std = e.tracker.noise;
   ts.ideal.dropout_rate = e.tracker.dropout;
   ts.ideal.delay_frames = e.tracker.delay_frames;

@@ -241,21 +241,6 @@ void readController(const MapReader& r, ExperimentSpec& e) {
 }  // namespace
 
 const char* toString(PlantKind v) { return v == PlantKind::kBullet ? "bullet" : "analytic"; }
-const char* toString(ArmKind v) { return v == ArmKind::kIdeal ? "ideal" : "tx60"; }
-const char* toString(TrackerType v) { return v == TrackerType::kIdeal ? "ideal" : "klt"; }
-const char* toString(LawKind v) {
-  switch (v) {
-    case LawKind::kDynamic:
-      return "dynamic";
-    case LawKind::kStatic:
-      return "static";
-    case LawKind::kAdaptive:
-      return "adaptive";
-    case LawKind::kFeedForward:
-      return "feedforward";
-  }
-  return "?";
-}
 
 int ExperimentSpec::featureDimension() const { return dimensionOf(features); }
 
@@ -351,8 +336,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   }
 
   if (auto t = r.optionalMap("tracker")) {
-    e.tracker.type = t->choice("type", "ideal", {"ideal", "klt"}) == "ideal" ? TrackerType::kIdeal
-                                                                             : TrackerType::kKlt;
+    e.tracker.type = trackerKindFromString(t->choice("type", "ideal", {"ideal", "klt"}));
     e.tracker.noise = t->number("noise", 0.0, 0.0, 100.0);
     e.tracker.dropout = t->number("dropout", 0.0, 0.0, 1.0, false, true);
     e.tracker.delay_frames = t->integer("delay_frames", 0, 0, 1000);

@@ -240,7 +240,7 @@ class ExperimentPlant final : public ServoPlant {
       }
       TrackerFrame f;
       f.time = t_;
-      f.image = e_.tracker.type == TrackerType::kKlt ? &images_.image() : nullptr;
+      f.image = e_.tracker.type == TrackerKind::kKlt ? &images_.image() : nullptr;
       f.truth = &truth_px_;
       tracker_->track(f, meas_);
       if (!meas_.ready) {  // a delayed tracker: nothing measured yet, hold the truth of t = 0

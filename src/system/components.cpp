@@ -100,7 +100,7 @@ Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& came
   DS_REQUIRE(x0.allFinite(), "Sim", "x0 must be finite");
   config_.validate();
   xdot_.setZero();
-  if (config_.arm == ArmMode::kTx60) {
+  if (config_.arm == ArmKind::kTx60) {
     const ArmKinematics kin = config_.kinematics ? *config_.kinematics : gripperArm();
     arm_.emplace(kin, startPosture(kin, x0 + config_.scene_offset));
     x_ = arm_->x() - config_.scene_offset;
@@ -299,16 +299,18 @@ CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
              describe("y* has ", y_star_.size(), " entries, the features have h = ", h));
   DS_REQUIRE(config_.stale_ticks >= 1, "CommandConfig.stale_ticks", "must be >= 1");
   config_.flow.validate(h);
-  if (config_.kind == CommandLawKind::kFeedForward) {
+  if (config_.law == LawKind::kFeedForward) {
     flow_.emplace(features_, y_star_, config_.feedforward);
-  } else if (config_.kind == CommandLawKind::kAdaptive) {
+  } else if (config_.law == LawKind::kAdaptive) {
     DS_REQUIRE(h == 2, "CommandLaw",
                describe("the adaptive law servoes one pixel (h = 2), got ", h));
     adaptive_.emplace(config_.adaptive_marker, y_star_.head<2>(), config_.adaptive);
   } else {
-    flow_.emplace(features_, y_star_, config_.flow);
+    FlowServoConfig flow = config_.flow;
+    flow.law = config_.law;
+    flow_.emplace(features_, y_star_, flow);
   }
-  if (config_.arm == ArmMode::kTx60) resolver_.emplace(config_.kinematics, config_.resolver);
+  if (config_.arm == ArmKind::kTx60) resolver_.emplace(config_.kinematics, config_.resolver);
   y_ = VecX::Zero(h);
   dy_ = VecX::Zero(h);
   ydot_ = VecX::Zero(h);
@@ -438,7 +440,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
 FlowServoConfig flowConfigFor(const SystemConfig& config) {
   const AnalyticScene scene = makeAnalyticScene(config.scene);
   FlowServoConfig f = paperFlowConfig(
-      scene.features, config.law == "static" ? FlowLaw::kStatic : FlowLaw::kDynamic);
+      scene.features, config.law == "static" ? LawKind::kStatic : LawKind::kDynamic);
   f.dt = config.period;
   f.duration = config.duration;
   return f;
@@ -500,6 +502,7 @@ std::unique_ptr<CommandLaw> makeCommandLaw(const SystemConfig& config) {
   const AnalyticScene scene = makeAnalyticScene(config.scene);
   CommandConfig cc;
   cc.flow = flowConfigFor(config);
+  cc.law = cc.flow.law;
   cc.stale_ticks = config.stale_ticks;
   cc.arm = config.arm;
   cc.kinematics = gripperArm();

@@ -24,7 +24,6 @@ std::string number(double d) {
 
 }  // namespace
 
-const char* toString(ArmMode mode) { return mode == ArmMode::kTx60 ? "tx60" : "kinematic"; }
 const char* toString(TimingMode mode) {
   return mode == TimingMode::kLockstep ? "lockstep" : "realtime";
 }
@@ -68,9 +67,9 @@ void addSystemFlags(CLI::App& app, SystemConfig* c) {
       ->check(member({"ideal", "klt"}));
   app.add_option_function<std::string>(
          "--arm",
-         [c](const std::string& v) { c->arm = v == "tx60" ? ArmMode::kTx60 : ArmMode::kKinematic; },
-         "tx60 (joint velocities) or kinematic (x integrates v)")
-      ->check(member({"tx60", "kinematic"}));
+         [c](const std::string& v) { c->arm = v == "tx60" ? ArmKind::kTx60 : ArmKind::kIdeal; },
+         "tx60 (joint velocities) or ideal (x integrates v; 'kinematic' is the same)")
+      ->check(member({"tx60", "ideal", "kinematic"}));
   app.add_option_function<std::string>(
          "--mode",
          [c](const std::string& v) {

@@ -21,10 +21,6 @@ using runner::ExperimentSpec;
 
 namespace {
 
-ArmMode armMode(const ExperimentSpec& e) {
-  return e.robot.arm == runner::ArmKind::kTx60 ? ArmMode::kTx60 : ArmMode::kKinematic;
-}
-
 /// The deformable object of the experiment and its x(0) (m, scene frame).
 std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) {
   if (e.plant == runner::PlantKind::kBullet) {
@@ -91,10 +87,10 @@ bool BulletObject::oracle(PointJacobian& Js) {
 // ---------------------------------------------------------------------------------------------
 void requireComponentLaw(const ExperimentSpec& e) {
   switch (e.controller.law) {
-    case runner::LawKind::kDynamic:
-    case runner::LawKind::kStatic:
-    case runner::LawKind::kAdaptive:
-    case runner::LawKind::kFeedForward:
+    case LawKind::kDynamic:
+    case LawKind::kStatic:
+    case LawKind::kAdaptive:
+    case LawKind::kFeedForward:
       return;
   }
   throw config::ConfigError(e.file, 0, "controller.law",
@@ -107,12 +103,11 @@ SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
   // SystemConfig's law and estimator name the analytic flags' choices (flow laws, an
   // estimator); the feed-forward and adaptive runs keep the flags' there, the processes build
   // their law from the experiment.
-  const bool flow =
-      e.controller.law == runner::LawKind::kDynamic || e.controller.law == runner::LawKind::kStatic;
-  if (flow) c.law = runner::toString(e.controller.law);
+  const bool flow = e.controller.law == LawKind::kDynamic || e.controller.law == LawKind::kStatic;
+  if (flow) c.law = toString(e.controller.law);
   if (e.estimator.type != "none") c.estimator = e.estimator.type;
-  c.tracker = e.tracker.type == runner::TrackerType::kKlt ? "klt" : "ideal";
-  c.arm = armMode(e);
+  c.tracker = toString(e.tracker.type);
+  c.arm = e.robot.arm;
   c.period = e.period;
   c.duration = e.duration;
   c.camera_fps = runner::makeRig(e).frame_rate;
@@ -124,7 +119,7 @@ SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
 
 long runTicks(const ExperimentSpec& e) {
   const long servo = static_cast<long>(std::llround(e.duration / e.period)) + 1;
-  if (e.controller.law == runner::LawKind::kAdaptive) {
+  if (e.controller.law == LawKind::kAdaptive) {
     // Step 1 has no fixed length: each of the P samples and the return to x(0) at most
     // approach_timeout; the run's FINAL tick ends it earlier.
     const AdaptiveServoConfig a = runner::adaptiveConfig(e);
@@ -139,17 +134,17 @@ std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags)
   const runner::Rig rig = runner::makeRig(e);
   SimConfig sc;
   sc.period = e.period;
-  sc.arm = armMode(e);
+  sc.arm = e.robot.arm;
   sc.scene_offset = e.robot.base_offset;
   sc.hold_ticks = flags.hold_ticks;
   sc.kinematics = runner::armKinematics(e);
-  sc.render_images = e.tracker.type == runner::TrackerType::kKlt;
+  sc.render_images = e.tracker.type == TrackerKind::kKlt;
   sc.camera_fps = rig.frame_rate;
   sc.render.noise_std = e.tracker.image_noise;
   sc.render.noise_seed = e.seed;
   sc.render.frame_rate = rig.frame_rate;
   // The adaptive law's J is not an estimate of the deformation Jacobian: no oracle (as embedded).
-  if (e.outputs.oracle_period > 0 && e.controller.law != runner::LawKind::kAdaptive) {
+  if (e.outputs.oracle_period > 0 && e.controller.law != LawKind::kAdaptive) {
     // runSingle asks after each servo tick t for the next measurement when (t + 1) is a
     // multiple: the first servo tick's successor is the first candidate.
     sc.oracle_every = std::max(1L, std::lround(e.outputs.oracle_period / e.period));
@@ -165,7 +160,7 @@ std::unique_ptr<Track> makeTrack(const ExperimentSpec& e) {
   const runner::Rig rig = runner::makeRig(e);
   const int k = e.featureStack().markerCount();
   VecX truth0 = VecX::Zero(2 * k);
-  if (e.tracker.type == runner::TrackerType::kKlt) {
+  if (e.tracker.type == TrackerKind::kKlt) {
     // The KLT tracker starts from the markers' true pixels at the start of the run.
     Vec3 x0;
     std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
@@ -188,7 +183,7 @@ std::unique_ptr<Estimate> makeEstimate(const ExperimentSpec& e) {
   ec.period = e.period;
   ec.flow_gamma = e.controller.flow_gamma;
   ec.sdot_observer = e.controller.sdot_observer;
-  if (e.controller.law == runner::LawKind::kAdaptive) {
+  if (e.controller.law == LawKind::kAdaptive) {
     // Algorithm 2 has its own model (estimator: none); the estimate process still runs, with
     // the default perspective estimator, and its JACOBIAN is not used by the law.
     ec.estimator = "perspective";
@@ -206,16 +201,15 @@ std::unique_ptr<CommandLaw> makeCommandLaw(const ExperimentSpec& e, const System
   const FeatureStack features = e.featureStack();
   CommandConfig cc;
   cc.flow = runner::flowConfig(e, features);
-  if (e.controller.law == runner::LawKind::kAdaptive) {
-    cc.kind = CommandLawKind::kAdaptive;
+  cc.law = e.controller.law;
+  if (e.controller.law == LawKind::kAdaptive) {
     cc.adaptive = runner::adaptiveConfig(e);
     cc.adaptive_marker = e.features[0].markers[0];
-  } else if (e.controller.law == runner::LawKind::kFeedForward) {
-    cc.kind = CommandLawKind::kFeedForward;
+  } else if (e.controller.law == LawKind::kFeedForward) {
     cc.feedforward = runner::feedForwardConfig(e);
   }
   cc.stale_ticks = flags.stale_ticks;
-  cc.arm = armMode(e);
+  cc.arm = e.robot.arm;
   cc.kinematics = runner::armKinematics(e);
   cc.resolver = runner::resolverConfig(e);
   return std::make_unique<CommandLaw>(features, y_star ? *y_star : runner::computeTarget(e), cc);
@@ -320,11 +314,11 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   const long max_servo = static_cast<long>(std::llround(e.duration / dt));
   const long max_ticks = runTicks(e);
   long init_ticks = -1;  // the first tick whose DEFORMATION is not INIT
-  const bool adaptive = e.controller.law == runner::LawKind::kAdaptive;
+  const bool adaptive = e.controller.law == LawKind::kAdaptive;
 
   RunSummaryConfig sc;
   sc.experiment = e.name;
-  sc.controller = runner::toString(e.controller.law);
+  sc.controller = toString(e.controller.law);
   sc.estimator = e.estimator.type;
   sc.h = h;
   sc.dt = dt;
@@ -403,8 +397,8 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   }
   runner::writePlots(e, o, out);
   // A feed-forward run has no convergence to judge: it is done when its path is.
-  out.ok = (e.controller.law == runner::LawKind::kFeedForward || out.summary.converged) &&
-           !invalid_commands;
+  out.ok =
+      (e.controller.law == LawKind::kFeedForward || out.summary.converged) && !invalid_commands;
   return out;
 }
 

@@ -114,7 +114,7 @@ TEST(SaturatedPotential, ValueIsQuadraticThenLinearAndContinuous) {  // eq 69
 // Closed loop of eqs 33-36 with the exact Jacobian (Proposition 4.2), integrated finely.
 TEST(DynamicStateController, HamiltonianNeverIncreases) {  // eqs 38-39
   const AnalyticScene scene = makeBeamScene();
-  auto cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic).dynamic;
+  auto cfg = paperFlowConfig(scene.features, LawKind::kDynamic).dynamic;
   DynamicStateController ctrl(2, cfg);
   const double dt = 1e-3;
   Vec3 x = scene.x0;
@@ -148,7 +148,7 @@ TEST(DynamicStateController, HamiltonianNeverIncreases) {  // eqs 38-39
 
 TEST(DynamicStateController, StartsFromZeroAndIsSmoothStaticStartsAtItsLargest) {
   const AnalyticScene scene = makeBeamScene();
-  const auto cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  const auto cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   DynamicStateController dyn(2, cfg.dynamic);
   StaticStateController stat(2, cfg.stat);
   for (bool dynamic : {true, false}) {

@@ -37,12 +37,12 @@ TickObserver record(Trace& tr, const Vec3& limits) {
 struct FlowCase {
   const char* scene;
   const char* estimator;
-  FlowLaw law;
+  LawKind law;
 };
 
 std::string caseName(const ::testing::TestParamInfo<FlowCase>& info) {
   return std::string(info.param.scene) + "_" + info.param.estimator + "_" +
-         (info.param.law == FlowLaw::kDynamic ? "dynamic" : "static");
+         (info.param.law == LawKind::kDynamic ? "dynamic" : "static");
 }
 
 class FlowClosedLoop : public ::testing::TestWithParam<FlowCase> {};
@@ -66,7 +66,7 @@ TEST_P(FlowClosedLoop, ConvergesFromThePapersInitialError) {
     vmax = std::max(vmax, tr.v[i].norm());
     if (i > 0) jump = std::max(jump, (tr.v[i] - tr.v[i - 1]).norm());
   }
-  if (c.law == FlowLaw::kDynamic) {
+  if (c.law == LawKind::kDynamic) {
     // p rises with time constant 1/D (~25 ticks): the first command and every step are small.
     EXPECT_LT(tr.v.front().norm(), 0.1 * vmax) << "starts at v = 0 (section 4.4)";
     EXPECT_LT(jump, 0.1 * vmax) << "smooth";
@@ -77,14 +77,14 @@ TEST_P(FlowClosedLoop, ConvergesFromThePapersInitialError) {
 
 INSTANTIATE_TEST_SUITE_P(
     Paper, FlowClosedLoop,
-    ::testing::Values(FlowCase{"beam", "perspective", FlowLaw::kDynamic},   // Figs 8a, 9
-                      FlowCase{"foam", "perspective", FlowLaw::kDynamic},   // Figs 8b, 10
-                      FlowCase{"point", "perspective", FlowLaw::kDynamic},  // Fig 20 D
-                      FlowCase{"point", "perspective", FlowLaw::kStatic},   // Fig 20 S
-                      FlowCase{"point", "broyden", FlowLaw::kDynamic},      // section 6.6
-                      FlowCase{"point", "affine", FlowLaw::kDynamic},       // section 6.6
-                      FlowCase{"beam", "perspective", FlowLaw::kStatic},
-                      FlowCase{"foam", "affine", FlowLaw::kDynamic}),
+    ::testing::Values(FlowCase{"beam", "perspective", LawKind::kDynamic},   // Figs 8a, 9
+                      FlowCase{"foam", "perspective", LawKind::kDynamic},   // Figs 8b, 10
+                      FlowCase{"point", "perspective", LawKind::kDynamic},  // Fig 20 D
+                      FlowCase{"point", "perspective", LawKind::kStatic},   // Fig 20 S
+                      FlowCase{"point", "broyden", LawKind::kDynamic},      // section 6.6
+                      FlowCase{"point", "affine", LawKind::kDynamic},       // section 6.6
+                      FlowCase{"beam", "perspective", LawKind::kStatic},
+                      FlowCase{"foam", "affine", LawKind::kDynamic}),
     caseName);
 
 TEST(AdaptiveClosedLoop, ConvergesOnThePointTask) {  // Figs 17-19, Fig 20 A
@@ -107,7 +107,7 @@ TEST(FlowServoLoop, InitialisationReturnsToTheStart) {
   const AnalyticScene scene = makeBeamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);
   auto estimator = makePaperEstimator("perspective", 3);
-  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.duration = 0.004;
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   Vec3 first_servo_x = Vec3::Constant(std::nan(""));
@@ -150,7 +150,7 @@ TEST(FlowServoLoop, NaNNeverReachesTheRobotAndALostMarkerIsRidden) {
   const AnalyticScene scene = makeBeamScene();
   FlakyPlant plant(scene);
   auto estimator = makePaperEstimator("perspective", 3);
-  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   const ServoResult res = loop.run(plant);
   EXPECT_TRUE(plant.finite_);
@@ -162,7 +162,7 @@ TEST(FlowServoLoop, ConvergesWithPixelNoise) {
   const AnalyticScene scene = makeFoamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0, 0.3, 7);  // 0.3 px, the tracker's budget
   auto estimator = makePaperEstimator("perspective", 6);
-  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.small_val = 0.02;
   cfg.flow_gamma = 5.0;  // differentiated pixel noise needs a lower cut-off (eq 70)
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
@@ -178,7 +178,7 @@ TEST(FlowServoLoop, ConvergesWithPixelNoiseThroughTheKalmanObserver) {
   for (const bool kalman : {true, false}) {
     AnalyticServoPlant plant(scene.plant, scene.x0, 0.3, 7);
     auto estimator = makePaperEstimator("perspective", 6);
-    FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+    FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
     cfg.small_val = 0.02;
     if (kalman) {
       cfg.sdot_observer.kind = RateObserverKind::kKalman;
@@ -210,7 +210,7 @@ TEST(FlowServoLoop, OracleJacobianConvergesOnEveryScene) {
     const AnalyticScene scene = makeAnalyticScene(name);
     AnalyticServoPlant plant(scene.plant, scene.x0);
     testing::OracleEstimator oracle(scene.plant);
-    FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+    FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
     cfg.init_period = 0;
     FlowServoLoop loop(scene.features, scene.y_star, oracle, cfg);
     EXPECT_TRUE(loop.run(plant).converged) << name;
@@ -221,7 +221,7 @@ TEST(FlowServoLoop, RejectsMismatchedSizes) {
   const AnalyticScene scene = makeBeamScene();
   auto estimator = makePaperEstimator("perspective", 3);
   auto wrong = makePaperEstimator("perspective", 4);
-  const FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  const FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   EXPECT_THROW(FlowServoLoop(scene.features, VecX::Zero(3), *estimator, cfg),
                std::invalid_argument);
   EXPECT_THROW(FlowServoLoop(scene.features, scene.y_star, *wrong, cfg), std::invalid_argument);
@@ -275,7 +275,7 @@ TEST(FeedForwardLoop, FollowsThePathAndTheEstimatorsReconstructTheFlow) {
 // tick keeps the result of the first convergence.
 TEST(FlowServoStepper, DrivenByHandIsFlowServoLoopAndKeepsItsFirstConvergence) {
   const AnalyticScene scene = makeFoamScene();
-  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.init_period = 0.2;
   auto loop_estimator = makePaperEstimator("affine", scene.plant.markerCount());
   AnalyticServoPlant loop_plant(scene.plant, scene.x0);

@@ -138,7 +138,7 @@ TEST(RunSummary, AgreesWithTheServoLoopsOwnResult) {
   const AnalyticScene scene = makePointScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);
   auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
-  const FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  const FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   RunSummaryConfig sc;
   sc.experiment = "point";

@@ -42,7 +42,7 @@ TEST(RunVideo, BeamRunIsRecordedWithFeaturesRedAndTargetsGreen) {
   const AnalyticScene scene = makeBeamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);
   auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
-  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.duration = 4.0;  // a shortened run: the video, not convergence, is under test
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
 

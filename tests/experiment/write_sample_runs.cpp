@@ -62,7 +62,7 @@ RunSummary runMember(const Member& m, const fs::path& dir) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return a.summary(wall);
   }
-  const FlowLaw law = m.controller == "static" ? FlowLaw::kStatic : FlowLaw::kDynamic;
+  const LawKind law = m.controller == "static" ? LawKind::kStatic : LawKind::kDynamic;
   const FlowServoConfig cfg = paperFlowConfig(scene.features, law);
   auto estimator = makePaperEstimator("perspective", k);
   sc.estimator = "perspective";

@@ -73,7 +73,7 @@ LoopOutcome servoToDisplacedTarget(const char* name, const FeatureStack& f, cons
   VecX dy0(f.dimension());
   f.error(features(p), y_star, dy0);
   SoftBodyServoPlant sp(p);
-  FlowServoConfig cfg = paperFlowConfig(f, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(f, LawKind::kDynamic);
   cfg.duration = duration;
   FlowEstimator est(k);
   FlowServoLoop loop(f, y_star, est, cfg);

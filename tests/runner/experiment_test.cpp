@@ -110,7 +110,7 @@ TEST(ExperimentFiles, AValidFileLoadsWithItsDefaults) {
   const ExperimentSpec e = loadExperiment(writeFile(pointExperiment()));
   EXPECT_EQ(e.name, "t");
   EXPECT_EQ(e.plant, PlantKind::kAnalytic);
-  EXPECT_EQ(e.tracker.type, TrackerType::kIdeal);
+  EXPECT_EQ(e.tracker.type, TrackerKind::kIdeal);
   EXPECT_EQ(e.robot.arm, ArmKind::kIdeal);
   EXPECT_EQ(e.period, 0.004);
   EXPECT_EQ(e.scene.simulation.tick, e.period) << "the plant steps once per control tick";

@@ -19,7 +19,7 @@ namespace {
 SystemConfig kinematicConfig(const std::string& scene) {
   SystemConfig c;
   c.scene = scene;
-  c.arm = ArmMode::kKinematic;
+  c.arm = ArmKind::kIdeal;
   c.tracker = "ideal";
   c.duration = 60.0;
   return c;
@@ -60,7 +60,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, EmbeddedVsCore, ::testing::Values("beam", "foam
 TEST(Embedded, Tx60RunConvergesLikeCore) {
   SystemConfig cfg = kinematicConfig("foam");
   const EmbeddedResult kin = runEmbedded(cfg);
-  cfg.arm = ArmMode::kTx60;
+  cfg.arm = ArmKind::kTx60;
   double worst_ratio = 0.0;
   bool nan = false;
   const EmbeddedResult arm = runEmbedded(cfg, [&](const EmbeddedTick& t) {
@@ -135,13 +135,13 @@ TEST(SystemConfig, BadFlagsNameTheFlag) {
   EXPECT_THROW(parseSystemFlags({"--period", "4ms"}, &c), std::invalid_argument);
   SystemConfig d;
   d.scene = "beam";
-  d.arm = ArmMode::kKinematic;
+  d.arm = ArmKind::kIdeal;
   d.period = 0.002;
   d.lcm_url = "memq://";
   SystemConfig back;
   parseSystemFlags(toFlags(d), &back);
   EXPECT_EQ(back.scene, "beam");
-  EXPECT_EQ(back.arm, ArmMode::kKinematic);
+  EXPECT_EQ(back.arm, ArmKind::kIdeal);
   EXPECT_EQ(back.period, 0.002);
   EXPECT_EQ(back.lcm_url, "memq://");
 }
@@ -195,7 +195,7 @@ namespace {
 // No allocation inside a control tick: the four components' steps, after the first ticks.
 TEST(Components, TickAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
-  for (const ArmMode arm : {ArmMode::kKinematic, ArmMode::kTx60}) {
+  for (const ArmKind arm : {ArmKind::kIdeal, ArmKind::kTx60}) {
     SystemConfig cfg;
     cfg.scene = "foam";
     cfg.arm = arm;
@@ -247,7 +247,7 @@ TEST(Components, TickAllocatesNothing) {
   // ... and in the servo phase (the law runs instead of the exploration).
   SystemConfig cfg;
   cfg.scene = "point";
-  cfg.arm = ArmMode::kKinematic;
+  cfg.arm = ArmKind::kIdeal;
   ComponentLoop loop = makeLoop(cfg);
   const long init = loop.law->explorationTicks();
   long n = 0;

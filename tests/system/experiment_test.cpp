@@ -106,7 +106,7 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
                          const std::string& what, bool xdot_is_command = false) {
   SCOPED_TRACE(what);
   const double dt = spec.period;
-  const bool tx60 = spec.robot.arm == runner::ArmKind::kTx60;
+  const bool tx60 = spec.robot.arm == ArmKind::kTx60;
   const ArmKinematics kin;  // flange pose only: the tool offset is what the test measures
   double worst_tool = 0, worst_xdot = 0, worst_step = 0, worst_follow = 0, worst_q = 0;
   Vec3 tool_in_flange = Vec3::Zero();
@@ -148,7 +148,7 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   // flow_gamma, exact for a held input) of the x-dot the estimator is given: the measured one
   // (ROBOT_STATE), or for runSingle with the TX-60 the previous command (section 4.4).
   const double blend = 1.0 - std::exp(-spec.controller.flow_gamma * dt);
-  const bool adaptive = spec.controller.law == runner::LawKind::kAdaptive;
+  const bool adaptive = spec.controller.law == LawKind::kAdaptive;
   Vec3 f = Vec3::Zero();
   double worst_m = 0;
   long m_checked = 0;
@@ -167,7 +167,7 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   }
   // Section 6.6's path: in the servo phase the feed-forward law puts x on
   // x_s0 + a_j sin(2 pi t / T_j) (x_s0 where the servo starts), whatever the plant.
-  if (spec.controller.law == runner::LawKind::kFeedForward && !tx60) {
+  if (spec.controller.law == LawKind::kFeedForward && !tx60) {
     long start = -1, on_path = 0;
     double worst_path = 0;
     for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
@@ -219,8 +219,7 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   o.out_dir = tempDir(spec.name + "_embedded");
   const runner::RunOutcome single = runner::runSingle(spec, o);
   const RunChannels logged = readRunChannels(o.out_dir + "/run.lcmlog");
-  expectPhysicalRobot(spec, logged, file + " (runSingle's log)",
-                      spec.robot.arm == runner::ArmKind::kTx60);
+  expectPhysicalRobot(spec, logged, file + " (runSingle's log)", spec.robot.arm == ArmKind::kTx60);
 
   EmbeddedResult result;
   const Recorded rec = runComponents(spec, &result);

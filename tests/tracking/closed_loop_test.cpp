@@ -135,7 +135,7 @@ TEST_P(RobotCameraLoop, FlowControllerConvergesOnTrackedImages) {
   ASSERT_LT((sceneCamera(scene).perspective().M() - scene.plant.camera().M()).norm(), 1e-9);
   RobotCameraPlant plant(scene, lc.fps, 2.0);
   auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
-  FlowServoConfig cfg = paperFlowConfig(scene.features, FlowLaw::kDynamic);
+  FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   const ServoResult res = loop.run(plant);
   // The true deformation at the end, from the analytic pixels at the arm's final position.

@@ -131,7 +131,7 @@ TEST_P(VispClosedLoop, ConvergesFromThePaperInitialErrorLikeTheCoreDriver) {
   const SceneCase c = GetParam();
   const std::string name = c.name;
   const AnalyticScene scene = makeAnalyticScene(name.substr(0, name.find('_')));
-  FlowServoConfig config = paperFlowConfig(scene.features, FlowLaw::kStatic);
+  FlowServoConfig config = paperFlowConfig(scene.features, LawKind::kStatic);
   config.v_slow *= c.explore_scale;
   const LoopResult r = runWithVpServo(scene, config);
   std::printf(

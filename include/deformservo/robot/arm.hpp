@@ -8,6 +8,14 @@
 
 namespace deformservo {
 
+/// How the commanded end-effector velocity moves the end effector.
+enum class ArmKind {
+  kIdeal,  ///< x integrates v exactly (no arm)
+  kTx60,   ///< v is resolved into TX-60 joint velocities (eq 2 on the joints), then integrated
+};
+/// "ideal" or "tx60".
+const char* toString(ArmKind arm);
+
 /// Integrates omega over dt (exactly, omega being constant over the tick) with the joint limits
 /// and the drives' maximum speed enforced. Deterministic, no allocation.
 class SimulatedArm {

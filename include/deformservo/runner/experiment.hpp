@@ -16,6 +16,9 @@
 #include <deformservo/estimation/filter.hpp>
 #include <deformservo/features/feature.hpp>
 #include <deformservo/features/geometry.hpp>
+#include <deformservo/robot/arm.hpp>
+#include <deformservo/servo/loops.hpp>
+#include <deformservo/tracking/factory.hpp>
 
 namespace deformservo::runner {
 
@@ -23,24 +26,6 @@ namespace deformservo::runner {
 enum class PlantKind {
   kBullet,    ///< the Bullet soft body of the scene file (physics)
   kAnalytic,  ///< core's analytic stand-in of the scene (eqs 3, 6), named by the scene's name
-};
-
-/// How the commanded velocity moves the end-effector.
-enum class ArmKind {
-  kIdeal,  ///< x integrates v exactly
-  kTx60,   ///< v is resolved into TX-60 joint velocities (eq 2 on the joints), then integrated
-};
-
-enum class TrackerType {
-  kIdeal,  ///< the analytic projection with noise, dropouts and delay
-  kKlt,    ///< pyramidal Lucas-Kanade on the rendered images
-};
-
-enum class LawKind {
-  kDynamic,      ///< eqs 34-36 (Algorithm 1)
-  kStatic,       ///< eq 73 (Algorithm 1)
-  kAdaptive,     ///< eqs 53, 58 (Algorithm 2); a single point feature
-  kFeedForward,  ///< no feedback: the end-effector follows a prescribed path (section 6.6)
 };
 
 enum class FeatureType { kPoint, kAngle, kCurvature };
@@ -66,7 +51,7 @@ struct TargetSpec {
 };
 
 struct TrackerSpec {
-  TrackerType type = TrackerType::kIdeal;
+  TrackerKind type = TrackerKind::kIdeal;
   double noise = 0.0;        ///< px, ideal tracker: Gaussian noise per coordinate
   double dropout = 0.0;      ///< ideal tracker: probability a marker is not reported
   int delay_frames = 0;      ///< ideal tracker
@@ -183,8 +168,5 @@ void writeExperimentFile(const std::string& file, const std::vector<std::string>
                          const std::string& name, const std::string& path);
 
 const char* toString(PlantKind v);
-const char* toString(ArmKind v);
-const char* toString(TrackerType v);
-const char* toString(LawKind v);
 
 }  // namespace deformservo::runner

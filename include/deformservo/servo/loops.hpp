@@ -75,11 +75,15 @@ class ExplorationMotion {
   long n_;
 };
 
-/// The deformation control law of Algorithm 1.
-enum class FlowLaw {
-  kDynamic,  ///< eqs 34-36
-  kStatic,   ///< eq 73
+/// The control law of a run: Algorithm 1's two laws, Algorithm 2, or no feedback.
+enum class LawKind {
+  kDynamic,      ///< eqs 34-36 (Algorithm 1)
+  kStatic,       ///< eq 73 (Algorithm 1)
+  kAdaptive,     ///< eqs 53, 58 (Algorithm 2); a single point feature
+  kFeedForward,  ///< no feedback: the end-effector follows a prescribed path (section 6.6)
 };
+/// "dynamic", "static", "adaptive" or "feedforward".
+const char* toString(LawKind law);
 
 struct FlowServoConfig {
   double dt = 0.004;        ///< s, servo period (section 6.1)
@@ -94,7 +98,7 @@ struct FlowServoConfig {
   RateObserverConfig sdot_observer;             ///< how s-dot is measured (eq 70 by default)
   Vec3 velocity_limits = Vec3::Constant(0.05);  ///< c_i of eq 2 (m/s)
   SaturationMode saturation = SaturationMode::kScale;
-  FlowLaw law = FlowLaw::kDynamic;
+  LawKind law = LawKind::kDynamic;  ///< kDynamic or kStatic
   DynamicControllerConfig dynamic;  ///< used for kDynamic (D sized h x h)
   StaticControllerConfig stat;      ///< used for kStatic
   void validate(int h) const;

@@ -18,7 +18,7 @@ VecX paperSaturationBounds(const FeatureStack& features);
 
 /// Algorithm 1 with the gains of section 6.3 (K_y = 3, D = 10 I) for `law`; with the gains of
 /// section 6.5 (D = 5 I, lambda = 0.4) when the stack is a single point feature.
-FlowServoConfig paperFlowConfig(const FeatureStack& features, FlowLaw law);
+FlowServoConfig paperFlowConfig(const FeatureStack& features, LawKind law);
 
 /// Algorithm 2 with the gains of section 6.4 and six offline sample offsets spread like Fig 16.
 AdaptiveServoConfig paperAdaptiveConfig();

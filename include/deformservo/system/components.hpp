@@ -66,7 +66,7 @@ class AffineObject final : public DeformableObject {
 
 struct SimConfig {
   double period = 0.004;  ///< s
-  ArmMode arm = ArmMode::kTx60;
+  ArmKind arm = ArmKind::kTx60;
   /// Base frame = scene frame + offset (m): brings the scenes' workspace before the TX-60.
   Vec3 scene_offset = Vec3(-0.10, -0.05, 0.45);
   int hold_ticks = 5;  ///< commands older than this many ticks are not applied
@@ -193,15 +193,11 @@ class Estimate {
   VecX y_;
 };
 
-/// The driver a command component runs (core's loops.hpp, tick by tick).
-enum class CommandLawKind {
-  kFlow,         ///< FlowServoLoop: Algorithm 1 with the dynamic or static law
-  kFeedForward,  ///< FeedForwardLoop: exploration, then the path, no feedback
-  kAdaptive,     ///< AdaptiveServoLoop: Algorithm 2 (its own J; JACOBIAN is not used)
-};
-
 struct CommandConfig {
-  CommandLawKind kind = CommandLawKind::kFlow;
+  /// The driver, tick by tick: dynamic or static: FlowServoStepper on `flow` (its law set to
+  /// this one); feedforward: FlowServoStepper on `feedforward`; adaptive: AdaptiveServoStepper
+  /// (its own J; JACOBIAN is not used).
+  LawKind law = LawKind::kDynamic;
   /// Law, gains, exploration, eq 2 limits on v, small_val; for kFeedForward the sensing
   /// (flow_gamma, dt) and eq 2, as feedforward's.
   FlowServoConfig flow;
@@ -209,7 +205,7 @@ struct CommandConfig {
   AdaptiveServoConfig adaptive;   ///< kAdaptive
   int adaptive_marker = 0;        ///< kAdaptive: y = s_marker (eq 42); y* is its target pixel
   int stale_ticks = 5;            ///< inputs older than this: zero velocity
-  ArmMode arm = ArmMode::kTx60;
+  ArmKind arm = ArmKind::kTx60;
   ArmKinematics kinematics{};  ///< used with kTx60: resolves v into omega
   ResolverConfig resolver;
 };
@@ -251,7 +247,7 @@ class CommandLaw {
   VecX y_star_;
   CommandConfig config_;
   std::optional<VelocityResolver> resolver_;
-  std::optional<FlowServoStepper> flow_;  ///< kFlow, kFeedForward
+  std::optional<FlowServoStepper> flow_;  ///< dynamic, static, feedforward
   std::optional<AdaptiveServoStepper> adaptive_;
   RunPhase phase_ = RunPhase::kInit;
   VecX y_, dy_, ydot_, m_;  ///< the tick's, from the stepper in use

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <deformservo/robot/arm.hpp>
 #include <deformservo/transport/messages.hpp>
 
 namespace CLI {
@@ -16,18 +17,12 @@ class App;
 
 namespace deformservo {
 
-/// How the sim moves the end effector.
-enum class ArmMode {
-  kTx60,       ///< the TX-60: COMMAND's omega is integrated by the simulated arm
-  kKinematic,  ///< x integrates COMMAND's v exactly (the analytic plant of core, no arm)
-};
-
 struct SystemConfig {
   std::string scene = "foam";             ///< analytic scene: beam | foam | point
   std::string law = "dynamic";            ///< dynamic (eqs 34-36) | static (eq 73)
   std::string estimator = "perspective";  ///< perspective | broyden | affine
   std::string tracker = "ideal";          ///< ideal (truth pixels) | klt (rendered images)
-  ArmMode arm = ArmMode::kTx60;
+  ArmKind arm = ArmKind::kTx60;           ///< --arm tx60 | ideal (or kinematic)
   TimingMode mode = TimingMode::kLockstep;
   double period = 0.004;   ///< s, control tick (section 6.1)
   double duration = 20.0;  ///< s, longest servo phase after the exploratory motion
@@ -51,7 +46,8 @@ struct SystemConfig {
 
 /// Registers the system flags on a program's command line (CLI11), each writing into *config:
 /// names as the fields, '-' for '_' (--scene, --law, --estimator, --tracker, --arm
-/// tx60|kinematic, --mode lockstep|realtime, --period, --duration, --camera-fps, --pixel-noise,
+/// tx60|ideal|kinematic, --mode lockstep|realtime, --period, --duration, --camera-fps,
+/// --pixel-noise,
 /// --seed, --stale-ticks, --hold-ticks, --command-timeout-ms, --stop-on-convergence 0|1,
 /// --lcm-url, --log). Call config->validate() after parsing.
 void addSystemFlags(CLI::App& app, SystemConfig* config);
@@ -61,7 +57,6 @@ void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* config
 /// The flags that reproduce config (for the launcher to hand to each process).
 std::vector<std::string> toFlags(const SystemConfig& config);
 
-const char* toString(ArmMode mode);
 const char* toString(TimingMode mode);
 
 }  // namespace deformservo
