@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
       if (sim->step(commands.latest()) == SimCommandUse::kStopped) ++holds;
       proc.status().tick = t;
       proc.status().deadline_misses = misses;
-      proc.status().detail = "held still " + std::to_string(holds) + " ticks";
+      proc.status().detail = "held still " + std::to_string(holds) + " ticks, " +
+                             std::to_string(sim->limitedCommands()) + " commands beyond eq 2";
       proc.heartbeat();
     }
     proc.heartbeat(true);  // the final deadline_misses, into the record too
@@ -133,10 +134,12 @@ int main(int argc, char** argv) {
     proc.setState(ProcessState::kStopping, "done: " + std::to_string(misses) +
                                                " deadline misses, " + "held still " +
                                                std::to_string(holds) + " ticks");
-    std::fprintf(
-        stderr, "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks%s\n",
-        static_cast<long>(sim->tick()), static_cast<long long>(misses),
-        static_cast<long long>(holds), final_tick ? ", ended at the law's final tick" : "");
+    std::fprintf(stderr,
+                 "deformservo-sim: %ld ticks, %lld deadline misses, held still %lld ticks, %lld "
+                 "commands beyond eq 2 scaled into it%s\n",
+                 static_cast<long>(sim->tick()), static_cast<long long>(misses),
+                 static_cast<long long>(holds), static_cast<long long>(sim->limitedCommands()),
+                 final_tick ? ", ended at the law's final tick" : "");
     return 0;
   });
 }

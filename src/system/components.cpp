@@ -84,6 +84,10 @@ void SimConfig::validate() const {
   DS_REQUIRE(hold_ticks >= 1, "SimConfig.hold_ticks", describe("must be >= 1, got ", hold_ticks));
   DS_REQUIRE(std::isfinite(camera_fps) && camera_fps >= 0, "SimConfig.camera_fps",
              describe("must be >= 0, got ", camera_fps));
+  DS_REQUIRE(velocity_limits.allFinite() && (velocity_limits.array() > 0).all(),
+             "SimConfig.velocity_limits", "must be finite and positive (m/s)");
+  DS_REQUIRE(joint_velocity_limits.allFinite() && (joint_velocity_limits.array() > 0).all(),
+             "SimConfig.joint_velocity_limits", "must be finite and positive (rad/s)");
   DS_REQUIRE(oracle_every >= 0 && oracle_first >= 0, "SimConfig.oracle_every/oracle_first",
              describe("must be >= 0, got ", oracle_every, " and ", oracle_first));
   render.validate();
@@ -99,6 +103,8 @@ Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& came
   DS_REQUIRE(object_ != nullptr, "Sim", "needs a deformable object");
   DS_REQUIRE(x0.allFinite(), "Sim", "x0 must be finite");
   config_.validate();
+  v_limiter_.emplace(config_.velocity_limits);
+  omega_limiter_.emplace(config_.joint_velocity_limits);
   xdot_.setZero();
   if (config_.arm == ArmKind::kTx60) {
     const ArmKinematics kin = config_.kinematics ? *config_.kinematics : gripperArm();
@@ -181,8 +187,19 @@ SimCommandUse Sim::step(const Command* command) {
   const bool usable = command != nullptr && command->v.allFinite() && command->omega.allFinite() &&
                       (!arm_ || command->omega.size() == kArmJoints);
   if (usable && command->tick > last_command_tick_ && command->tick <= tick_) {
+    // Eq 2 where the arm moves, whatever the command says; a command on its bound up to
+    // rounding (the command process's own limiter) passes unchanged.
+    auto beyond = [](const VecX& c, const auto& u) {
+      return (u.cwiseAbs().array() / c.array()).maxCoeff() > 1.0 + 1e-9;
+    };
     v_hold_ = command->v;
     if (arm_) omega_hold_ = command->omega;
+    if (arm_ ? beyond(omega_limiter_->limits(), omega_hold_)
+             : beyond(v_limiter_->limits(), v_hold_)) {
+      v_limiter_->apply(v_hold_);
+      if (arm_) omega_limiter_->apply(omega_hold_);
+      ++limited_;
+    }
     last_command_tick_ = command->tick;
   }
   if (last_command_tick_ == tick_) {
@@ -459,6 +476,8 @@ std::unique_ptr<Sim> makeSim(const SystemConfig& config) {
   sc.period = config.period;
   sc.arm = config.arm;
   sc.hold_ticks = config.hold_ticks;
+  sc.velocity_limits = flowConfigFor(config).velocity_limits;  // as makeCommandLaw's
+  sc.joint_velocity_limits = ResolverConfig{}.joint_velocity_limits;
   sc.render_images = config.tracker == "klt";
   sc.camera_fps = config.camera_fps;
   sc.render.background_level = 190;  // markers on the object, which fills the view

@@ -137,6 +137,8 @@ std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags)
   sc.arm = e.robot.arm;
   sc.scene_offset = e.robot.base_offset;
   sc.hold_ticks = flags.hold_ticks;
+  sc.velocity_limits = e.robot.velocity_limits;
+  sc.joint_velocity_limits = runner::resolverConfig(e).joint_velocity_limits;
   sc.kinematics = runner::armKinematics(e);
   sc.render_images = e.tracker.type == TrackerKind::kKlt;
   sc.camera_fps = rig.frame_rate;

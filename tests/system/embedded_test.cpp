@@ -97,6 +97,49 @@ TEST(Sim, HoldsStillWhenCommandsStop) {
   EXPECT_GT((sim->state().x - x).norm(), 0.0);
 }
 
+// Safety: eq 2 holds where the arm is moved. A forged command of 100 m/s (ideal arm) or
+// 100 rad/s (TX-60) moves the arm at most c per axis / joint over the tick, in the commanded
+// direction; a command on its bound passes unchanged.
+TEST(Sim, EnforcesEq2OnWhateverItReceives) {
+  SystemConfig cfg = kinematicConfig("point");
+  std::unique_ptr<Sim> sim = makeSim(cfg);
+  const Vec3 c = sim->config().velocity_limits;
+  const double dt = cfg.period;
+  Command cmd;
+  cmd.tick = 0;
+  cmd.v = Vec3(100.0, -50.0, 0.0);
+  Vec3 x = sim->state().x;
+  EXPECT_EQ(sim->step(&cmd), SimCommandUse::kFresh);
+  Vec3 dx = sim->state().x - x;
+  EXPECT_NEAR(std::abs(dx(0)), c(0) * dt, 1e-12) << "the binding axis sits on its bound";
+  EXPECT_NEAR(dx(1) / dx(0), -0.5, 1e-12) << "scaled, not clipped: the direction is kept";
+  EXPECT_EQ(sim->limitedCommands(), 1);
+  cmd.tick = 1;
+  cmd.v = Vec3(c(0), 0.0, -c(2));  // on the bound: applied as it is
+  x = sim->state().x;
+  sim->step(&cmd);
+  dx = sim->state().x - x;
+  EXPECT_NEAR(dx(0), c(0) * dt, 1e-15);
+  EXPECT_EQ(sim->limitedCommands(), 1);
+
+  cfg.arm = ArmKind::kTx60;
+  std::unique_ptr<Sim> arm = makeSim(cfg);
+  const JointVector cq = arm->config().joint_velocity_limits;
+  Command w;
+  w.tick = 0;
+  w.v.setZero();
+  w.omega = JointVector::Zero();
+  w.omega(1) = 100.0;
+  w.omega(4) = -20.0;
+  const JointVector q0 = arm->state().q;
+  EXPECT_EQ(arm->step(&w), SimCommandUse::kFresh);
+  const JointVector dq = arm->state().q - q0;
+  EXPECT_NEAR(std::abs(dq(1)), cq(1) * dt, 1e-12);
+  EXPECT_NEAR(dq(4) / dq(1), -0.2, 1e-9);
+  EXPECT_LE((dq.cwiseAbs().array() / (cq.array() * dt)).maxCoeff(), 1.0 + 1e-12);
+  EXPECT_EQ(arm->limitedCommands(), 1);
+}
+
 // Safety: inputs older than stale_ticks give zero velocity, flagged stale.
 TEST(CommandLaw, ZeroVelocityOnStaleInputs) {
   SystemConfig cfg = kinematicConfig("point");

@@ -70,6 +70,10 @@ struct SimConfig {
   /// Base frame = scene frame + offset (m): brings the scenes' workspace before the TX-60.
   Vec3 scene_offset = Vec3(-0.10, -0.05, 0.45);
   int hold_ticks = 5;  ///< commands older than this many ticks are not applied
+  /// Eq 2 where the arm is moved, whatever a command says: c of v (m/s, the ideal arm) and of
+  /// omega (rad/s, the TX-60). A command beyond them is scaled into them.
+  Vec3 velocity_limits = Vec3::Constant(0.05);
+  JointVector joint_velocity_limits = JointVector::Constant(1.0);
   /// The TX-60 model (kTx60); empty: the TX-60 with a 10 cm gripper on the flange.
   std::optional<ArmKinematics> kinematics;
   bool render_images = false;
@@ -114,6 +118,8 @@ class Sim {
   SimCommandUse step(const Command* command);
   /// Ticks in a row without a fresh command.
   std::int64_t missedCommands() const { return missed_; }
+  /// Commands taken so far that were beyond eq 2 (SimConfig's limits) and scaled into it.
+  std::int64_t limitedCommands() const { return limited_; }
   const SimConfig& config() const { return config_; }
 
  private:
@@ -127,7 +133,8 @@ class Sim {
   Vec3 x_, xdot_;
   std::int64_t tick_ = 0;
   std::int64_t last_command_tick_ = -1;
-  std::int64_t missed_ = 0;
+  std::int64_t missed_ = 0, limited_ = 0;
+  std::optional<VelocityLimiter> v_limiter_, omega_limiter_;  // eq 2 (SimConfig's limits)
   Vec3 v_hold_ = Vec3::Zero();
   JointVector omega_hold_ = JointVector::Zero();
   RobotState state_;
