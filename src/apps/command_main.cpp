@@ -85,6 +85,11 @@ int main(int argc, char** argv) {
         proc.status().detail = "stale inputs: " + std::to_string(stale_sent) + " zero commands";
       }
     }
+    if (started) {  // stopping: a last zero velocity for whatever still listens (the arm)
+      law->stale(states->latest() ? states->latest()->tick : done + 1, cmd);
+      cmd.header.utime = wallClockUtime();
+      cmd_pub.publish(cmd, &error);
+    }
     proc.setState(ProcessState::kStopping, "stopped");
     return 0;
   });

@@ -284,6 +284,9 @@ int main(int argc, char** argv) {
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "deformservo: %s\n", e.what());
     return kExitBadInput;
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "\ndeformservo: %s\n", e.what());
+    return 130;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "deformservo: %s\nRun with --help for more information.\n", e.what());
     return kExitBadInput;

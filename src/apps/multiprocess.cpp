@@ -1,8 +1,10 @@
 #include "multiprocess.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -26,6 +28,33 @@ namespace fs = std::filesystem;
 namespace {}  // namespace
 
 namespace {
+
+std::atomic<int> g_signal{0};
+void onStopSignal(int sig) { g_signal = sig; }
+
+/// SIGINT and SIGTERM set g_signal while it lives; the previous handlers come back after.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = onStopSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {
+  }, old_term_{};
+};
+
 /// s of Algorithm 1 step 1 (ExplorationMotion: 3 x period).
 double explorationTime(const ExperimentSpec& spec) {
   // The adaptive law's sampling phase has no fixed length: known only once it has run.
@@ -80,7 +109,16 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   }
   std::int64_t reported = -1;
   const double total = spec.duration + explorationTime(spec);
+  // Ctrl-C or SIGTERM: the launcher is told to stop (it stops the four processes, the sim
+  // first, and closes the log), and the run ends once it has.
+  const StopSignals signals;
+  pid_t launcher_pid = -1;
+  bool forwarded = false;
   auto poll = [&] {
+    if (g_signal != 0 && !forwarded && launcher_pid > 0) {
+      kill(launcher_pid, SIGTERM);
+      forwarded = true;
+    }
     if (!listen) {
       usleep(100000);
       return;
@@ -98,7 +136,12 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
                 wall > 0 ? static_cast<double>(d->tick) / wall : 0.0});
   };
   const std::string launcher = bin_dir + "/deformservo-launch";
-  const int status = waitChild(spawnChild(launcher, args), launcher, poll);
+  launcher_pid = spawnChild(launcher, args);
+  const int status = waitChild(launcher_pid, launcher, poll);
+  if (g_signal != 0) {
+    throw Interrupted(describe("stopped by ", strsignal(g_signal), ": ", launcher, " ",
+                               describeExit(status), " after stopping the processes"));
+  }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     throw std::runtime_error(WIFEXITED(status)
                                  ? describe(launcher, " exited with status ", WEXITSTATUS(status),

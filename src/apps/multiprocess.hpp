@@ -2,11 +2,18 @@
 // `deformservo run --multiprocess`: the experiment on the four LCM processes (deformservo-launch
 // over udpm), its log turned into the same outputs as an embedded run.
 
+#include <stdexcept>
 #include <string>
 
 #include <deformservo/runner/runner.hpp>
 
 namespace deformservo::runner {
+
+/// A multi-process run stopped by SIGINT or SIGTERM (its processes stopped first); exit 130.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Runs deformservo-launch (from bin_dir) in lockstep on options.lcm_url with the sim
 /// recording options.out_dir/run.lcmlog, then writes the embedded run's outputs from that log

@@ -8,7 +8,8 @@ target_compile_definitions(test_system PRIVATE
 # Multi-process runs over udpm on loopback, one port per test (exit 77 = no multicast route).
 set(_mp ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.py)
 set(_port 7801)
-foreach(_case same-trajectory kill-command kill-sim launcher-failure realtime heartbeat)
+foreach(_case same-trajectory kill-command kill-sim launcher-failure realtime heartbeat
+        interrupt-run)
   add_test(NAME system_multiprocess_${_case}
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DEFORMSERVO_LCMTYPES_PYTHONPATH}
             ${DEFORMSERVO_PYTHON} ${_mp} $<TARGET_FILE_DIR:deformservo-sim> ${_port} ${_case})

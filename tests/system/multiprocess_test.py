@@ -337,6 +337,65 @@ def launcher_reports_failure(bin_dir, port):
     print("launcher: named the dead process and stopped the others")
 
 
+def processes_on(port):
+    """pid -> command line of every deformservo-* process that was given this test's port."""
+    found = {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                argv = f.read().split(b"\0")
+        except OSError:
+            continue
+        line = b" ".join(argv).decode(errors="replace")
+        if "deformservo" in line and f":{port}" in line:
+            found[int(pid)] = line
+    return found
+
+
+def interrupt_run(bin_dir, port):
+    """SIGINT to `deformservo run --multiprocess` stops the launcher and its four processes
+    within seconds, leaves the sim's log readable, and exits 130."""
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        run = subprocess.Popen([f"{bin_dir}/deformservo", "run", "--multiprocess", "--lcm-url",
+                                url(port), "--out", d, "--quiet", "--set", "duration=60",
+                                "--set", "outputs.video=false", "--set", "outputs.plots=false"],
+                               stderr=subprocess.PIPE, text=True)
+        lines = []
+        try:
+            for line in run.stderr:
+                lines.append(line)
+                if "all four processes alive" in line:
+                    break
+            if not processes_on(port):
+                fail(f"no processes on port {port}: {lines}")
+            time.sleep(1.0)
+            t0 = time.time()
+            run.send_signal(signal.SIGINT)
+            rest = run.stderr.read()
+            code = run.wait(timeout=30)  # a ceiling: returns when deformservo exits
+            stopped = time.time() - t0
+        finally:
+            if run.poll() is None:
+                run.kill()
+        left = processes_on(port)
+        for pid in left:
+            os.kill(pid, signal.SIGKILL)
+        if code != 130:
+            fail(f"deformservo exited {code} after SIGINT: {rest}")
+        if left:
+            fail(f"still running after deformservo exited: {left}")
+        if stopped > 5.0:
+            fail(f"the run took {stopped:.1f} s to stop")
+        states = read_log(os.path.join(d, "run.lcmlog")).get("ROBOT_STATE", [])
+        if len(states) < 10:
+            fail(f"the sim's log has {len(states)} ROBOT_STATE messages")
+        print(f"interrupt: exit 130 after {stopped:.2f} s, no process left, log of "
+              f"{len(states)} ticks readable")
+
+
 def realtime(bin_dir, port):
     """Real-time mode: ticks paced by the wall clock; the misses are reported."""
     lcm_or_skip(port)
@@ -492,6 +551,8 @@ def main():
         launcher_reports_failure(bin_dir, port)
     elif what == "heartbeat":
         heartbeat(bin_dir, port)
+    elif what == "interrupt-run":
+        interrupt_run(bin_dir, port)
     elif what == "decode":
         decode(sys.argv[4])
     else:
