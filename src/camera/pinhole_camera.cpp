@@ -124,4 +124,14 @@ Vec2 PinholeCamera::undistortPixel(const Vec2& distorted) const {
   return Vec2(K_.fx * xn.x() + K_.cx, K_.fy * xn.y() + K_.cy);
 }
 
+PinholeCamera pinholeCamera(const CameraRig& rig, bool with_distortion) {
+  Distortion d;
+  if (with_distortion && rig.distortion.size() == 5) {
+    d = {rig.distortion[0], rig.distortion[1], rig.distortion[2], rig.distortion[3],
+         rig.distortion[4]};
+  }
+  return PinholeCamera({rig.fx, rig.fy, rig.cx, rig.cy, rig.width, rig.height}, d,
+                       CameraPose::lookAt(rig.eye, rig.target, rig.up));
+}
+
 }  // namespace deformservo

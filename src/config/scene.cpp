@@ -77,32 +77,36 @@ EffectorSpec readEffector(const MapReader& r) {
   return e;
 }
 
-CameraRigSpec readCamera(const MapReader& r) {
-  CameraRigSpec c;
-  c.width = r.integer("width", 1, 100000);
-  c.height = r.integer("height", 1, 100000);
-  c.fx = r.number("fx", 0.0, kInf, true);
-  c.fy = r.number("fy", 0.0, kInf, true);
-  c.cx = r.number("cx", -kInf, kInf);
-  c.cy = r.number("cy", -kInf, kInf);
-  c.eye = r.required<Vec3>("eye");
-  c.target = r.required<Vec3>("target");
-  r.check((c.target - c.eye).norm() > 1e-6, "target", "expected a target distinct from eye");
+}  // namespace
+
+void readCamera(const MapReader& r, CameraRigSpec* camera, bool partial) {
+  CameraRigSpec& c = *camera;
+  // A key of a partial map keeps c's value when absent; a scene file's must be given.
+  auto given = [&](const char* key) { return !partial || r.has(key); };
+  // Bounds: 16..8192 px a side and focal lengths of 1..1e5 px (beyond them eq 6's projection
+  // loses rank in double precision, or the image does not fit in memory).
+  if (given("width")) c.width = r.integer("width", 16, 8192);
+  if (given("height")) c.height = r.integer("height", 16, 8192);
+  if (given("fx")) c.fx = r.number("fx", 1.0, 1e5);
+  if (given("fy")) c.fy = r.number("fy", 1.0, 1e5);
+  if (given("cx")) c.cx = r.number("cx", -1e5, 1e5);
+  if (given("cy")) c.cy = r.number("cy", -1e5, 1e5);
+  if (given("eye")) c.eye = r.required<Vec3>("eye");
+  if (given("target")) c.target = r.required<Vec3>("target");
   c.up = r.optional<Vec3>("up", c.up);
-  r.check(c.up.cross(c.target - c.eye).norm() > 1e-9 * c.up.norm() * (c.target - c.eye).norm() &&
-              c.up.norm() > 0,
-          "up", "expected a direction not parallel to the viewing direction");
-  c.distortion = r.optional<std::vector<double>>("distortion", {});
+  c.distortion = r.optional<std::vector<double>>("distortion", c.distortion);
+  c.noise = r.number("noise", c.noise, 0.0, kInf);
+  c.frame_rate = r.number("frame_rate", c.frame_rate, 0.0, 1e4, true);
+  c.seed = r.optional<std::uint64_t>("seed", c.seed);
+  r.check(c.eye.allFinite() && c.target.allFinite() && (c.target - c.eye).norm() > 1e-6, "target",
+          "expected a target distinct from eye");
+  const Vec3 view = c.target - c.eye;
+  r.check(c.up.norm() > 0 && c.up.cross(view).norm() > 1e-9 * c.up.norm() * view.norm(), "up",
+          "expected a direction not parallel to the viewing direction");
   r.check(c.distortion.empty() || c.distortion.size() == 5, "distortion",
           "expected 5 coefficients [k1, k2, p1, p2, k3] or none");
-  c.noise = r.number("noise", 0.0, 0.0, kInf);
-  c.frame_rate = r.number("frame_rate", c.frame_rate, 0.0, 100000.0, true);
-  c.seed = r.optional<std::uint64_t>("seed", c.seed);
   r.finish();
-  return c;
 }
-
-}  // namespace
 
 SceneSpec parseScene(const YAML::Node& root, const Source& source) {
   const MapReader r(root, std::make_shared<const Source>(source), "");
@@ -141,7 +145,7 @@ SceneSpec parseScene(const YAML::Node& root, const Source& source) {
     m.finish();
     s.markers.push_back(mk);
   }
-  s.camera = readCamera(r.map("camera"));
+  readCamera(r.map("camera"), &s.camera, false);
   r.finish();
   return s;
 }

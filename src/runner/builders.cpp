@@ -16,25 +16,13 @@ namespace deformservo::runner {
 namespace fs = std::filesystem;
 
 Rig makeRig(const ExperimentSpec& e) {
-  CameraIntrinsics K;
-  Vec3 eye, target, up;
   Rig rig;
   if (e.plant == PlantKind::kBullet) {
-    const config::CameraRigSpec& c = e.scene.camera;
-    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
-    eye = c.eye;
-    target = c.target;
-    up = c.up;
-    rig.frame_rate = c.frame_rate;
+    rig.pinhole = pinholeCamera(e.scene.camera);
   } else {
-    const CameraRig c = makeAnalyticScene(e.scene.name).rig;
-    K = {c.fx, c.fy, c.cx, c.cy, c.width, c.height};
-    eye = c.eye;
-    target = c.target;
-    up = c.up;
-    rig.frame_rate = e.scene.camera.frame_rate;
+    rig.pinhole = pinholeCamera(makeAnalyticScene(e.scene.name).rig);
   }
-  rig.pinhole = PinholeCamera(K, {}, CameraPose::lookAt(eye, target, up));
+  rig.frame_rate = e.scene.camera.frame_rate;
   return rig;
 }
 

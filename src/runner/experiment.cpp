@@ -130,24 +130,6 @@ int dimensionOf(const std::vector<FeatureSpec>& fs) {
   return h;
 }
 
-void readCamera(const MapReader& r, config::CameraRigSpec& c) {
-  if (r.has("width")) c.width = r.integer("width", 16, 8192);
-  if (r.has("height")) c.height = r.integer("height", 16, 8192);
-  if (r.has("fx")) c.fx = r.number("fx", 1.0, 1e5);
-  if (r.has("fy")) c.fy = r.number("fy", 1.0, 1e5);
-  if (r.has("cx")) c.cx = r.number("cx", -1e5, 1e5);
-  if (r.has("cy")) c.cy = r.number("cy", -1e5, 1e5);
-  if (r.has("eye")) c.eye = r.required<Vec3>("eye");
-  if (r.has("target")) c.target = r.required<Vec3>("target");
-  if (r.has("up")) c.up = r.required<Vec3>("up");
-  if (r.has("frame_rate")) c.frame_rate = r.number("frame_rate", 0.0, 1e4, true);
-  r.check((c.target - c.eye).norm() > 1e-6, "target", "must differ from eye");
-  const Vec3 view = c.target - c.eye;
-  r.check(view.cross(c.up).norm() > 1e-9 * view.norm(), "up",
-          "must not be parallel to the viewing direction");
-  r.finish();
-}
-
 void readController(const MapReader& r, ExperimentSpec& e) {
   ControllerSpec& c = e.controller;
   const std::string law = r.choice("law", {"dynamic", "static", "adaptive", "feedforward"});
@@ -332,7 +314,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   if (auto c = r.optionalMap("camera")) {
     r.check(e.plant == PlantKind::kBullet, "camera",
             "the analytic stand-in has its own camera; camera settings need plant: bullet");
-    readCamera(*c, e.scene.camera);
+    config::readCamera(*c, &e.scene.camera, true);
   }
 
   if (auto t = r.optionalMap("tracker")) {

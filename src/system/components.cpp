@@ -39,18 +39,6 @@ JointVector startPosture(const ArmKinematics& kin, const Vec3& x_arm) {
   return r.q;
 }
 
-/// The renderer's camera from the scene's projection M = K [R t] with the scenes' intrinsics.
-PinholeCamera pinholeFrom(const PerspectiveCamera& cam, const CameraIntrinsics& K) {
-  Mat3 Kmat;
-  Kmat << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1;
-  const Mat34 Rt = Kmat.inverse() * cam.M();
-  Eigen::JacobiSVD<Mat3> svd(Rt.leftCols<3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  CameraPose pose;
-  pose.R_cw = svd.matrixU() * svd.matrixV().transpose();
-  pose.t_cw = Rt.col(3);
-  return PinholeCamera(K, {}, pose);
-}
-
 bool finiteAll(const Eigen::Ref<const MatX>& m) { return m.allFinite(); }
 
 }  // namespace
@@ -483,11 +471,8 @@ std::unique_ptr<Sim> makeSim(const SystemConfig& config) {
   sc.render.background_level = 190;  // markers on the object, which fills the view
   sc.render.noise_std = 2.0;
   sc.render.noise_seed = config.seed;
-  const CameraRig& rig = scene.rig;
-  const CameraIntrinsics K{rig.fx, rig.fy, rig.cx, rig.cy, rig.width, rig.height};
   return std::make_unique<Sim>(std::make_unique<AffineObject>(scene.plant.model()),
-                               scene.plant.camera(), pinholeFrom(scene.plant.camera(), K), scene.x0,
-                               sc);
+                               scene.plant.camera(), pinholeCamera(scene.rig), scene.x0, sc);
 }
 
 std::unique_ptr<Track> makeTrack(const SystemConfig& config) {

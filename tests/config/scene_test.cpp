@@ -150,7 +150,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "markers[1].position", "position: [0.0, 0, 0.06]", "surface"},
         BadCase{"region", "    max: [0.02, 0.025, 0.20]", "    max: [0.02, 0.025, 0.10]",
                 "fixtures[0].max", "max: [0.02, 0.025, 0.10]", "max >= min"},
-        BadCase{"camera", "  fx: 600", "  fx: 0", "camera.fx", "fx: 0", "> 0"},
+        BadCase{"camera", "  fx: 600", "  fx: 0", "camera.fx", "fx: 0", "in [1, 100000]"},
         BadCase{"distortion", "  noise: 0.0", "  noise: 0.0\n  distortion: [0.1, 0.2]",
                 "camera.distortion", "distortion:", "5 coefficients"}),
     [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.tag); });

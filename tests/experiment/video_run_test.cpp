@@ -18,11 +18,6 @@
 namespace deformservo {
 namespace {
 
-PinholeCamera rigCamera(const CameraRig& r) {
-  return PinholeCamera({r.fx, r.fy, r.cx, r.cy, r.width, r.height}, {},
-                       CameraPose::lookAt(r.eye, r.target, r.up));
-}
-
 bool reddish(const cv::Vec3b& p) { return p[2] > 120 && p[2] > p[1] + 60 && p[2] > p[0] + 60; }
 bool greenish(const cv::Vec3b& p) { return p[1] > 120 && p[1] > p[2] + 60 && p[1] > p[0] + 60; }
 
@@ -49,7 +44,7 @@ TEST(RunVideo, BeamRunIsRecordedWithFeaturesRedAndTargetsGreen) {
   RenderConfig rc;
   rc.frame_rate = 30.0;
   rc.supersampling = 2;  // sub-pixel accuracy is not under test
-  MarkerRenderer renderer(rigCamera(scene.rig), rc);
+  MarkerRenderer renderer(pinholeCamera(scene.rig), rc);
   const std::string path = ::testing::TempDir() + "/beam_run.avi";
   VideoConfig vc;
   vc.frame_rate = rc.frame_rate;

@@ -17,11 +17,6 @@
 namespace deformservo {
 namespace {
 
-PinholeCamera rigCamera(const config::CameraRigSpec& r) {
-  return PinholeCamera({r.fx, r.fy, r.cx, r.cy, r.width, r.height}, {},
-                       CameraPose::lookAt(r.eye, r.target, r.up));
-}
-
 class KltOnScenes : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(KltOnScenes, StaysWithinTheAccuracyBudgetWithoutDrift) {
@@ -34,7 +29,7 @@ TEST_P(KltOnScenes, StaysWithinTheAccuracyBudgetWithoutDrift) {
     rc.noise_std = noise;
     rc.noise_seed = rng();
     rc.frame_rate = 30.0;
-    MarkerRenderer renderer(rigCamera(scene.camera), rc);
+    MarkerRenderer renderer(pinholeCamera(scene.camera), rc);
     const int k = plant.markerCount();
     std::vector<Vec3> markers(static_cast<std::size_t>(k));
     auto grab = [&](cv::Mat& img) {

@@ -208,6 +208,31 @@ TEST(ExperimentFiles, OverridesAreValidatedLikeTheFile) {
   EXPECT_THROW(loadExperiment(path, {"no equals sign"}), ConfigError);
 }
 
+// One camera reader: an experiment's camera keys are the scene file's with the same bounds, and
+// the keys it does not give keep the scene's values.
+TEST(ExperimentFiles, TheCameraOverrideIsReadByTheScenesReader) {
+  std::string text = pointExperiment();
+  text.replace(text.find("plant: analytic"), 15, "plant: bullet");
+  text.replace(text.find("scene_target: true"), 18, "displacement: [0, 0, 0.01]");
+  const std::string path = writeFile(text);
+  const ExperimentSpec base = loadExperiment(path);
+  const ExperimentSpec e = loadExperiment(path, {"camera.fx=700", "camera.frame_rate=30"});
+  EXPECT_EQ(e.scene.camera.fx, 700.0);
+  EXPECT_EQ(e.scene.camera.frame_rate, 30.0);
+  EXPECT_EQ(e.scene.camera.fy, base.scene.camera.fy);
+  EXPECT_EQ(e.scene.camera.eye, base.scene.camera.eye);
+  EXPECT_EQ(e.scene.camera.width, base.scene.camera.width);
+  // Values that used to pass the check and fail in the run.
+  for (const char* bad : {"camera.fx=1e20", "camera.fx=1e-300", "camera.width=100000"}) {
+    const ConfigError err = loadError(text, {bad});
+    const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
+    EXPECT_EQ(err.key(), key) << err.what();
+  }
+  EXPECT_EQ(loadError(text, {"camera.distortion=[0.1, 0.2]"}).key(), "camera.distortion");
+  EXPECT_EQ(loadError(text, {"camera.target=[0, 0, 0]", "camera.eye=[0, 0, 0]"}).key(),
+            "camera.target");
+}
+
 // scene_set changes the scene's keys as the scene file would, validated by the scene's rules.
 TEST(ExperimentFiles, SceneSetOverridesTheSceneFile) {
   const std::string path = writeFile(pointExperiment());

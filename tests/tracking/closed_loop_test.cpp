@@ -15,13 +15,6 @@
 namespace deformservo {
 namespace {
 
-/// The analytic scenes' camera (analytic_scenes.cpp): 600 px, 640 x 480, 0.8 m from the object.
-PinholeCamera sceneCamera(const AnalyticScene& scene) {
-  const CameraRig& r = scene.rig;
-  return PinholeCamera({r.fx, r.fy, r.cx, r.cy, r.width, r.height}, {},
-                       CameraPose::lookAt(r.eye, r.target, r.up));
-}
-
 /// Scene coordinates are the robot base frame shifted by `offset`, which brings the scenes'
 /// workspace in front of the TX-60 (x_arm = x_scene + offset).
 const Vec3 kOffset(-0.10, -0.05, 0.45);
@@ -31,7 +24,7 @@ class RobotCameraPlant final : public ServoPlant {
   RobotCameraPlant(const AnalyticScene& scene, double fps, double noise)
       : plant_(scene.plant),
         clock_(fps),
-        renderer_(sceneCamera(scene), renderConfig(noise)),
+        renderer_(pinholeCamera(scene.rig), renderConfig(noise)),
         arm_(armAt(scene.x0 + kOffset), startPosture(scene.x0 + kOffset)),
         tracker_(trackerFor(scene)) {}
 
@@ -132,7 +125,7 @@ class RobotCameraLoop : public ::testing::TestWithParam<LoopCase> {};
 TEST_P(RobotCameraLoop, FlowControllerConvergesOnTrackedImages) {
   const LoopCase& lc = GetParam();
   const AnalyticScene scene = makeAnalyticScene(lc.scene);
-  ASSERT_LT((sceneCamera(scene).perspective().M() - scene.plant.camera().M()).norm(), 1e-9);
+  ASSERT_LT((pinholeCamera(scene.rig).perspective().M() - scene.plant.camera().M()).norm(), 1e-9);
   RobotCameraPlant plant(scene, lc.fps, 2.0);
   auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);

@@ -79,4 +79,8 @@ class PinholeCamera {
   PerspectiveCamera persp_;
 };
 
+/// The renderer's camera of a rig: its intrinsics, image size and look-at pose, with its lens
+/// distortion when with_distortion (else none: the images agree with eq 6's projection).
+PinholeCamera pinholeCamera(const CameraRig& rig, bool with_distortion = false);
+
 }  // namespace deformservo

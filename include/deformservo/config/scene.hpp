@@ -79,22 +79,17 @@ struct MarkerSpec {
 };
 
 /// The fixed camera: pinhole intrinsics, pose and sensor; the controllers never see it.
-struct CameraRigSpec {
-  int width = 640;
-  int height = 480;
-  double fx = 600.0, fy = 600.0, cx = 320.0, cy = 240.0;  ///< px
-  Vec3 eye = Vec3::Zero();                                ///< world (m)
-  Vec3 target = Vec3::Zero();                             ///< world (m)
-  Vec3 up{0.0, 0.0, 1.0};
-  std::vector<double> distortion;  ///< empty or (k1, k2, p1, p2, k3), OpenCV's model
-  double noise = 0.0;              ///< px, standard deviation of the marker measurement
-  double frame_rate = 250.0;       ///< Hz
-  std::uint64_t seed = 1;          ///< noise seed
-  /// The 3x4 pinhole projection of eq 6 (distortion is not part of it).
-  PerspectiveCamera camera() const {
-    return PerspectiveCamera::lookAt(fx, fy, cx, cy, eye, target, up);
-  }
+/// A scene's camera: the camera itself and the noise of the marker measurement.
+struct CameraRigSpec : CameraRig {
+  double noise = 0.0;      ///< px, standard deviation of the marker measurement
+  std::uint64_t seed = 1;  ///< noise seed
 };
+
+/// The keys of a `camera` map into *camera (file:line:key errors): every key when `partial` is
+/// false (a scene file: width, height, fx, fy, eye, target and noise are required), or only the
+/// keys given, over *camera's values, when true (an experiment's camera overrides). The one
+/// reader, so a scene and an experiment accept the same values.
+void readCamera(const MapReader& r, CameraRigSpec* camera, bool partial);
 
 struct SceneSpec {
   std::string name;

@@ -10,16 +10,6 @@
 
 namespace deformservo {
 
-/// A camera as a renderer needs it: intrinsics (px), image size, and a look-at pose (m, world).
-struct CameraRig {
-  double fx = 600, fy = 600, cx = 320, cy = 240;
-  int width = 640, height = 480;
-  Vec3 eye, target, up;
-  PerspectiveCamera camera() const {
-    return PerspectiveCamera::lookAt(fx, fy, cx, cy, eye, target, up);
-  }
-};
-
 struct AnalyticScene {
   std::string name;
   CameraRig rig;  ///< the camera of `plant`

@@ -1,6 +1,8 @@
 #pragma once
 // Perspective camera of eqs 6-9: the projection matrix M = [G b; g3^T b] (3x4, pixels from metres).
 
+#include <vector>
+
 #include <deformservo/core/types.hpp>
 
 namespace deformservo {
@@ -38,6 +40,23 @@ class PerspectiveCamera {
 
  private:
   Mat34 M_;
+};
+
+/// The one description of a camera: intrinsics (px), image size, a look-at pose (m, world),
+/// lens distortion and frame rate. Scene files (config::CameraRigSpec), the analytic scenes and
+/// the renderer (pinholeCamera in camera/pinhole_camera.hpp) all use it.
+struct CameraRig {
+  double fx = 600.0, fy = 600.0, cx = 320.0, cy = 240.0;  ///< px
+  int width = 640, height = 480;                          ///< px
+  Vec3 eye = Vec3::Zero();                                ///< world (m)
+  Vec3 target = Vec3::Zero();                             ///< world (m)
+  Vec3 up{0.0, 0.0, 1.0};
+  std::vector<double> distortion;  ///< empty or (k1, k2, p1, p2, k3), OpenCV's model
+  double frame_rate = 250.0;       ///< Hz, frames seen by the tracker
+  /// The 3x4 pinhole projection of eq 6 (distortion is not part of it).
+  PerspectiveCamera camera() const {
+    return PerspectiveCamera::lookAt(fx, fy, cx, cy, eye, target, up);
+  }
 };
 
 }  // namespace deformservo

@@ -23,7 +23,8 @@
 
 namespace deformservo::runner {
 
-/// The camera both as eq 6 (truth pixels) and as the renderer's pinhole model (images).
+/// The experiment's camera at run time, built from its one description (CameraRig): as eq 6
+/// (truth pixels) and as the renderer's pinhole model (images).
 struct Rig {
   PinholeCamera pinhole;
   double frame_rate = 250.0;  ///< Hz, frames seen by the tracker
