@@ -15,6 +15,7 @@ add_library(deformservo_core
   geometry.cpp
   loops.cpp
   paper_setups.cpp
+  registry.cpp
   pseudo_inverse.cpp)
 add_library(deformservo::core ALIAS deformservo_core)
 set_target_properties(deformservo_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)

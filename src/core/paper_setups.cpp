@@ -48,12 +48,4 @@ AdaptiveServoConfig paperAdaptiveConfig() {
   return c;
 }
 
-std::unique_ptr<PointJacobianEstimator> makePaperEstimator(const std::string& name, int k) {
-  if (name == "perspective") return std::make_unique<FlowEstimator>(k);
-  if (name == "broyden") return std::make_unique<BroydenEstimator>(k);
-  if (name == "affine") return std::make_unique<AffineEstimator>(k);
-  throw std::invalid_argument(
-      describe("unknown estimator '", name, "' (expected perspective, broyden or affine)"));
-}
-
 }  // namespace deformservo

@@ -81,31 +81,6 @@ void RunImages::writeVideo(const VecX& s, const MarkerMask& valid) {
   if (video_) video_->write(image_, s, &valid, target_pixels_);
 }
 
-std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, int k) {
-  const std::vector<double>& g = s.gamma;
-  if (s.type == "perspective") {
-    FlowEstimatorConfig c;
-    if (g.size() == 2) {
-      c.gamma.head<6>().setConstant(g[0]);
-      c.gamma.tail<5>().setConstant(g[1]);
-    } else if (g.size() == 11) {
-      for (int i = 0; i < 11; ++i) c.gamma(i) = g[static_cast<std::size_t>(i)];
-    }
-    return std::make_unique<FlowEstimator>(k, c);
-  }
-  if (s.type == "broyden") {
-    BroydenConfig c;
-    if (!g.empty()) c.gain = g[0];
-    return std::make_unique<BroydenEstimator>(k, c);
-  }
-  if (s.type == "affine") {
-    AffineEstimatorConfig c;
-    if (!g.empty()) c.gamma = g[0];
-    return std::make_unique<AffineEstimator>(k, c);
-  }
-  throw std::invalid_argument("estimator.type: '" + s.type + "' has no estimator");
-}
-
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
   const ControllerSpec& c = e.controller;
   FlowServoConfig cfg =

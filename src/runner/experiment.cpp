@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 
 #include <deformservo/core/check.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/runner/experiment.hpp>
 
@@ -336,23 +337,24 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
 
   {
     const MapReader m = r.map("estimator");
-    e.estimator.type = m.choice("type", {"perspective", "broyden", "affine", "none"});
+    std::vector<std::string> types;
+    for (const EstimatorEntry& x : estimatorRegistry()) types.push_back(x.name);
+    types.push_back("none");
+    e.estimator.type = m.choice("type", types);
     if (m.has("gamma")) {
+      m.check(e.estimator.type != "none", "gamma", "the adaptive law has no estimator gains");
       const YAML::Node g = m.node()["gamma"];
       if (g.IsSequence()) {
         e.estimator.gamma = m.required<std::vector<double>>("gamma");
       } else {
         e.estimator.gamma = {m.number("gamma", 0.0, 1e9, true)};
       }
-      const std::size_t n = e.estimator.gamma.size();
-      m.check(e.estimator.type == "perspective" ? (n == 11 || n == 2) : n == 1, "gamma",
-              e.estimator.type == "perspective"
-                  ? "expected the 11 diagonal gains of N_j (eq 68) or 2 (first six, last five)"
-                  : "expected one number");
-      for (double x : e.estimator.gamma) m.check(x > 0 && std::isfinite(x), "gamma", "must be > 0");
-      if (e.estimator.type == "broyden") {
-        m.check(e.estimator.gamma[0] < 2.0, "gamma", "Gamma_B must lie in (0, 2)");
-      }
+      const EstimatorEntry& x = findEstimator(e.estimator.type);
+      bool size_ok = false;
+      for (std::size_t n : x.gamma_sizes) size_ok = size_ok || n == e.estimator.gamma.size();
+      m.check(size_ok, "gamma", "expected " + x.gamma_help);
+      const std::string why = x.check_gamma(e.estimator.gamma);
+      m.check(why.empty(), "gamma", why);
     }
     m.finish();
   }

@@ -18,6 +18,7 @@
 #include <deformservo/estimation/broyden.hpp>
 #include <deformservo/estimation/filter.hpp>
 #include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/experiment/trace_writer.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
@@ -368,7 +369,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   if (e.outputs.log) log.emplace(o.out_dir + "/run.lcmlog", k, h, y_star);
 
   std::unique_ptr<PointJacobianEstimator> estimator;
-  if (!adaptive) estimator = makeEstimator(e.estimator, k);
+  if (!adaptive) estimator = makeEstimator(e.estimator.type, k, e.estimator.gamma);
 
   // Oracle: only for the flow-based estimators (the adaptive law's J is not an estimate of it).
   const bool use_oracle = !adaptive && e.outputs.oracle_period > 0;

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include <deformservo/core/check.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/paper_setups.hpp>
 #include <deformservo/system/components.hpp>
@@ -266,7 +267,7 @@ bool Track::step(std::int64_t tick, const MarkersTruth* truth, const CameraImage
 
 // ---------------------------------------------------------------------------------------------
 Estimate::Estimate(FeatureStack features, EstimateConfig config)
-    : Estimate(features, makePaperEstimator(config.estimator, features.markerCount()), config) {}
+    : Estimate(features, makeEstimator(config.estimator, features.markerCount()), config) {}
 
 Estimate::Estimate(FeatureStack features, std::unique_ptr<PointJacobianEstimator> estimator,
                    EstimateConfig config)

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include <deformservo/core/check.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/system/config.hpp>
 
 namespace deformservo {
@@ -33,8 +34,13 @@ void SystemConfig::validate() const {
              describe("expected beam, foam or point, got '", scene, "'"));
   DS_REQUIRE(oneOf(law, {"dynamic", "static"}), "SystemConfig.law",
              describe("expected dynamic or static, got '", law, "'"));
-  DS_REQUIRE(oneOf(estimator, {"perspective", "broyden", "affine"}), "SystemConfig.estimator",
-             describe("expected perspective, broyden or affine, got '", estimator, "'"));
+  DS_REQUIRE(
+      [&] {
+        for (const EstimatorEntry& e : estimatorRegistry())
+          if (e.name == estimator) return true;
+        return false;
+      }(),
+      "SystemConfig.estimator", describe("expected ", estimatorNames(), ", got '", estimator, "'"));
   DS_REQUIRE(oneOf(tracker, {"ideal", "klt"}), "SystemConfig.tracker",
              describe("expected ideal or klt, got '", tracker, "'"));
   DS_REQUIRE(std::isfinite(period) && period > 0 && period <= 1.0, "SystemConfig.period",
@@ -61,8 +67,10 @@ void addSystemFlags(CLI::App& app, SystemConfig* c) {
   app.add_option("--scene", c->scene, "analytic scene")->check(member({"beam", "foam", "point"}));
   app.add_option("--law", c->law, "control law (eqs 34-36 or eq 73)")
       ->check(member({"dynamic", "static"}));
+  std::vector<std::string> estimators;
+  for (const EstimatorEntry& e : estimatorRegistry()) estimators.push_back(e.name);
   app.add_option("--estimator", c->estimator, "deformation Jacobian estimator")
-      ->check(member({"perspective", "broyden", "affine"}));
+      ->check(CLI::IsMember(estimators));
   app.add_option("--tracker", c->tracker, "ideal (truth pixels) or klt (rendered images)")
       ->check(member({"ideal", "klt"}));
   app.add_option_function<std::string>(

@@ -7,6 +7,7 @@
 #include <deformservo/control/pseudo_inverse.hpp>
 #include <deformservo/core/check.hpp>
 #include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 #include <deformservo/experiment/trace_writer.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
@@ -193,8 +194,8 @@ std::unique_ptr<Estimate> makeEstimate(const ExperimentSpec& e) {
         features, std::make_unique<FlowEstimator>(features.markerCount(), FlowEstimatorConfig{}),
         ec);
   }
-  return std::make_unique<Estimate>(features,
-                                    runner::makeEstimator(e.estimator, features.markerCount()), ec);
+  return std::make_unique<Estimate>(
+      features, makeEstimator(e.estimator.type, features.markerCount(), e.estimator.gamma), ec);
 }
 
 std::unique_ptr<CommandLaw> makeCommandLaw(const ExperimentSpec& e, const SystemConfig& flags,

@@ -10,6 +10,7 @@
 #include <deformservo/estimation/broyden.hpp>
 #include <deformservo/estimation/filter.hpp>
 #include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/model/parameters.hpp>
 
@@ -447,6 +448,50 @@ TEST(FilteredDifferentiator, RecoversTheSlopeOfARamp) {
     d.update(v, 0.004);
   }
   EXPECT_NEAR(d.rate()(0), 7.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace deformservo
+
+namespace deformservo {
+namespace {
+
+// The registry is the list of estimators: every entry builds one with the paper's gains and
+// with its own gamma, the names are unique, and what it refuses names the accepted values.
+TEST(EstimatorRegistry, EveryEntryBuildsAndBadNamesOrGainsAreRefused) {
+  const auto& r = estimatorRegistry();
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(estimatorNames(), "perspective, broyden or affine");
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    SCOPED_TRACE(r[i].name);
+    for (std::size_t j = 0; j < i; ++j) EXPECT_NE(r[i].name, r[j].name);
+    auto e = makeEstimator(r[i].name, 3);
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(e->markerCount(), 3);
+    EXPECT_TRUE(e->pointJacobian().allFinite());
+    ASSERT_FALSE(r[i].gamma_sizes.empty());
+    const std::vector<double> ones(r[i].gamma_sizes.front(), 0.5);
+    EXPECT_TRUE(r[i].check_gamma(ones).empty());
+    EXPECT_NE(makeEstimator(r[i].name, 3, ones), nullptr);
+    EXPECT_THROW(makeEstimator(r[i].name, 3, std::vector<double>(7, 0.5)), std::invalid_argument)
+        << "a gamma of a size it does not take";
+    EXPECT_FALSE(r[i].check_gamma(std::vector<double>(ones.size(), -1.0)).empty());
+  }
+  EXPECT_FALSE(findEstimator("broyden").check_gamma({2.5}).empty()) << "Gamma_B in (0, 2)";
+  try {
+    findEstimator("kalman");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("perspective, broyden or affine"), std::string::npos);
+  }
+  // The gains reach the estimator: affine with Gamma_A = 2e4 differs from the paper's 1e4
+  // after the same update.
+  auto a = makeEstimator("affine", 1), b = makeEstimator("affine", 1, {2e4});
+  const VecX s = VecX::Constant(2, 100.0), sdot = VecX::Constant(2, 5.0);
+  const MarkerMask valid(1, 1);
+  a->update({0.004, Vec3::Zero(), Vec3(0.01, 0.0, 0.0), s, sdot, &valid});
+  b->update({0.004, Vec3::Zero(), Vec3(0.01, 0.0, 0.0), s, sdot, &valid});
+  EXPECT_GT((a->pointJacobian() - b->pointJacobian()).norm(), 0.0);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -51,7 +52,7 @@ TEST_P(FlowClosedLoop, ConvergesFromThePapersInitialError) {
   const FlowCase c = GetParam();
   const AnalyticScene scene = makeAnalyticScene(c.scene);
   AnalyticServoPlant plant(scene.plant, scene.x0);
-  auto estimator = makePaperEstimator(c.estimator, scene.plant.markerCount());
+  auto estimator = makeEstimator(c.estimator, scene.plant.markerCount());
   FlowServoConfig cfg = paperFlowConfig(scene.features, c.law);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   Trace tr;
@@ -106,7 +107,7 @@ TEST(AdaptiveClosedLoop, ConvergesOnThePointTask) {  // Figs 17-19, Fig 20 A
 TEST(FlowServoLoop, InitialisationReturnsToTheStart) {
   const AnalyticScene scene = makeBeamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);
-  auto estimator = makePaperEstimator("perspective", 3);
+  auto estimator = makeEstimator("perspective", 3);
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.duration = 0.004;
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
@@ -149,7 +150,7 @@ class FlakyPlant final : public ServoPlant {
 TEST(FlowServoLoop, NaNNeverReachesTheRobotAndALostMarkerIsRidden) {
   const AnalyticScene scene = makeBeamScene();
   FlakyPlant plant(scene);
-  auto estimator = makePaperEstimator("perspective", 3);
+  auto estimator = makeEstimator("perspective", 3);
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   const ServoResult res = loop.run(plant);
@@ -161,7 +162,7 @@ TEST(FlowServoLoop, NaNNeverReachesTheRobotAndALostMarkerIsRidden) {
 TEST(FlowServoLoop, ConvergesWithPixelNoise) {
   const AnalyticScene scene = makeFoamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0, 0.3, 7);  // 0.3 px, the tracker's budget
-  auto estimator = makePaperEstimator("perspective", 6);
+  auto estimator = makeEstimator("perspective", 6);
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.small_val = 0.02;
   cfg.flow_gamma = 5.0;  // differentiated pixel noise needs a lower cut-off (eq 70)
@@ -177,7 +178,7 @@ TEST(FlowServoLoop, ConvergesWithPixelNoiseThroughTheKalmanObserver) {
   double jhat_error[2] = {0, 0};
   for (const bool kalman : {true, false}) {
     AnalyticServoPlant plant(scene.plant, scene.x0, 0.3, 7);
-    auto estimator = makePaperEstimator("perspective", 6);
+    auto estimator = makeEstimator("perspective", 6);
     FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
     cfg.small_val = 0.02;
     if (kalman) {
@@ -219,13 +220,13 @@ TEST(FlowServoLoop, OracleJacobianConvergesOnEveryScene) {
 
 TEST(FlowServoLoop, RejectsMismatchedSizes) {
   const AnalyticScene scene = makeBeamScene();
-  auto estimator = makePaperEstimator("perspective", 3);
-  auto wrong = makePaperEstimator("perspective", 4);
+  auto estimator = makeEstimator("perspective", 3);
+  auto wrong = makeEstimator("perspective", 4);
   const FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   EXPECT_THROW(FlowServoLoop(scene.features, VecX::Zero(3), *estimator, cfg),
                std::invalid_argument);
   EXPECT_THROW(FlowServoLoop(scene.features, scene.y_star, *wrong, cfg), std::invalid_argument);
-  EXPECT_THROW(makePaperEstimator("kalman", 3), std::invalid_argument);
+  EXPECT_THROW(makeEstimator("kalman", 3), std::invalid_argument);
   AdaptiveServoConfig a = paperAdaptiveConfig();
   a.sample_offsets.resize(5);
   EXPECT_THROW(AdaptiveServoLoop(0, Vec2::Zero(), a), std::invalid_argument);
@@ -239,7 +240,7 @@ TEST(FeedForwardLoop, FollowsThePathAndTheEstimatorsReconstructTheFlow) {
   for (const char* name : {"perspective", "broyden", "affine"}) {
     SCOPED_TRACE(name);
     AnalyticServoPlant plant(scene.plant, scene.x0);
-    auto estimator = makePaperEstimator(name, scene.plant.markerCount());
+    auto estimator = makeEstimator(name, scene.plant.markerCount());
     FeedForwardConfig cfg;
     cfg.duration = 20.0;
     FeedForwardLoop loop(scene.features, scene.y_star, *estimator, cfg);
@@ -277,13 +278,13 @@ TEST(FlowServoStepper, DrivenByHandIsFlowServoLoopAndKeepsItsFirstConvergence) {
   const AnalyticScene scene = makeFoamScene();
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.init_period = 0.2;
-  auto loop_estimator = makePaperEstimator("affine", scene.plant.markerCount());
+  auto loop_estimator = makeEstimator("affine", scene.plant.markerCount());
   AnalyticServoPlant loop_plant(scene.plant, scene.x0);
   const ServoResult want =
       FlowServoLoop(scene.features, scene.y_star, *loop_estimator, cfg).run(loop_plant);
   ASSERT_TRUE(want.converged);
 
-  auto estimator = makePaperEstimator("affine", scene.plant.markerCount());
+  auto estimator = makeEstimator("affine", scene.plant.markerCount());
   AnalyticServoPlant plant(scene.plant, scene.x0);
   FlowServoStepper stepper(scene.features, scene.y_star, cfg);
   const ExplorationMotion explore(cfg.v_slow, cfg.init_period, cfg.dt);
@@ -338,7 +339,7 @@ TEST(FlowServoStepper, DrivenByHandIsFlowServoLoopAndKeepsItsFirstConvergence) {
 
 TEST(FeedForwardLoop, RejectsABadPath) {
   const AnalyticScene scene = makePointScene();
-  auto estimator = makePaperEstimator("affine", 1);
+  auto estimator = makeEstimator("affine", 1);
   FeedForwardConfig cfg;
   cfg.period = Vec3(1.0, 0.0, 1.0);
   EXPECT_THROW(FeedForwardLoop(scene.features, scene.y_star, *estimator, cfg),

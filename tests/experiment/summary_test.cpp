@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
@@ -137,7 +138,7 @@ TEST(RunSummary, AgreesWithTheServoLoopsOwnResult) {
   // Fig 20's dynamic law on the analytic point task: the loop's ServoResult is independent.
   const AnalyticScene scene = makePointScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);
-  auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
+  auto estimator = makeEstimator("perspective", scene.plant.markerCount());
   const FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   RunSummaryConfig sc;

@@ -11,6 +11,7 @@
 
 #include <deformservo/camera/renderer.hpp>
 #include <deformservo/camera/video_recorder.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -36,7 +37,7 @@ bool ringHas(const cv::Mat& f, double u, double v, int r, Pred colour) {
 TEST(RunVideo, BeamRunIsRecordedWithFeaturesRedAndTargetsGreen) {
   const AnalyticScene scene = makeBeamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);
-  auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
+  auto estimator = makeEstimator("perspective", scene.plant.markerCount());
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   cfg.duration = 4.0;  // a shortened run: the video, not convergence, is under test
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);

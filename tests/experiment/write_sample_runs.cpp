@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 #include <deformservo/experiment/trace_writer.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
@@ -64,7 +65,7 @@ RunSummary runMember(const Member& m, const fs::path& dir) {
   }
   const LawKind law = m.controller == "static" ? LawKind::kStatic : LawKind::kDynamic;
   const FlowServoConfig cfg = paperFlowConfig(scene.features, law);
-  auto estimator = makePaperEstimator("perspective", k);
+  auto estimator = makeEstimator("perspective", k);
   sc.estimator = "perspective";
   sc.h = scene.features.dimension();
   sc.dt = cfg.dt;

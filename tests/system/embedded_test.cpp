@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -35,7 +36,7 @@ TEST_P(EmbeddedVsCore, KinematicRunIsFlowServoLoop) {
 
   const AnalyticScene scene = makeAnalyticScene(cfg.scene);
   AnalyticServoPlant plant(scene.plant, scene.x0);
-  auto estimator = makePaperEstimator(cfg.estimator, scene.plant.markerCount());
+  auto estimator = makeEstimator(cfg.estimator, scene.plant.markerCount());
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, flowConfigFor(cfg));
   const ServoResult r = loop.run(plant);
 

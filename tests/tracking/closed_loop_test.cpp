@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <deformservo/camera/renderer.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/robot/arm.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -127,7 +128,7 @@ TEST_P(RobotCameraLoop, FlowControllerConvergesOnTrackedImages) {
   const AnalyticScene scene = makeAnalyticScene(lc.scene);
   ASSERT_LT((pinholeCamera(scene.rig).perspective().M() - scene.plant.camera().M()).norm(), 1e-9);
   RobotCameraPlant plant(scene, lc.fps, 2.0);
-  auto estimator = makePaperEstimator("perspective", scene.plant.markerCount());
+  auto estimator = makeEstimator("perspective", scene.plant.markerCount());
   FlowServoConfig cfg = paperFlowConfig(scene.features, LawKind::kDynamic);
   FlowServoLoop loop(scene.features, scene.y_star, *estimator, cfg);
   const ServoResult res = loop.run(plant);

@@ -39,10 +39,6 @@ Rig makeRig(const ExperimentSpec& e);
 /// marker world positions r (m).
 void projectMarkers(const Rig& rig, const std::vector<Vec3>& r, VecX& s);
 
-/// The estimator of estimator.type with its gains, for k markers. Throws
-/// std::invalid_argument for a type without an estimator (e.g. none).
-std::unique_ptr<PointJacobianEstimator> makeEstimator(const EstimatorSpec& s, int k);
-
 /// Algorithm 1's configuration: the paper's for the features, with the experiment's law, gains,
 /// timing, exploration and eq 2 limits.
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& features);

@@ -23,8 +23,4 @@ FlowServoConfig paperFlowConfig(const FeatureStack& features, LawKind law);
 /// Algorithm 2 with the gains of section 6.4 and six offline sample offsets spread like Fig 16.
 AdaptiveServoConfig paperAdaptiveConfig();
 
-/// "perspective" (eq 27, Gamma_1 of eq 68), "broyden" (Gamma_B = 0.02) or "affine"
-/// (Gamma_A = 1e4); throws std::invalid_argument for other names.
-std::unique_ptr<PointJacobianEstimator> makePaperEstimator(const std::string& name, int k);
-
 }  // namespace deformservo

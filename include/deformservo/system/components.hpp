@@ -21,6 +21,7 @@
 #include <deformservo/control/controllers.hpp>
 #include <deformservo/estimation/estimator.hpp>
 #include <deformservo/estimation/filter.hpp>
+#include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_plant.hpp>
 #include <deformservo/robot/arm.hpp>
 #include <deformservo/servo/loops.hpp>

@@ -1,0 +1,102 @@
+#include <cmath>
+#include <stdexcept>
+
+#include <deformservo/core/check.hpp>
+#include <deformservo/estimation/affine_estimator.hpp>
+#include <deformservo/estimation/broyden.hpp>
+#include <deformservo/estimation/flow_estimator.hpp>
+#include <deformservo/estimation/registry.hpp>
+
+namespace deformservo {
+
+namespace {
+
+std::string positive(const std::vector<double>& g) {
+  for (double x : g)
+    if (!(x > 0 && std::isfinite(x))) return "must be > 0";
+  return {};
+}
+
+std::vector<EstimatorEntry> makeRegistry() {
+  std::vector<EstimatorEntry> r;
+  r.push_back({"perspective",
+               {11, 2},
+               "the 11 diagonal gains of N_j (eq 68) or 2 (first six, last five)",
+               positive,
+               [](int k, const std::vector<double>& g) {
+                 FlowEstimatorConfig c;
+                 if (g.size() == 2) {
+                   c.gamma.head<6>().setConstant(g[0]);
+                   c.gamma.tail<5>().setConstant(g[1]);
+                 } else if (g.size() == 11) {
+                   for (int i = 0; i < 11; ++i) c.gamma(i) = g[static_cast<std::size_t>(i)];
+                 }
+                 return std::unique_ptr<PointJacobianEstimator>(
+                     std::make_unique<FlowEstimator>(k, c));
+               }});
+  r.push_back({"broyden",
+               {1},
+               "Gamma_B (section 6.6), one number in (0, 2)",
+               [](const std::vector<double>& g) {
+                 const std::string p = positive(g);
+                 if (!p.empty()) return p;
+                 return g[0] < 2.0 ? std::string() : std::string("Gamma_B must lie in (0, 2)");
+               },
+               [](int k, const std::vector<double>& g) {
+                 BroydenConfig c;
+                 if (!g.empty()) c.gain = g[0];
+                 return std::unique_ptr<PointJacobianEstimator>(
+                     std::make_unique<BroydenEstimator>(k, c));
+               }});
+  r.push_back({"affine",
+               {1},
+               "Gamma_A = gamma I (section 6.6), one number",
+               positive,
+               [](int k, const std::vector<double>& g) {
+                 AffineEstimatorConfig c;
+                 if (!g.empty()) c.gamma = g[0];
+                 return std::unique_ptr<PointJacobianEstimator>(
+                     std::make_unique<AffineEstimator>(k, c));
+               }});
+  return r;
+}
+
+}  // namespace
+
+const std::vector<EstimatorEntry>& estimatorRegistry() {
+  static const std::vector<EstimatorEntry> registry = makeRegistry();
+  return registry;
+}
+
+std::string estimatorNames() {
+  const auto& r = estimatorRegistry();
+  std::string s;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (i > 0) s += i + 1 == r.size() ? " or " : ", ";
+    s += r[i].name;
+  }
+  return s;
+}
+
+const EstimatorEntry& findEstimator(const std::string& name) {
+  for (const EstimatorEntry& e : estimatorRegistry())
+    if (e.name == name) return e;
+  throw std::invalid_argument(
+      describe("unknown estimator '", name, "' (expected ", estimatorNames(), ")"));
+}
+
+std::unique_ptr<PointJacobianEstimator> makeEstimator(const std::string& name, int k,
+                                                      const std::vector<double>& gamma) {
+  const EstimatorEntry& e = findEstimator(name);
+  if (!gamma.empty()) {
+    bool size_ok = false;
+    for (std::size_t n : e.gamma_sizes) size_ok = size_ok || n == gamma.size();
+    DS_REQUIRE(size_ok, describe("estimator ", name, " gamma"),
+               describe("expected ", e.gamma_help));
+    const std::string why = e.check_gamma(gamma);
+    DS_REQUIRE(why.empty(), describe("estimator ", name, " gamma"), why);
+  }
+  return e.make(k, gamma);
+}
+
+}  // namespace deformservo
