@@ -191,9 +191,14 @@ int run(const Options& o) {
   ProgressPrinter printer(o.quiet);
   ro.progress = [&](const Progress& p) { printer(p); };
   if (!o.quiet) {
-    std::printf("deformservo: %s (%s)\n  %s plant, scene %s, law %s, estimator %s, %s\n",
-                spec.name.c_str(), o.file.c_str(), toString(spec.plant), spec.scene.name.c_str(),
-                toString(spec.controller.law), spec.estimator.type.c_str(),
+    // A comparison's members differ in law or estimator: name what they compare.
+    const std::string methods = spec.isComparison()
+                                    ? "comparison of " + std::to_string(spec.members.size()) +
+                                          " members by " + spec.compare_by
+                                    : std::string("law ") + toString(spec.controller.law) +
+                                          ", estimator " + spec.estimator.type;
+    std::printf("deformservo: %s (%s)\n  %s plant, scene %s, %s, %s\n", spec.name.c_str(),
+                o.file.c_str(), toString(spec.plant), spec.scene.name.c_str(), methods.c_str(),
                 o.multiprocess ? "four processes over LCM udpm" : "embedded");
     std::fflush(stdout);
   }
@@ -235,6 +240,14 @@ int run(const Options& o) {
   for (const RunOutcome& r : outs) {
     for (const std::string& n : r.notes)
       std::fprintf(stderr, "deformservo: %s: %s\n", r.summary.experiment.c_str(), n.c_str());
+    if (!r.ok) {  // said even with --quiet: the exit status alone does not say which or why
+      const RunSummary& s = r.summary;
+      std::fprintf(stderr,
+                   "deformservo: %s: FAILED: |dy| = %.4g at the end (threshold %.4g) after %.2f s "
+                   "of servo\n",
+                   s.experiment.c_str(), s.final_error_norm, s.threshold,
+                   static_cast<double>(s.ticks) * s.dt);
+    }
     ok = ok && r.ok;
   }
   return ok ? 0 : kExitFailed;

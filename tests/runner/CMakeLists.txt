@@ -92,6 +92,16 @@ add_test(NAME runner_cli_failed_run
           run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
           --out ${_out}/failed --set outputs.video=false --set outputs.plots=false
           --set duration=1)
+# --quiet still says that a run failed, and why.
+add_test(NAME runner_cli_failed_run_quiet
+  COMMAND ${_cli} 1 --stderr "beam_curvature_angle_analytic: FAILED: |dy| = " --stderr "threshold" --
+          run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
+          --out ${_out}/failed_quiet --quiet --set outputs.video=false --set outputs.plots=false
+          --set duration=1)
+add_test(NAME runner_cli_comparison_header
+  COMMAND ${_cli} 1 --stdout "comparison of 3 members by controller" --
+          run ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml --out ${_out}/laws_header
+          --set outputs.video=false --set outputs.plots=false --set duration=0.5)
 add_test(NAME runner_cli_check
   COMMAND ${_cli} 0 --stdout "comparison of 3 members" --
           check ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml)
