@@ -95,7 +95,9 @@ class ProgressPrinter {
   explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
   void operator()(const Progress& p) {
     if (quiet_) return;
-    const double frac = p.total_time > 0 ? std::min(1.0, p.sim_time / p.total_time) : 1.0;
+    // The run ends at convergence, before total_time (the longest it can take): done is 100 %.
+    const bool done = std::string(p.phase) == "done";
+    const double frac = done || p.total_time <= 0 ? 1.0 : std::min(1.0, p.sim_time / p.total_time);
     char err[32];
     if (std::isfinite(p.error_norm)) {
       std::snprintf(err, sizeof err, "%.4g", p.error_norm);
@@ -110,11 +112,11 @@ class ProgressPrinter {
     if (tty_) {
       constexpr int kWidth = 30;
       const int fill = static_cast<int>(frac * kWidth);
-      std::fprintf(stderr, "\r%-28.28s [%.*s%*s] %6.1f/%.0f s  %-6s |dy| %-10s %7.0f ticks/s",
+      std::fprintf(stderr, "\r%-28.28s [%.*s%*s] %6.1f s (max %.0f)  %-6s |dy| %-10s %7.0f ticks/s",
                    p.experiment.c_str(), fill, "##############################", kWidth - fill, "",
                    p.sim_time, p.total_time, p.phase, err, p.ticks_per_s);
       std::fflush(stderr);
-    } else if (frac * 10 >= next_decile_ || std::string(p.phase) == "done") {
+    } else if (frac * 10 >= next_decile_ || done) {
       std::fprintf(stderr, "%s: %3.0f %%  t = %6.1f s  %-6s |dy| = %-10s %7.0f ticks/s\n",
                    p.experiment.c_str(), 100 * frac, p.sim_time, p.phase, err, p.ticks_per_s);
       next_decile_ = static_cast<int>(frac * 10) + 1;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <string_view>
 
 #include <opencv2/core/mat.hpp>
 
@@ -341,11 +342,28 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
                      dt;
   // The adaptive law's sampling phase has no fixed length: its total is known once it ends.
   double servo_start = adaptive ? kNaN : init_time;
+  // ticks/s over the last 0.2-0.4 s of wall time (from the previous window's start), not since
+  // the start: the target phase and the set-up would weigh on it for the whole run.
+  struct Anchor {
+    double wall = -1.0;
+    long ticks = 0;
+  };
+  Anchor window, previous;
   auto report = [&](const char* phase, double t, double err, long ticks) {
     if (!o.progress) return;
     const double wall = wallSeconds();
+    // No ticks yet (the target phase): nothing to measure; a new count restarts the windows.
+    if (ticks > 0 && (window.wall < 0 || ticks < window.ticks)) window = previous = {wall, ticks};
+    if (ticks > 0 && wall - window.wall >= 0.2) {
+      previous = window;
+      window = {wall, ticks};
+    }
+    const Anchor& from = previous.wall < window.wall ? previous : window;
+    const double rate = ticks > 0 && wall > from.wall && ticks > from.ticks
+                            ? static_cast<double>(ticks - from.ticks) / (wall - from.wall)
+                            : 0.0;
     const double total = (std::isfinite(servo_start) ? servo_start : t) + e.duration;
-    o.progress({e.name, phase, t, total, err, wall > 0 ? static_cast<double>(ticks) / wall : 0.0});
+    o.progress({e.name, phase, t, total, err, rate});
   };
   report("target", 0.0, kNaN, 0);
 

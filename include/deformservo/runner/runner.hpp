@@ -19,7 +19,7 @@ struct Progress {
   double sim_time;     ///< s since the run started (all phases)
   double total_time;   ///< s, the longest the run can take (all phases)
   double error_norm;   ///< ||dy|| (NaN before the first servo tick)
-  double ticks_per_s;  ///< control ticks per wall-clock second so far
+  double ticks_per_s;  ///< control ticks per wall-clock second, over the last >= 0.2 s
 };
 using ProgressCallback = std::function<void(const Progress&)>;
 
