@@ -179,13 +179,10 @@ int run(const Options& o) {
   }
   RunOptions ro;
   ro.out_dir = o.out.empty() ? "results/" + spec.name : o.out;
-  {
-    std::error_code ec;
-    fs::create_directories(ro.out_dir, ec);
-    if (ec || !fs::is_directory(ro.out_dir)) {
-      throw UsageError("--out " + ro.out_dir + ": cannot create the output directory (" +
-                       (ec ? ec.message() : std::string("not a directory")) + ")");
-    }
+  try {  // decided before the run: one behaviour for every unwritable destination
+    checkOutputDirectory(ro.out_dir, spec);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--out: ") + e.what());
   }
   ro.python = toolsPython();
   ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);

@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -315,6 +316,66 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
              "a marker leaves the image at the target: choose a smaller displacement");
   if (target_pixels) *target_pixels = s;
   return f.value(s);
+}
+
+const std::vector<std::string>& runOutputNames() {
+  static const std::vector<std::string> names = {"summary.json",
+                                                 "trace.csv",
+                                                 "run.lcmlog",
+                                                 "video.avi",
+                                                 "experiment.yaml",
+                                                 "plots.txt",
+                                                 "summary.md",
+                                                 "summary.csv",
+                                                 "error.png",
+                                                 "error_norm.png",
+                                                 "image_trajectory.png",
+                                                 "ee_position.png",
+                                                 "velocity.png",
+                                                 "flow.png",
+                                                 "error_norm_compare.png",
+                                                 "flow_compare.png"};
+  return names;
+}
+
+namespace {
+
+void checkOneOutputDirectory(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw std::invalid_argument(describe(dir, ": cannot create the output directory (",
+                                         ec ? ec.message() : std::string("not a directory"), ")"));
+  }
+  for (const std::string& name : runOutputNames()) {
+    const fs::path p = fs::path(dir) / name;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (ec || st.type() == fs::file_type::not_found) continue;
+    if (st.type() == fs::file_type::symlink) {
+      throw std::invalid_argument(
+          describe(p.string(), ": is a symlink; a run does not write through one"));
+    }
+    if (st.type() != fs::file_type::regular) {
+      throw std::invalid_argument(describe(p.string(), ": exists and is not a regular file"));
+    }
+    std::ofstream probe(p, std::ios::app);  // opening to append changes nothing
+    if (!probe) throw std::invalid_argument(describe(p.string(), ": cannot be written"));
+  }
+  const fs::path probe_path = fs::path(dir) / ".deformservo-write-test";
+  {
+    std::ofstream probe(probe_path);
+    if (!probe) {
+      throw std::invalid_argument(describe(dir, ": the output directory is not writable"));
+    }
+  }
+  fs::remove(probe_path, ec);
+}
+
+}  // namespace
+
+void checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec) {
+  checkOneOutputDirectory(dir);
+  for (const MemberSpec& m : spec.members) checkOneOutputDirectory(dir + "/" + m.name);
 }
 
 RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {

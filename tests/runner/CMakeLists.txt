@@ -92,6 +92,15 @@ add_test(NAME runner_cli_failed_run
           run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
           --out ${_out}/failed --set outputs.video=false --set outputs.plots=false
           --set duration=1)
+# An output that is a symlink is refused before the run, exit 2.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/symlinked_out)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/symlink_target.txt "keep\n")
+file(CREATE_LINK ${CMAKE_CURRENT_BINARY_DIR}/symlink_target.txt
+     ${CMAKE_CURRENT_BINARY_DIR}/symlinked_out/summary.json SYMBOLIC)
+add_test(NAME runner_cli_symlinked_output
+  COMMAND ${_cli} 2 --stderr "summary.json: is a symlink" --
+          run ${PROJECT_SOURCE_DIR}/config/point_adaptive.yaml
+          --out ${CMAKE_CURRENT_BINARY_DIR}/symlinked_out --quiet)
 # --quiet still says that a run failed, and why.
 add_test(NAME runner_cli_failed_run_quiet
   COMMAND ${_cli} 1 --stderr "beam_curvature_angle_analytic: FAILED: |dy| = " --stderr "threshold" --

@@ -113,6 +113,38 @@ std::vector<Vec3> traceVelocities(const std::string& path) {
 
 // Eq 2 on a run where it binds: the Bullet beam saturates for a while, and no axis of any
 // command (exploration included) exceeds its limit c_i.
+// Outputs are decided before the run: a symlinked output is refused (its target untouched), as
+// is an output name that is a directory or an output directory that is a file.
+TEST(OutputDirectory, RefusesSymlinksAndNonFilesBeforeTheRun) {
+  const ExperimentSpec e =
+      loadExperiment(kConfigDir + "/point_laws_comparison.yaml", {"plant=analytic"});
+  const std::string dir = outDir();
+  checkOutputDirectory(dir, e);
+  EXPECT_TRUE(fs::is_directory(dir));
+  EXPECT_TRUE(fs::is_directory(dir + "/" + e.members[0].name)) << "members are checked too";
+  EXPECT_FALSE(fs::exists(dir + "/.deformservo-write-test"));
+  const std::string target = outDir("_target.txt");
+  std::ofstream(target) << "keep";
+  fs::create_symlink(target, dir + "/summary.json");
+  try {
+    checkOutputDirectory(dir, e);
+    FAIL() << "a symlinked summary.json must be refused";
+  } catch (const std::invalid_argument& err) {
+    EXPECT_NE(std::string(err.what()).find("summary.json: is a symlink"), std::string::npos)
+        << err.what();
+  }
+  std::ifstream in(target);
+  std::string text;
+  in >> text;
+  EXPECT_EQ(text, "keep");
+  fs::remove(dir + "/summary.json");
+  fs::create_directories(dir + "/" + e.members[1].name + "/trace.csv");
+  EXPECT_THROW(checkOutputDirectory(dir, e), std::invalid_argument) << "trace.csv is a directory";
+  const std::string file = outDir("_file");
+  std::ofstream(file) << "x";
+  EXPECT_THROW(checkOutputDirectory(file, e), std::invalid_argument) << "--out is a file";
+}
+
 TEST(ExperimentRun, VelocityLimitsHoldOnEveryAxisWhereTheyBind) {
   const ExperimentSpec e = loadExperiment(kConfigDir + "/beam_curvature_angle.yaml", quiet());
   const RunOutcome out = runSingle(e, options(outDir()));

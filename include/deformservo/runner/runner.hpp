@@ -48,6 +48,16 @@ struct RunOutcome {
 /// an output cannot be written, std::invalid_argument on a spec the components reject.
 RunOutcome runSingle(const ExperimentSpec& spec, const RunOptions& options);
 
+/// The file names a run (or a comparison, in its directory) may write.
+const std::vector<std::string>& runOutputNames();
+
+/// Decides before a run whether `dir` (created when missing) can take its outputs: a writable
+/// directory (a file is created and removed in it), in which no output name is a symlink (a
+/// run never writes through one) or something that is not a regular file. Throws
+/// std::invalid_argument naming the path and the reason. A comparison checks its members'
+/// directories too.
+void checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec);
+
 /// How one member of a comparison is run (runSingle by default).
 using MemberRunner = std::function<RunOutcome(const ExperimentSpec&, const RunOptions&)>;
 
