@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include <deformservo/config/scene.hpp>
+#include <deformservo/core/check.hpp>
 
 namespace deformservo::config {
 
@@ -115,7 +116,21 @@ SceneSpec parseScene(const YAML::Node& root, const Source& source) {
   s.name = r.required<std::string>("name");
   s.description = r.optional<std::string>("description", "");
   if (auto sim = r.optionalMap("simulation")) s.simulation = readSimulation(*sim);
-  s.object = readObject(r.map("object"));
+  {
+    const MapReader object = r.map("object");
+    s.object = readObject(object);
+    // What this machine can run: Bullet's implicit solve costs about 10 us per node and
+    // substep (1 ms a tick at 100 nodes, bench/RESULTS.md). Beyond 0.5 s per 4 ms tick (125x
+    // slower than real time) a run would not finish in any useful time, or not fit in memory.
+    const double nodes =
+        static_cast<double>(s.object.nodes[0]) * s.object.nodes[1] * s.object.nodes[2];
+    const double seconds = 1e-5 * nodes * s.simulation.substeps;
+    object.check(seconds <= 0.5, "nodes",
+                 describe("a mesh of ", nodes, " nodes at ", s.simulation.substeps,
+                          " substep(s) a tick would take about ", seconds,
+                          " s of computing per control tick (10 us per node and substep); the "
+                          "limit is 0.5 s: use fewer nodes or substeps"));
+  }
   s.material = readMaterial(r.map("material"));
 
   for (const MapReader& f : readMapSequence(r, "fixtures")) {

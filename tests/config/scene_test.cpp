@@ -151,6 +151,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"region", "    max: [0.02, 0.025, 0.20]", "    max: [0.02, 0.025, 0.10]",
                 "fixtures[0].max", "max: [0.02, 0.025, 0.10]", "max >= min"},
         BadCase{"camera", "  fx: 600", "  fx: 0", "camera.fx", "fx: 0", "in [1, 100000]"},
+        // Meshes and substeps this machine cannot run in useful time are refused up front.
+        BadCase{"mesh_cost", "  nodes: [3, 3, 11]", "  nodes: [200, 200, 200]", "object.nodes",
+                "nodes: [200, 200, 200]", "limit is 0.5 s"},
+        BadCase{"substep_cost", "  substeps: 1", "  substeps: 1000", "object.nodes",
+                "nodes: [3, 3, 11]", "1000 substep(s)"},
         BadCase{"distortion", "  noise: 0.0", "  noise: 0.0\n  distortion: [0.1, 0.2]",
                 "camera.distortion", "distortion:", "5 coefficients"}),
     [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.tag); });
