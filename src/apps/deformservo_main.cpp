@@ -272,7 +272,7 @@ int main(int argc, char** argv) {
       "runs its members one after the other)");
   run_cmd
       ->add_option("--lcm-url", o.lcm_url,
-                   "the processes' LCM URL (default: udpm on 239.255.76.67:7667)")
+                   "the processes' LCM URL (default: a udpm port of the run's own)")
       ->needs(mp);
   run_cmd->add_flag("--quiet", o.quiet, "no progress, table or file list");
   CLI::App* check_cmd =

@@ -70,7 +70,9 @@ int main(int argc, char** argv) {
   cli.app.add_option("--sim-log", sim_log, "the sim records the run (deformservo-sim --record)");
   return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     SystemConfig cfg = args.config;
-    if (cfg.lcm_url.empty()) cfg.lcm_url = defaultUdpmUrl();
+    // A run of its own unless told: concurrent runs must not hear each other.
+    std::optional<RunUrlLease> lease;
+    if (cfg.lcm_url.empty()) cfg.lcm_url = lease.emplace().url();
     apps::installSignalHandlers();
     LcmBus bus(cfg.lcm_url);
     std::map<std::string, ProcessStatus> seen;

@@ -83,18 +83,13 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
 
   // Lockstep: every tick waits for its command, so the run is the embedded one, whatever the
   // load of the machine; the sim records the log (complete in lockstep).
-  std::vector<std::string> args = {"--mode",
-                                   "lockstep",
-                                   "--lcm-url",
-                                   o.lcm_url.empty() ? defaultUdpmUrl() : o.lcm_url,
-                                   "--sim-log",
-                                   log,
-                                   "--bin-dir",
-                                   bin_dir,
-                                   "--start-timeout-s",
-                                   "60",
-                                   "--experiment",
-                                   fs::absolute(spec.file).string()};
+  // A URL of the run's own unless one is given: concurrent runs must not hear each other.
+  std::optional<RunUrlLease> lease;
+  const std::string url = o.lcm_url.empty() ? lease.emplace().url() : o.lcm_url;
+  std::vector<std::string> args = {"--mode",    "lockstep",     "--lcm-url",
+                                   url,         "--sim-log",    log,
+                                   "--bin-dir", bin_dir,        "--start-timeout-s",
+                                   "60",        "--experiment", fs::absolute(spec.file).string()};
   for (const std::string& s : spec.overrides) {
     args.push_back("--set");
     args.push_back(s);
@@ -104,7 +99,7 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   std::optional<LcmBus> listen;
   std::optional<Subscriber<DeformationState>> deformation;
   if (o.progress) {
-    listen.emplace(o.lcm_url.empty() ? defaultUdpmUrl() : o.lcm_url);
+    listen.emplace(url);
     deformation.emplace(*listen, std::string(channels::kDeformation));
   }
   std::int64_t reported = -1;

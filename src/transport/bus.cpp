@@ -1,4 +1,7 @@
+#include <fcntl.h>
 #include <stdexcept>
+#include <sys/file.h>
+#include <unistd.h>
 #include <utility>
 
 #include <lcm/lcm-cpp.hpp>
@@ -16,6 +19,27 @@ std::string defaultUdpmUrl() {
   // 4 MiB: the largest receive buffer an unprivileged process gets here (net.core.rmem_max);
   // see bench/RESULTS.md, "Transport".
   return "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+}
+
+RunUrlLease::RunUrlLease() {
+  for (int port = 17667; port < 18667; ++port) {
+    const std::string path = "/tmp/deformservo-lcm-" + std::to_string(port) + ".lock";
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+      fd_ = fd;
+      port_ = port;
+      url_ = "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
+      return;
+    }
+    ::close(fd);
+  }
+  throw std::runtime_error(
+      "RunUrlLease: every LCM port of 17667..18666 is held by a live run; give --lcm-url");
+}
+
+RunUrlLease::~RunUrlLease() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
 }
 
 std::int64_t wallClockUtime() {

@@ -41,7 +41,8 @@ set(_xmp_cases
   "same-trajectory-adaptive|same-trajectory|point_adaptive.yaml|duration=5|plant=analytic"
   "end-to-end-adaptive|end-to-end|point_adaptive.yaml|duration=1"
   "same-trajectory-feedforward|same-trajectory|point_estimators_comparison.yaml|no-compare|duration=1|controller.exploration.period=0.5|estimator.type=affine"
-  "comparison|comparison|point_laws_comparison.yaml|duration=2|plant=analytic|target.displacement=[0,0.03,0.02]")
+  "comparison|comparison|point_laws_comparison.yaml|duration=2|plant=analytic|target.displacement=[0,0.03,0.02]"
+  "concurrent|concurrent|beam_curvature_angle_analytic.yaml|duration=3")
 set(_port 7811)
 foreach(_case IN LISTS _xmp_cases)
   string(REPLACE "|" ";" _args "${_case}")

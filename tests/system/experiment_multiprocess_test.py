@@ -13,6 +13,10 @@ runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same fi
       deformservo run FILE --multiprocess on a comparison: every member on the processes, one
       after the other, summary.md and summary.csv, each member's summary as the embedded run's
 
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT concurrent FILE [KEY=VALUE...]
+      two deformservo run FILE --multiprocess at once, without --lcm-url: a URL each, and
+      both traces as runSingle's
+
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
 """
 
@@ -100,6 +104,40 @@ def same_trajectory(bin_dir, config, port, overrides):
         if max(worst) > TOLERANCE:
             fail(f"the processes' trajectory differs from runSingle's by {max(worst):.3g}")
         print("same trajectory as runSingle")
+
+
+def concurrent(bin_dir, config, port, overrides):
+    """Two `deformservo run --multiprocess` at once without --lcm-url: each takes a URL of its
+    own, and both runs end as the embedded run does, trace for trace."""
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        emb = os.path.join(d, "embedded")
+        rc = run_embedded(bin_dir, config, overrides, emb)
+        outs = [os.path.join(d, f"run{i}") for i in range(2)]
+        runs = [subprocess.Popen([f"{bin_dir}/deformservo", "run", config, *sets(overrides),
+                                  "--multiprocess", "--out", o, "--quiet"],
+                                 stderr=subprocess.PIPE, text=True) for o in outs]
+        errs = [r.communicate(timeout=600)[1] for r in runs]
+        urls = set()
+        for r, err in zip(runs, errs):
+            if r.returncode != rc:
+                fail(f"a concurrent run exited with {r.returncode}, embedded {rc}: {err}")
+            for line in err.splitlines():
+                if "deformservo-launch: started" in line:
+                    urls.add(line.rsplit(" on ", 1)[-1])
+        if len(urls) != 2:
+            fail(f"the two runs did not each take a URL of their own: {urls}")
+        want = read_trace(os.path.join(emb, "trace.csv"))
+        for o in outs:
+            got = read_trace(os.path.join(o, "trace.csv"))
+            if len(got) != len(want):
+                fail(f"{o}: {len(got)} trace rows, the embedded run {len(want)}")
+            for a, b in zip(want, got):
+                for key in ("x_0", "x_1", "x_2", "v_0", "v_1", "v_2"):
+                    if abs(float(a[key]) - float(b[key])) > TOLERANCE:
+                        fail(f"{o}: {key} differs from the embedded run at t = {a['t']}")
+        print(f"two concurrent runs on {sorted(urls)}: both as the embedded run "
+              f"({len(want)} rows)")
 
 
 def read_trace(path):
@@ -236,6 +274,8 @@ def main():
         end_to_end(bin_dir, config, port, overrides)
     elif what == "comparison":
         comparison(bin_dir, config, port, overrides)
+    elif what == "concurrent":
+        concurrent(bin_dir, config, port, overrides)
     else:
         fail(f"unknown test {what}")
 

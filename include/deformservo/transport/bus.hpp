@@ -61,6 +61,25 @@ class Bus {
 /// camera images (bench/RESULTS.md, "Transport").
 std::string defaultUdpmUrl();
 
+/// A udpm URL of a run's own, so that concurrent runs on one machine do not hear each other
+/// (as ROS_DOMAIN_ID): defaultUdpmUrl's group on the first port of 17667..18666 that no other
+/// live run holds, held by an advisory lock (/tmp/deformservo-lcm-PORT.lock) for the lease's
+/// lifetime; a run that dies frees it. Throws std::runtime_error when every port is taken.
+class RunUrlLease {
+ public:
+  RunUrlLease();
+  ~RunUrlLease();
+  RunUrlLease(const RunUrlLease&) = delete;
+  RunUrlLease& operator=(const RunUrlLease&) = delete;
+  const std::string& url() const { return url_; }
+  int port() const { return port_; }
+
+ private:
+  int fd_ = -1;
+  int port_ = 0;
+  std::string url_;
+};
+
 /// A bus on one LCM instance: "udpm://...", "memq://", or anything LCM's URL accepts.
 class LcmBus final : public Bus {
  public:
