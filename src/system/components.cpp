@@ -367,17 +367,21 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
   }
   Vec3 v = Vec3::Zero();
   bool saturated = false, non_finite = false;
+  // Either stepper's outputs of the tick (the same accessors), for COMMAND and DEFORMATION.
+  auto take = [&](const auto& stepper, bool final, ServoPhase phase) {
+    v = stepper.velocity();  // after eq 2
+    y_ = stepper.y();
+    dy_ = stepper.error();
+    ydot_ = stepper.flow();
+    m_ = stepper.modelFlow();
+    phase_ = final ? RunPhase::kFinal
+                   : (phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit);
+    if (phase == ServoPhase::kServo) error_norm_ = dy_.norm();
+  };
   if (adaptive_) {
     const AdaptiveTick& a = adaptive_->step(state->x, points->s, points->valid);
-    v = adaptive_->velocity();  // after eq 2
+    take(*adaptive_, a.final, a.phase);
     saturated = a.saturated;
-    y_ = adaptive_->y();
-    dy_ = adaptive_->error();
-    ydot_ = adaptive_->flow();
-    m_ = adaptive_->modelFlow();
-    phase_ = a.final ? RunPhase::kFinal
-                     : (a.phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit);
-    if (a.phase == ServoPhase::kServo) error_norm_ = dy_.norm();
     if (a.final && adaptive_->result().converged && !converged_) {
       converged_ = true;
       converged_ticks_ = adaptive_->result().ticks;
@@ -385,15 +389,8 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
   } else {
     flow_->measure(points->s, state->xdot);
     const FlowStep& st = flow_->step(static_cast<long>(tick), points->s, jacobian->point);
-    v = flow_->velocity();  // after eq 2
+    take(*flow_, st.final, st.phase);
     saturated = st.saturated;
-    y_ = flow_->y();
-    dy_ = flow_->error();
-    ydot_ = flow_->flow();
-    m_ = flow_->modelFlow();
-    phase_ = st.final ? RunPhase::kFinal
-                      : (st.phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit);
-    if (st.phase == ServoPhase::kServo) error_norm_ = dy_.norm();
     if (st.converged && !converged_) {
       converged_ = true;
       converged_ticks_ = st.index;
