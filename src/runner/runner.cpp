@@ -41,6 +41,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 
 long ticksFor(double seconds, double dt) { return std::lround(seconds / dt); }
@@ -284,11 +285,26 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
   }
   const Rig rig = makeRig(e);
   std::unique_ptr<World> w = makeWorld(e);
+  std::vector<Vec3> r0, r;
+  w->markers(r0);
   holdStill(*w, e.hold, e.period);
-  std::vector<Vec3> r;
   VecX s(2 * w->markerCount());
   w->markers(r);
+  // A marker that travels more than the object's largest edge while the end effector holds
+  // still: the material cannot carry the object's weight (a scene problem, not the camera's).
+  const double size = e.plant == PlantKind::kBullet ? e.scene.object.size.maxCoeff() : kInf;
+  for (std::size_t i = 0; i < r.size() && i < r0.size(); ++i) {
+    const double moved = (r[i] - r0[i]).norm();
+    if (!(moved <= size)) {
+      throw config::ConfigError(
+          e.scene.file, 0, "material",
+          describe("marker ", i, " moved ", moved, " m while the object was held still (the ",
+                   "object is ", size, " m long): the object collapses under its own weight; ",
+                   "check material.young_modulus, material.density and simulation.gravity"));
+    }
+  }
   projectMarkers(rig, r, s);
+  const VecX y0 = f.value(s);
   for (int i = 0; i < w->markerCount(); ++i) {
     if (!s.segment<2>(2 * i).allFinite()) {
       throw config::ConfigError(
@@ -315,7 +331,21 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
   DS_REQUIRE(s.allFinite(), e.file + ": target",
              "a marker leaves the image at the target: choose a smaller displacement");
   if (target_pixels) *target_pixels = s;
-  return f.value(s);
+  const VecX y_star = f.value(s);
+  // A target the features do not tell from the start "converges" at tick 0 and says nothing:
+  // the object did not deform (too stiff, too damped) or the motion does not show in them.
+  VecX dy(y_star.size());
+  f.error(y0, y_star, dy);
+  // (A feed-forward run has no convergence to judge: its y* is only for the record.)
+  if (e.controller.law != LawKind::kFeedForward && dy.allFinite() && dy.norm() < e.small_val) {
+    throw config::ConfigError(
+        e.file, 0, e.target.scene_target ? "target.scene_target" : "target.displacement",
+        describe("the target changes the features by ", dy.norm(), ", less than small_val (",
+                 e.small_val, "): the run would end at its first tick. The object did not ",
+                 "deform (check the scene's material: young_modulus, damping) or the motion ",
+                 "does not show in the features"));
+  }
+  return y_star;
 }
 
 const std::vector<std::string>& runOutputNames() {

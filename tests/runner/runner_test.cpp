@@ -145,6 +145,34 @@ TEST(OutputDirectory, RefusesSymlinksAndNonFilesBeforeTheRun) {
   EXPECT_THROW(checkOutputDirectory(file, e), std::invalid_argument) << "--out is a file";
 }
 
+// Physically meaningless scenes are refused with a reason that names the scene, not run:
+// a sheet too stiff to deform gives a target the features cannot tell from the start, and one
+// too soft to carry its weight collapses while held (not "marker 0 is not in the image").
+TEST(ExperimentTarget, MeaninglessMaterialsAreRefusedWithTheirReason) {
+  const std::string file = kConfigDir + "/foam_three_angles.yaml";
+  const std::vector<std::string> quick = {"controller.exploration.period=0.2"};
+  std::vector<std::string> stiff = quick;
+  stiff.push_back("scene_set=[material.young_modulus=1e300]");
+  try {
+    computeTarget(loadExperiment(file, stiff));
+    FAIL() << "a target that does not deform the sheet must be refused";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key(), "target.displacement") << e.what();
+    EXPECT_NE(std::string(e.what()).find("did not deform"), std::string::npos) << e.what();
+  }
+  std::vector<std::string> soft = quick;
+  soft.push_back("scene_set=[material.density=1e9]");
+  try {
+    computeTarget(loadExperiment(file, soft));
+    FAIL() << "a sheet that collapses under its weight must be refused";
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key(), "material") << e.what();
+    EXPECT_NE(std::string(e.what()).find("collapses under its own weight"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(computeTarget(loadExperiment(file, quick))) << "the shipped scene is fine";
+}
+
 TEST(ExperimentRun, VelocityLimitsHoldOnEveryAxisWhereTheyBind) {
   const ExperimentSpec e = loadExperiment(kConfigDir + "/beam_curvature_angle.yaml", quiet());
   const RunOutcome out = runSingle(e, options(outDir()));
