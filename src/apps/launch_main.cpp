@@ -6,23 +6,29 @@
 // --experiment and its --set flags are checked here and handed to every process.
 // --log PATH: lcm-logger records the run; --sim-log PATH: the sim records it (deformservo-sim
 // --record: complete in lockstep even when lcm-logger falls behind on a loaded machine).
-// Exit status: 0 when the sim finished its run, 1 when a process failed, 2 on bad flags,
-// 130 on Ctrl-C / SIGTERM.
+// Exit status: 0 when the sim finished its run converged (the command's last ||dy|| below
+// small_val; a feed-forward run: finished), 3 when it finished without converging (as
+// deformservo-embedded), 1 when a process failed, 2 on bad flags, 130 on Ctrl-C / SIGTERM.
 
 #include <cerrno>
 #include <climits>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <set>
 #include <sys/wait.h>
 
 #include <deformservo/runner/child_process.hpp>
+#include <deformservo/system/components.hpp>
 
 #include "process.hpp"
 
 namespace {
 
 using namespace deformservo;
+
+/// As deformservo-embedded: the run ended normally but ||dy|| is not below small_val.
+constexpr int kExitNotConverged = 3;
 
 struct Child {
   std::string name;
@@ -75,6 +81,12 @@ int main(int argc, char** argv) {
     if (cfg.lcm_url.empty()) cfg.lcm_url = lease.emplace().url();
     apps::installSignalHandlers();
     LcmBus bus(cfg.lcm_url);
+    // The run's outcome, as deformservo-embedded's: the command's last DEFORMATION against
+    // small_val (a feed-forward run has none to judge).
+    Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation));
+    const bool judge = !args.experiment || args.experiment->controller.law != LawKind::kFeedForward;
+    const double small_val =
+        args.experiment ? args.experiment->small_val : flowConfigFor(cfg).small_val;
     std::map<std::string, ProcessStatus> seen;
     Subscriber<ProcessStatus> status(bus, std::string(channels::kStatus),
                                      [&](const ProcessStatus& s) { seen[s.process] = s; });
@@ -116,8 +128,16 @@ int main(int argc, char** argv) {
         if (c.exited || waitpid(c.pid, &c.status, WNOHANG) != c.pid) continue;
         c.exited = true;
         if (c.name == "sim" && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) {
-          std::fprintf(stderr, "deformservo-launch: the run finished (%s)\n",
-                       seen.count("sim") ? seen["sim"].detail.c_str() : "");
+          // The command's answer to the last tick may still be on its way.
+          for (int i = 0; i < 10; ++i) bus.handle(std::chrono::milliseconds(10));
+          const DeformationState* d = deformations.latest();
+          const double err = d ? d->dy.norm() : std::nan("");
+          const bool converged = !judge || (d != nullptr && err < small_val);
+          std::fprintf(stderr, "deformservo-launch: the run finished (%s): %s |dy| = %.4g%s\n",
+                       seen.count("sim") ? seen["sim"].detail.c_str() : "",
+                       !judge ? "feed-forward," : (converged ? "converged," : "NOT converged,"),
+                       err, judge ? describe(" (small_val ", small_val, ")").c_str() : "");
+          if (!converged) code = kExitNotConverged;
         } else {
           std::fprintf(stderr, "deformservo-launch: FAILED: %s %s\n", c.name.c_str(),
                        runner::describeExit(c.status).c_str());

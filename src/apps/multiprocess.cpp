@@ -137,7 +137,8 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
     throw Interrupted(describe("stopped by ", strsignal(g_signal), ": ", launcher, " ",
                                describeExit(status), " after stopping the processes"));
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  // 3: the run ended without converging; the outputs say so.
+  if (!WIFEXITED(status) || (WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 3)) {
     throw std::runtime_error(WIFEXITED(status)
                                  ? describe(launcher, " exited with status ", WEXITSTATUS(status),
                                             " (its messages above say which process failed)")

@@ -83,13 +83,14 @@ def same_trajectory(bin_dir, config, port, overrides):
     lcm_or_skip(port)
     with tempfile.TemporaryDirectory() as d:
         emb = os.path.join(d, "embedded")
-        run_embedded(bin_dir, config, overrides, emb)
+        rc = run_embedded(bin_dir, config, overrides, emb)
         mp = os.path.join(d, "processes.lcmlog")
         r = subprocess.run([f"{bin_dir}/deformservo-launch", "--mode", "lockstep", "--lcm-url",
                             url(port), "--sim-log", mp, "--experiment", config,
                             *sets(overrides)], timeout=600)
-        if r.returncode != 0:
-            fail(f"launcher exited with {r.returncode}")
+        # The launcher's verdict is the embedded run's: 0 converged (or feed-forward), 3 not.
+        if r.returncode != (0 if rc == 0 else 3):
+            fail(f"launcher exited with {r.returncode}, the embedded run with {rc}")
         a, b = per_tick(os.path.join(emb, "run.lcmlog")), per_tick(mp)
         # runSingle senses once more after its last command and logs nothing there; the
         # processes answer that tick too (and the sim stops without applying it).

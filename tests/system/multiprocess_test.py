@@ -142,12 +142,13 @@ def same_trajectory(bin_dir, port):
     with tempfile.TemporaryDirectory() as d:
         emb, mp = os.path.join(d, "embedded.lcmlog"), os.path.join(d, "multi.lcmlog")
         logger = os.path.join(d, "logger.lcmlog")
-        subprocess.run([f"{bin_dir}/deformservo-embedded", *EXPERIMENT, "--log", emb], check=False,
-                       timeout=120)
+        embedded = subprocess.run([f"{bin_dir}/deformservo-embedded", *EXPERIMENT, "--log", emb],
+                                  check=False, timeout=120)
         r = subprocess.run([f"{bin_dir}/deformservo-launch", *EXPERIMENT, "--lcm-url", url(port),
                             "--sim-log", mp, "--log", logger], timeout=300)
-        if r.returncode != 0:
-            fail(f"launcher exited with {r.returncode}")
+        # 0 converged, 3 not: the same run, the same verdict as deformservo-embedded's.
+        if r.returncode != embedded.returncode:
+            fail(f"launcher exited with {r.returncode}, deformservo-embedded {embedded.returncode}")
         a, b = decode(emb), decode(mp)
         # lcm-logger's log must decode too; on a loaded machine it may miss events (counted).
         got = sum(1 for ev in lcm.EventLog(logger, "r") if ev.channel == "ROBOT_STATE")
@@ -406,7 +407,8 @@ def realtime(bin_dir, port):
                             "realtime", "--duration", "1", "--lcm-url", url(port),
                             "--sim-log", log], stderr=subprocess.PIPE, text=True, timeout=120)
         wall = time.time() - t0
-        if r.returncode != 0 or "deadline misses" not in r.stderr:
+        # A second of servoing does not reach the target: the launcher says so, exit 3.
+        if r.returncode != 3 or "deadline misses" not in r.stderr or "NOT converged" not in r.stderr:
             fail(f"launcher exit {r.returncode}: {r.stderr}")
         states = read_log(log)["ROBOT_STATE"]
         ticks = len(states)
