@@ -51,11 +51,9 @@ struct Options {
   bool quiet = false;
 };
 
-std::string selfDir() { return executableDir(); }
-
 /// ../share/deformservo/<what> of an installed binary, else the source tree's.
 std::string dataDir(const char* what, const char* source_dir) {
-  const fs::path installed = fs::path(selfDir()) / ".." / "share" / "deformservo" / what;
+  const fs::path installed = fs::path(executableDir()) / ".." / "share" / "deformservo" / what;
   if (fs::exists(installed)) return fs::weakly_canonical(installed).string();
   return source_dir;
 }
@@ -71,7 +69,7 @@ std::string toolsPython() {
 int sweep(const std::vector<std::string>& rest) {
   const std::string python = toolsPython();
   const std::string script = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR) + "/sweep.py";
-  const std::string self = selfDir() + "/deformservo";
+  const std::string self = executableDir() + "/deformservo";
   std::vector<std::string> args = {python, script, "--deformservo", self};
   args.insert(args.end(), rest.begin(), rest.end());
   std::vector<char*> cargs;
@@ -204,12 +202,12 @@ int run(const Options& o) {
   std::vector<RunOutcome> outs;
   std::vector<std::string> files;
   if (o.multiprocess && spec.isComparison()) {
-    const std::string bin = selfDir();
+    const std::string bin = executableDir();
     outs = runComparison(spec, ro, &files, [&](const ExperimentSpec& m, const RunOptions& mo) {
       return runMemberMultiprocess(m, mo, bin);
     });
   } else if (o.multiprocess) {
-    outs.push_back(runMultiprocess(spec, ro, selfDir()));
+    outs.push_back(runMultiprocess(spec, ro, executableDir()));
   } else if (spec.isComparison()) {
     outs = runComparison(spec, ro, &files);
   } else {

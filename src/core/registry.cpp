@@ -85,15 +85,17 @@ const EstimatorEntry& findEstimator(const std::string& name) {
       describe("unknown estimator '", name, "' (expected ", estimatorNames(), ")"));
 }
 
+std::string EstimatorEntry::gammaError(const std::vector<double>& gamma) const {
+  bool size_ok = false;
+  for (std::size_t n : gamma_sizes) size_ok = size_ok || n == gamma.size();
+  return size_ok ? check_gamma(gamma) : "expected " + gamma_help;
+}
+
 std::unique_ptr<PointJacobianEstimator> makeEstimator(const std::string& name, int k,
                                                       const std::vector<double>& gamma) {
   const EstimatorEntry& e = findEstimator(name);
   if (!gamma.empty()) {
-    bool size_ok = false;
-    for (std::size_t n : e.gamma_sizes) size_ok = size_ok || n == gamma.size();
-    DS_REQUIRE(size_ok, describe("estimator ", name, " gamma"),
-               describe("expected ", e.gamma_help));
-    const std::string why = e.check_gamma(gamma);
+    const std::string why = e.gammaError(gamma);
     DS_REQUIRE(why.empty(), describe("estimator ", name, " gamma"), why);
   }
   return e.make(k, gamma);

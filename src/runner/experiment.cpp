@@ -349,11 +349,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
       } else {
         e.estimator.gamma = {m.number("gamma", 0.0, 1e9, true)};
       }
-      const EstimatorEntry& x = findEstimator(e.estimator.type);
-      bool size_ok = false;
-      for (std::size_t n : x.gamma_sizes) size_ok = size_ok || n == e.estimator.gamma.size();
-      m.check(size_ok, "gamma", "expected " + x.gamma_help);
-      const std::string why = x.check_gamma(e.estimator.gamma);
+      const std::string why = findEstimator(e.estimator.type).gammaError(e.estimator.gamma);
       m.check(why.empty(), "gamma", why);
     }
     m.finish();

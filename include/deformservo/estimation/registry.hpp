@@ -22,6 +22,9 @@ struct EstimatorEntry {
   /// An estimator for k markers; an empty gamma gives the paper's gains.
   std::function<std::unique_ptr<PointJacobianEstimator>(int k, const std::vector<double>& gamma)>
       make;
+  /// Why `gamma` (non-empty) is refused: a size it does not take, or check_gamma's reason;
+  /// empty when it is accepted.
+  std::string gammaError(const std::vector<double>& gamma) const;
 };
 
 /// Every estimator, in the order the docs list them.
