@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 
 #include <BulletSoftBody/btDeformableBodySolver.h>
@@ -38,15 +39,6 @@ Vec3 toEigen(const btVector3& v) {
   return Vec3(static_cast<double>(v.x()), static_cast<double>(v.y()), static_cast<double>(v.z()));
 }
 
-std::vector<int> selectNodes(const TetMesh& mesh, const Vec3& centre,
-                             const config::BoxRegion& region) {
-  std::vector<int> out;
-  for (std::size_t i = 0; i < mesh.nodes.size(); ++i) {
-    if (region.contains(mesh.nodes[i] - centre, 1e-9)) out.push_back(static_cast<int>(i));
-  }
-  return out;
-}
-
 }  // namespace
 
 // Owned in construction order and destroyed in reverse, after the body has left the world.
@@ -77,20 +69,24 @@ SoftBodyPlant::SoftBodyPlant(const config::SceneSpec& scene)
   auto fail = [&](const std::string& key, const std::string& what) {
     throw config::ConfigError(scene_.file, 0, key, what);
   };
-  // Fixtures and tool.
+  // Fixtures and tool: the same place on the object at any resolution (selectRegion).
+  auto select = [&](const config::BoxRegion& region, const std::string& key) {
+    std::vector<int> sel;
+    try {
+      sel = selectRegion(mesh_, c, region);
+    } catch (const std::invalid_argument& e) {
+      fail(key, e.what());
+    }
+    if (sel.empty()) fail(key, "the region selects no mesh node");
+    return sel;
+  };
   std::vector<std::uint8_t> held(mesh_.nodes.size(), 0);
   for (std::size_t f = 0; f < scene_.fixtures.size(); ++f) {
-    const std::vector<int> sel = selectNodes(mesh_, c, scene_.fixtures[f].region);
-    if (sel.empty()) {
-      fail("fixtures[" + std::to_string(f) + "]",
-           "the region selects no mesh node (the mesh has nodes on a grid of " +
-               std::to_string(scene_.object.nodes[0]) + " x " +
-               std::to_string(scene_.object.nodes[1]) + " x " +
-               std::to_string(scene_.object.nodes[2]) + ")");
+    for (int i : select(scene_.fixtures[f].region, "fixtures[" + std::to_string(f) + "]")) {
+      held[static_cast<std::size_t>(i)] = 1;
     }
-    for (int i : sel) held[static_cast<std::size_t>(i)] = 1;
   }
-  for (int i : selectNodes(mesh_, c, scene_.effector.region)) {
+  for (int i : select(scene_.effector.region, "effector")) {
     if (held[static_cast<std::size_t>(i)] == 1) {
       fail("effector", "the tool region overlaps a fixture");
     }
@@ -103,7 +99,6 @@ SoftBodyPlant::SoftBodyPlant(const config::SceneSpec& scene)
       tool_rest_.push_back(mesh_.nodes[i]);
     }
   }
-  if (tool_.empty()) fail("effector", "the tool region selects no mesh node");
   // Markers.
   for (std::size_t m = 0; m < scene_.markers.size(); ++m) {
     try {
@@ -320,12 +315,16 @@ void SoftBodyPlant::restoreState(const PlantState& s) {
 }
 
 PointJacobian3D SoftBodyPlant::oracleMarkerJacobian(const OracleConfig& c) {
-  DS_REQUIRE(c.step > 0 && c.ramp_ticks >= 1 && c.settle_ticks >= 0, "oracleMarkerJacobian",
-             "need step > 0, ramp_ticks >= 1, settle_ticks >= 0");
+  DS_REQUIRE(c.step > 0 && c.ramp_ticks >= 1 && c.settle_ticks >= 0 && c.settle_block >= 1 &&
+                 c.max_settle_ticks >= c.settle_ticks && c.settle_tolerance >= 0,
+             "oracleMarkerJacobian",
+             "need step > 0, ramp_ticks >= 1, settle_ticks >= 0, settle_block >= 1, "
+             "max_settle_ticks >= settle_ticks, settle_tolerance >= 0");
   const PlantState saved = saveState();
   const int k = markerCount();
   PointJacobian3D J(3 * k, kDof);
-  MarkerPoints rp(k, 3), rm(k, 3);
+  MarkerPoints rp(k, 3), rm(k, 3), before(k, 3);
+  oracle_settle_ticks_ = 0;
   for (int j = 0; j < kDof; ++j) {
     for (int sign : {1, -1}) {
       restoreState(saved);
@@ -333,8 +332,19 @@ PointJacobian3D SoftBodyPlant::oracleMarkerJacobian(const OracleConfig& c) {
       for (int t = 1; t <= c.ramp_ticks; ++t) {
         step(saved.x + (x_goal - saved.x) * (static_cast<double>(t) / c.ramp_ticks));
       }
-      for (int t = 0; t < c.settle_ticks; ++t) step(x_goal);
-      markerPositions(sign > 0 ? rp : rm);
+      int held = 0;
+      for (; held < c.settle_ticks; ++held) step(x_goal);
+      MarkerPoints& r = sign > 0 ? rp : rm;
+      markerPositions(r);
+      while (held < c.max_settle_ticks) {
+        before = r;
+        const int block = std::min(c.settle_block, c.max_settle_ticks - held);
+        for (int t = 0; t < block; ++t) step(x_goal);
+        held += block;
+        markerPositions(r);
+        if ((r - before).rowwise().norm().maxCoeff() <= c.settle_tolerance * c.step) break;
+      }
+      oracle_settle_ticks_ = std::max(oracle_settle_ticks_, held);
     }
     for (int i = 0; i < k; ++i) {
       J.block<3, 1>(3 * i, j) = (rp.row(i) - rm.row(i)).transpose() / (2.0 * c.step);

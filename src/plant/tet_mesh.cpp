@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 
@@ -79,6 +80,46 @@ TetMesh makeBoxMesh(const Vec3& centre, const Vec3& size, const std::array<int, 
     if (e.first == 1) m.surface.push_back(e.second);
   }
   return m;
+}
+
+std::vector<int> selectRegion(const TetMesh& mesh, const Vec3& centre,
+                              const config::BoxRegion& region) {
+  DS_REQUIRE(!mesh.nodes.empty(), "selectRegion", "the mesh has no nodes");
+  static const char* const kAxis[3] = {"x", "y", "z"};
+  Vec3 lo = region.min, hi = region.max;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> layers;
+    layers.reserve(mesh.nodes.size());
+    for (const Vec3& n : mesh.nodes) layers.push_back(n(a) - centre(a));
+    std::sort(layers.begin(), layers.end());
+    const double span = layers.back() - layers.front();
+    const double tol = 1e-9 * std::max(1.0, span);
+    DS_REQUIRE(region.min(a) <= region.max(a) + tol && region.max(a) >= layers.front() - tol &&
+                   region.min(a) <= layers.back() + tol,
+               "selectRegion",
+               describe("the region's ", kAxis[a], " range [", region.min(a), ", ", region.max(a),
+                        "] m misses the object's [", layers.front(), ", ", layers.back(), "] m"));
+    const auto first = std::lower_bound(layers.begin(), layers.end(), region.min(a) - tol);
+    if (first != layers.end() && *first <= region.max(a) + tol) continue;  // a layer inside
+    // Between two layers: grow to the one nearest the middle (both when equally near).
+    const double mid = 0.5 * (region.min(a) + region.max(a));
+    double best = std::numeric_limits<double>::infinity();
+    for (double l : layers) best = std::min(best, std::abs(l - mid));
+    lo(a) = std::numeric_limits<double>::infinity();
+    hi(a) = -lo(a);
+    for (double l : layers) {
+      if (std::abs(l - mid) <= best + tol) {
+        lo(a) = std::min(lo(a), l);
+        hi(a) = std::max(hi(a), l);
+      }
+    }
+  }
+  const config::BoxRegion grown{lo, hi};
+  std::vector<int> out;
+  for (std::size_t i = 0; i < mesh.nodes.size(); ++i) {
+    if (grown.contains(mesh.nodes[i] - centre, 1e-9)) out.push_back(static_cast<int>(i));
+  }
+  return out;
 }
 
 Embedding embedPoint(const TetMesh& mesh, const Vec3& p) {

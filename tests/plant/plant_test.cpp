@@ -1,6 +1,7 @@
 // The Bullet plant against independent truths: mesh geometry, kinematic tool tracking, the
 // affine local model (eq 3), determinism, the oracle against a real displacement, stability.
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -62,17 +63,82 @@ TEST(TetMesh, EmbeddingReproducesThePoint) {
   EXPECT_THROW(embedPoint(m, Vec3(0.6, 0, 0)), std::invalid_argument);
 }
 
+TEST(TetMesh, RegionsBetweenNodeLayersGrowToTheNearestLayer) {
+  // Layers at x in {-0.5, 0, 0.5}, y in {-1, 0, 1}, z in {-1.5, -0.5, 0.5, 1.5} (object frame).
+  const Vec3 c(0.1, 0.2, 0.3);
+  const TetMesh m = makeBoxMesh(c, Vec3(1, 2, 3), {3, 3, 4});
+  auto layerCount = [&](const std::vector<int>& sel, int axis) {
+    std::vector<double> v;
+    for (int i : sel) v.push_back(m.nodes[static_cast<std::size_t>(i)](axis) - c(axis));
+    std::sort(v.begin(), v.end());
+    return std::unique(v.begin(), v.end(),
+                       [](double a, double b) { return std::abs(a - b) < 1e-12; }) -
+           v.begin();
+  };
+  // Inside on every axis: exactly the nodes in the box.
+  std::vector<int> sel = selectRegion(m, c, {Vec3(-0.6, -1.1, 1.4), Vec3(0.6, 1.1, 1.6)});
+  EXPECT_EQ(sel.size(), 9u);
+  for (int i : sel) EXPECT_NEAR(m.nodes[static_cast<std::size_t>(i)].z() - c.z(), 1.5, 1e-12);
+  // z in [0.6, 0.9]: no layer inside, 0.5 is nearest its middle 0.75 (1.5 is 0.75 away).
+  sel = selectRegion(m, c, {Vec3(-0.6, -1.1, 0.6), Vec3(0.6, 1.1, 0.9)});
+  ASSERT_EQ(sel.size(), 9u);
+  for (int i : sel) EXPECT_NEAR(m.nodes[static_cast<std::size_t>(i)].z() - c.z(), 0.5, 1e-12);
+  // A plane exactly between two layers takes both; the other axes keep their own ranges.
+  sel = selectRegion(m, c, {Vec3(-0.1, 0.2, 1.0), Vec3(0.1, 0.6, 1.0)});
+  EXPECT_EQ(layerCount(sel, 2), 2);
+  EXPECT_EQ(layerCount(sel, 0), 1);  // x = 0, inside [-0.1, 0.1]
+  EXPECT_EQ(layerCount(sel, 1), 1);  // y in [0.2, 0.6]: its middle 0.4 is nearest y = 0
+  EXPECT_EQ(sel.size(), 2u);
+  // A box beside the object selects nothing sensible: an error naming the axis.
+  try {
+    selectRegion(m, c, {Vec3(-0.5, -1, 1.6), Vec3(0.5, 1, 1.7)});
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("z range"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SoftBodyPlant, ToolAndFixturesHoldTheSamePlaceAtAnyResolution) {
+  // The shipped regions, on meshes whose layers do and do not pass through them: every one
+  // builds, and the held nodes stay within half a cell of the region on every axis.
+  for (const char* name : {"beam", "foam"}) {
+    const config::SceneSpec base = paperScene(name);
+    for (const std::array<int, 3>& n : std::vector<std::array<int, 3>>{
+             {2, 5, 8}, {2, 7, 10}, {3, 10, 17}, {4, 8, 14}, {5, 5, 21}, {3, 11, 17}}) {
+      config::SceneSpec s = base;
+      s.object.nodes = n;
+      SCOPED_TRACE(std::string(name) + " nodes " + std::to_string(n[0]) + "x" +
+                   std::to_string(n[1]) + "x" + std::to_string(n[2]));
+      const SoftBodyPlant p(s);
+      Vec3 cell;
+      for (int a = 0; a < 3; ++a) cell(a) = s.object.size(a) / (n[a] - 1);
+      auto check = [&](const std::vector<int>& nodes, const config::BoxRegion& r) {
+        ASSERT_FALSE(nodes.empty());
+        for (int i : nodes) {
+          const Vec3 q = p.mesh().nodes[static_cast<std::size_t>(i)] - s.object.centre;
+          for (int a = 0; a < 3; ++a) {
+            EXPECT_GE(q(a), r.min(a) - 0.5 * cell(a) - 1e-9);
+            EXPECT_LE(q(a), r.max(a) + 0.5 * cell(a) + 1e-9);
+          }
+        }
+      };
+      check(p.toolNodes(), s.effector.region);
+      check(p.fixedNodes(), s.fixtures[0].region);
+    }
+  }
+}
+
 TEST(SoftBodyPlant, SceneErrorsNameFileAndKey) {
   config::SceneSpec s = paperScene("beam");
-  s.fixtures[0].region.min = Vec3(-0.02, -0.025, 0.17);  // between two node layers
-  s.fixtures[0].region.max = Vec3(0.02, 0.025, 0.18);
+  s.fixtures[0].region.min = Vec3(-0.02, -0.025, 0.21);  // above the beam's top (z = 0.2)
+  s.fixtures[0].region.max = Vec3(0.02, 0.025, 0.25);
   try {
     SoftBodyPlant p(s);
     FAIL() << "no error";
   } catch (const config::ConfigError& e) {
     EXPECT_EQ(e.file(), s.file);
     EXPECT_EQ(e.key(), "fixtures[0]");
-    EXPECT_NE(std::string(e.what()).find("selects no mesh node"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("misses the object"), std::string::npos) << e.what();
   }
   s = paperScene("beam");
   s.effector.region = s.fixtures[0].region;

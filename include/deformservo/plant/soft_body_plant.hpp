@@ -27,17 +27,31 @@ struct PlantState {
 };
 
 /// Settings of the finite-difference oracle (evaluation only, never fed to controllers).
+/// Each displaced state is held settle_ticks, then in blocks of settle_block ticks until no
+/// marker moves more than settle_tolerance * step over a block (or max_settle_ticks in all).
+/// A fine mesh (or a tight CG cap) creeps for longer, and an unsettled state is not the
+/// quasi-static Jacobian. The default holds a fixed 75 ticks, as the runs' J-hat error has been
+/// measured with (docs/scenes.md, "Mesh convergence", gives its bias); settled() keeps holding.
 struct OracleConfig {
-  double step = 1e-3;     ///< m, central-difference displacement of x
-  int ramp_ticks = 25;    ///< ticks over which x moves to x +- step
-  int settle_ticks = 75;  ///< ticks held there before the markers are read
+  double step = 1e-3;              ///< m, central-difference displacement of x
+  int ramp_ticks = 25;             ///< ticks over which x moves to x +- step
+  int settle_ticks = 75;           ///< ticks held there at least before the markers are read
+  int settle_block = 25;           ///< ticks between two settling checks (>= 1)
+  int max_settle_ticks = 75;       ///< the most ticks held (>= settle_ticks)
+  double settle_tolerance = 2e-3;  ///< marker motion per block, as a fraction of step
+  /// Held until settled, up to 2000 ticks (8 s at 4 ms).
+  static OracleConfig settled() {
+    OracleConfig c;
+    c.max_settle_ticks = 2000;
+    return c;
+  }
 };
 
 class SoftBodyPlant {
  public:
-  /// Builds the mesh, the Bullet world and the tool. Throws config::ConfigError (naming the
-  /// scene file and key) if a fixture or the tool region selects no node or a marker cannot be
-  /// embedded.
+  /// Builds the mesh, the Bullet world and the tool. Fixture and tool regions select nodes at
+  /// any resolution (selectRegion). Throws config::ConfigError (naming the scene file and key)
+  /// if a region misses the object, the tool overlaps a fixture or a marker cannot be embedded.
   explicit SoftBodyPlant(const config::SceneSpec& scene);
   ~SoftBodyPlant();
   SoftBodyPlant(const SoftBodyPlant&) = delete;
@@ -93,6 +107,8 @@ class SoftBodyPlant {
   /// dr/dx (3k x 3) at the current state by central differences: each +-step run starts from a
   /// saved copy of the state, ramps x and settles (OracleConfig); the state is restored after.
   PointJacobian3D oracleMarkerJacobian(const OracleConfig& c = {});
+  /// Ticks the last oracle held its displaced states, the longest of its six (diagnostics).
+  int lastOracleSettleTicks() const { return oracle_settle_ticks_; }
   /// ds/dx (2k x 3, px/m) through the scene camera: ds_i/dr_i (eq 10) times dr_i/dx.
   PointJacobian oraclePixelJacobian(const OracleConfig& c = {});
 
@@ -109,6 +125,7 @@ class SoftBodyPlant {
   Vec3 x_;
   Vec3 target_;
   long ticks_ = 0;
+  int oracle_settle_ticks_ = 0;
   bool healthy_ = true;
   std::unique_ptr<Bullet> bt_;
 };

@@ -1,9 +1,11 @@
 #pragma once
-// Tetrahedral mesh of a box: the object geometry of a scene at its resolution (Eigen only).
+// Tetrahedral mesh of a box: the object geometry of a scene at its resolution, the nodes its
+// regions select and the points embedded in it.
 
 #include <array>
 #include <vector>
 
+#include <deformservo/config/scene.hpp>
 #include <deformservo/core/types.hpp>
 
 namespace deformservo::plant {
@@ -20,6 +22,15 @@ struct TetMesh {
 /// is split into 5 tetrahedra with alternating orientation, so that neighbouring cells share
 /// their face diagonals (a conforming mesh). Node (i, j, k) has id i + n0 (j + n1 k).
 TetMesh makeBoxMesh(const Vec3& centre, const Vec3& size, const std::array<int, 3>& n);
+
+/// The nodes a box region (object frame: relative to `centre`, m) holds, at any resolution.
+/// Nodes inside the box are taken; along an axis where the box falls between two node layers
+/// (or is thinner than a cell), it grows to the layer nearest its middle (both on a tie), so a
+/// fixture or tool keeps the same place on the object as the mesh is refined. Throws
+/// std::invalid_argument, saying which axis, if the box misses the mesh's bounds on an axis: no
+/// node layer is then a sensible stand-in.
+std::vector<int> selectRegion(const TetMesh& mesh, const Vec3& centre,
+                              const config::BoxRegion& region);
 
 /// A point embedded in a tetrahedron: p = sum_j weight[j] x[node[j]].
 struct Embedding {
