@@ -3,9 +3,12 @@
 //                   [--lcm-url URL]] [--quiet]
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
 //   deformservo sweep SWEEP.yaml ...   (tools/sweep.py)
+//   deformservo mesh-study EXPERIMENT.yaml [--levels 1,2,4] [--tolerance 0.05] [--json FILE]
 // Without a file, `run` runs config/default.yaml. Exit status: 0 when every run converged (or
-// ran its course, for a feed-forward run), 1 when a run failed, 2 on bad input.
+// ran its course, for a feed-forward run) or the mesh study is within its tolerance, 1 when a
+// run failed or the mesh is not converged, 2 on bad input.
 
+#include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -20,6 +23,7 @@
 
 #include <deformservo/config/yaml.hpp>
 #include <deformservo/runner/child_process.hpp>
+#include <deformservo/runner/mesh_study.hpp>
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/system/experiment.hpp>
 
@@ -49,6 +53,9 @@ struct Options {
   bool multiprocess = false;
   std::string lcm_url;
   bool quiet = false;
+  MeshStudyOptions study;
+  double tolerance = 0.05;
+  std::string json;
 };
 
 /// ../share/deformservo/<what> of an installed binary, else the source tree's.
@@ -157,7 +164,30 @@ void printTable(const std::vector<RunOutcome>& outs) {
   }
 }
 
+/// `deformservo mesh-study`: the experiment's target on the refined meshes (runner/mesh_study).
+int meshStudy(const Options& o) {
+  const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
+  MeshStudyOptions so = o.study;
+  so.oracle.settle_ticks = std::min(so.oracle.settle_ticks, so.oracle.max_settle_ticks);
+  try {
+    checkMeshStudy(spec, so);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const MeshStudy study = runMeshStudy(spec, so, [&](const MeshLevel& L) {
+    std::fprintf(stderr, "deformservo mesh-study: %d x %d x %d nodes done (%.2f ms per tick)\n",
+                 L.nodes[0], L.nodes[1], L.nodes[2], L.plant_ms_per_tick);
+  });
+  std::printf("%s", meshStudyMarkdown(study, o.tolerance).c_str());
+  if (!o.json.empty()) saveTextFile(o.json, meshStudyJson(study, o.tolerance));
+  for (const MeshChange& c : study.changes) {
+    if (!(c.worst() <= o.tolerance)) return kExitFailed;
+  }
+  return 0;
+}
+
 int run(const Options& o) {
+  if (o.command == "mesh-study") return meshStudy(o);
   const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
   if (o.multiprocess) {
     requireComponentLaw(spec);
@@ -284,10 +314,35 @@ int main(int argc, char** argv) {
                          "runs an experiment over sampled targets, cameras, materials, ... "
                          "(docs/sweeps.md; deformservo sweep --help)");
   sweep_cmd->set_help_flag();
+  CLI::App* study_cmd = app.add_subcommand(
+      "mesh-study",
+      "computes an experiment's target on refined meshes and prints how much the markers, the "
+      "features and the oracle Jacobian change (docs/scenes.md)");
+  study_cmd->add_option("experiment", o.file, "EXPERIMENT.yaml (plant: bullet)")->required();
+  study_cmd->add_option("--set", o.overrides, "KEY=VALUE: overrides a key by its dotted path")
+      ->allow_extra_args(false);
+  study_cmd
+      ->add_option("--levels", o.study.refinements,
+                   "increasing refinements r: cells of h / r, nodes r (n - 1) + 1 per axis")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  study_cmd
+      ->add_option("--tolerance", o.tolerance,
+                   "largest relative change on refinement that counts as converged")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  study_cmd
+      ->add_option("--oracle-max-settle", o.study.oracle.max_settle_ticks,
+                   "the most plant ticks the oracle holds a displaced state for its markers to "
+                   "settle")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  study_cmd->add_option("--json", o.json, "also writes every level's values to FILE");
   sweep_cmd->prefix_command();
   if (const std::optional<int> code = apps::parseCommandLine(app, argc, argv)) return *code;
   if (sweep_cmd->parsed()) return sweep(sweep_cmd->remaining());
-  o.command = run_cmd->parsed() ? "run" : "check";
+  o.command = run_cmd->parsed() ? "run" : (study_cmd->parsed() ? "mesh-study" : "check");
   finish(o);
   try {
     return run(o);

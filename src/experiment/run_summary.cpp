@@ -286,6 +286,12 @@ void saveSummaryJson(const RunSummary& summary, const std::string& path) {
   closeChecked(f, path);
 }
 
+void saveTextFile(const std::string& path, const std::string& text) {
+  auto f = openForWriting(path);
+  f << text;
+  closeChecked(f, path);
+}
+
 void saveSummaryTables(const std::vector<RunSummary>& summaries, const std::string& stem) {
   const std::string md = stem + ".md", csv = stem + ".csv";
   auto f = openForWriting(md);

@@ -33,6 +33,7 @@
 #include <deformservo/tracking/factory.hpp>
 
 #include "run_log.hpp"
+#include "world.hpp"
 
 namespace deformservo::runner {
 
@@ -41,72 +42,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = 3.14159265358979323846;
-
-long ticksFor(double seconds, double dt) { return std::lround(seconds / dt); }
-
-// --- The deformable object -------------------------------------------------------------------
-
-/// Marker world positions as a function of the end-effector's path.
-class World {
- public:
-  virtual ~World() = default;
-  virtual int markerCount() const = 0;
-  virtual Vec3 x() const = 0;
-  /// One control tick with the end-effector at x (m, scene frame).
-  virtual void step(const Vec3& x) = 0;
-  virtual void markers(std::vector<Vec3>& r) const = 0;
-  /// True pixel Jacobian ds/dx (2k x 3, px/m) at the current state, for evaluation only.
-  virtual void oracle(PointJacobian& Js) = 0;
-  virtual bool healthy() const { return true; }
-};
-
-class BulletWorld final : public World {
- public:
-  explicit BulletWorld(const config::SceneSpec& s) : plant_(s) {}
-  int markerCount() const override { return plant_.markerCount(); }
-  Vec3 x() const override { return plant_.endEffector(); }
-  void step(const Vec3& x) override { plant_.step(x); }
-  void markers(std::vector<Vec3>& r) const override {
-    r.resize(static_cast<std::size_t>(plant_.markerCount()));
-    for (int i = 0; i < plant_.markerCount(); ++i)
-      r[static_cast<std::size_t>(i)] = plant_.marker(i);
-  }
-  void oracle(PointJacobian& Js) override { Js = plant_.oraclePixelJacobian(); }
-  bool healthy() const override { return plant_.healthy(); }
-
- private:
-  plant::SoftBodyPlant plant_;
-};
-
-class AnalyticWorld final : public World {
- public:
-  explicit AnalyticWorld(AnalyticScene s) : scene_(std::move(s)), x_(scene_.x0) {}
-  int markerCount() const override { return scene_.plant.markerCount(); }
-  Vec3 x() const override { return x_; }
-  void step(const Vec3& x) override { x_ = x; }
-  void markers(std::vector<Vec3>& r) const override {
-    r.resize(static_cast<std::size_t>(markerCount()));
-    for (int i = 0; i < markerCount(); ++i)
-      r[static_cast<std::size_t>(i)] = scene_.plant.point(i, x_);
-  }
-  void oracle(PointJacobian& Js) override { Js = scene_.plant.pointJacobian(x_); }
-
- private:
-  AnalyticScene scene_;
-  Vec3 x_;
-};
-
-std::unique_ptr<World> makeWorld(const ExperimentSpec& e) {
-  if (e.plant == PlantKind::kBullet) return std::make_unique<BulletWorld>(e.scene);
-  return std::make_unique<AnalyticWorld>(makeAnalyticScene(e.scene.name));
-}
-
-void holdStill(World& w, double seconds, double dt) {
-  const Vec3 x = w.x();
-  for (long i = 0; i < ticksFor(seconds, dt); ++i) w.step(x);
-}
 
 // --- The plant the drivers act on ------------------------------------------------------------
 
@@ -285,24 +221,10 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
   }
   const Rig rig = makeRig(e);
   std::unique_ptr<World> w = makeWorld(e);
-  std::vector<Vec3> r0, r;
-  w->markers(r0);
-  holdStill(*w, e.hold, e.period);
+  std::vector<Vec3> r;
+  settleAtRest(*w, e);
   VecX s(2 * w->markerCount());
   w->markers(r);
-  // A marker that travels more than the object's largest edge while the end effector holds
-  // still: the material cannot carry the object's weight (a scene problem, not the camera's).
-  const double size = e.plant == PlantKind::kBullet ? e.scene.object.size.maxCoeff() : kInf;
-  for (std::size_t i = 0; i < r.size() && i < r0.size(); ++i) {
-    const double moved = (r[i] - r0[i]).norm();
-    if (!(moved <= size)) {
-      throw config::ConfigError(
-          e.scene.file, 0, "material",
-          describe("marker ", i, " moved ", moved, " m while the object was held still (the ",
-                   "object is ", size, " m long): the object collapses under its own weight; ",
-                   "check material.young_modulus, material.density and simulation.gravity"));
-    }
-  }
   projectMarkers(rig, r, s);
   const VecX y0 = f.value(s);
   for (int i = 0; i < w->markerCount(); ++i) {
@@ -312,19 +234,7 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
           describe("marker ", i, " is not in the camera's image at the start"));
     }
   }
-  Vec3 x_target;
-  if (e.target.scene_target) {
-    x_target = makeAnalyticScene(e.scene.name).x_target;
-    w->step(x_target);
-  } else {
-    const Vec3 x0 = w->x();
-    x_target = x0 + *e.target.displacement;
-    const long ramp = std::max(1L, ticksFor(e.target.ramp, e.period));
-    for (long i = 1; i <= ramp; ++i) {
-      w->step(x0 + *e.target.displacement * (static_cast<double>(i) / static_cast<double>(ramp)));
-    }
-    holdStill(*w, e.target.settle, e.period);
-  }
+  moveToTarget(*w, e);
   DS_REQUIRE(w->healthy(), e.file, "the plant became unstable while its target was computed");
   w->markers(r);
   projectMarkers(rig, r, s);

@@ -4,6 +4,10 @@ deformservo_add_gtest(test_runner SOURCES experiment_test.cpp runner_test.cpp ch
 target_compile_definitions(test_runner PRIVATE
   DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
   DEFORMSERVO_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+# The mesh study refines the beam to 3321 nodes: its own suite, so it runs beside the others.
+deformservo_add_gtest(test_mesh_study SOURCES mesh_study_test.cpp LIBS deformservo::runner)
+target_compile_definitions(test_mesh_study PRIVATE
+  DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 # `deformservo run` on every experiment file of config/, as a user runs it. The control
 # experiments must converge; the video and plots are left to the default experiment's test,
@@ -80,6 +84,18 @@ add_test(NAME cli_deformservo_sweep_help
   COMMAND ${_cli} 0 --stdout "usage: deformservo sweep" -- sweep --help)
 add_test(NAME cli_deformservo_lcm_url_needs_multiprocess
   COMMAND ${_cli} 2 --stderr "--lcm-url requires --multiprocess" -- run --lcm-url memq://)
+# The mesh study: one level of the beam (no change to judge: exit 0), and its input errors.
+add_test(NAME runner_cli_mesh_study
+  COMMAND ${_cli} 0 --stdout "| 1 | 3 x 3 x 11 = 99 | 200 |" --files ${_out}/mesh_study study.json --
+          mesh-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle.yaml --levels 1
+          --oracle-max-settle 75 --json ${_out}/mesh_study/study.json)
+file(MAKE_DIRECTORY ${_out}/mesh_study)
+add_test(NAME cli_deformservo_mesh_study_needs_bullet
+  COMMAND ${_cli} 2 --stderr "needs plant: bullet" --
+          mesh-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml)
+add_test(NAME cli_deformservo_mesh_study_levels_increase
+  COMMAND ${_cli} 2 --stderr "--levels" --stderr "increasing" --
+          mesh-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle.yaml --levels 2,1)
 add_test(NAME cli_process_bad_value_names_the_flag
   COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
           $<TARGET_FILE:deformservo-sim> 2 --stderr "--period" --stderr "4ms" -- --period 4ms)

@@ -120,5 +120,7 @@ void writeSummaryTableMarkdown(const std::vector<RunSummary>& summaries, std::os
 void writeSummaryTableCsv(const std::vector<RunSummary>& summaries, std::ostream& out);
 /// Writes `<stem>.md` and `<stem>.csv`; throws std::runtime_error naming the path on failure.
 void saveSummaryTables(const std::vector<RunSummary>& summaries, const std::string& stem);
+/// Writes `text` to `path`; throws std::runtime_error naming the path on failure.
+void saveTextFile(const std::string& path, const std::string& text);
 
 }  // namespace deformservo
