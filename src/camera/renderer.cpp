@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -21,6 +22,8 @@ void RenderConfig::validate() const {
   DS_REQUIRE(std::isfinite(frame_rate) && frame_rate > 0, "RenderConfig.frame_rate",
              describe("frames per second must be > 0, got ", frame_rate));
   DS_REQUIRE(std::isfinite(first_frame_time), "RenderConfig.first_frame_time", "must be finite");
+  DS_REQUIRE(std::isfinite(ambient) && ambient >= 0 && ambient <= 1, "RenderConfig.ambient",
+             describe("must lie in [0, 1], got ", ambient));
   DS_REQUIRE(supersampling >= 1 && supersampling <= 128, "RenderConfig.supersampling",
              describe("must be in 1..128, got ", supersampling));
 }
@@ -241,6 +244,7 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
       cv::fillPoly(image, &pts, &npts, 1, cv::Scalar(config_.object_level), cv::LINE_AA, kShift);
     }
   }
+  if (view.facets != nullptr) drawFacets(cam, *view.facets, image);
   // Only rows a disc can reach are blended in floating point (work_); the others keep the
   // exact grey levels of `image`, so most of the frame is never converted to float and back.
   work_.create(image.size(), CV_32F);
@@ -311,6 +315,56 @@ void MarkerRenderer::renderWith(const PinholeCamera& cam, const SceneView& view,
       else if (config_.noise_mean != 0.0)
         dst.convertTo(dst, CV_8U, 1.0, config_.noise_mean);
     });
+  }
+}
+
+void MarkerRenderer::drawFacets(const PinholeCamera& cam, const std::vector<Facet>& facets,
+                                cv::Mat& image) {
+  constexpr int kShift = 8;  // sub-pixel vertices: 1/256 px
+  const CameraPose& pose = cam.pose();
+  const Vec3 eye = -pose.R_cw.transpose() * pose.t_cw;  // camera centre (world)
+  facet_order_.clear();
+  for (std::size_t f = 0; f < facets.size(); ++f) {
+    const Facet& F = facets[f];
+    DS_REQUIRE(F.n == 3 || F.n == 4, "MarkerRenderer::render",
+               describe("a facet has 3 or 4 vertices, got ", F.n));
+    Vec3 c = Vec3::Zero();
+    bool in_front = true;
+    for (int j = 0; j < F.n; ++j) {
+      c += F.v[static_cast<std::size_t>(j)];
+      in_front = in_front && cam.depth(F.v[static_cast<std::size_t>(j)]) > 1e-3;
+    }
+    if (!in_front) continue;  // no clipping at the image plane: a facet is whole or not drawn
+    c /= F.n;
+    Vec3 normal = (F.v[1] - F.v[0]).cross(F.v[2] - F.v[0]);
+    if (F.n == 4) normal += (F.v[2] - F.v[0]).cross(F.v[3] - F.v[0]);
+    const double area2 = normal.norm();
+    if (!(area2 > 0)) continue;
+    const Vec3 sight = (eye - c).normalized();
+    const double cosine = normal.dot(sight) / area2;
+    if (F.cull && cosine <= 0) continue;
+    const double shade = config_.ambient + (1.0 - config_.ambient) * std::abs(cosine);
+    facet_order_.push_back({cam.depth(c), f, config_.object_level * F.albedo * shade});
+  }
+  std::sort(facet_order_.begin(), facet_order_.end(), [](const FacetOrder& a, const FacetOrder& b) {
+    return a.depth > b.depth || (a.depth == b.depth && a.index < b.index);
+  });
+  cv::Point pts[4];
+  for (const FacetOrder& o : facet_order_) {
+    const Facet& F = facets[o.index];
+    bool ok = true;
+    for (int j = 0; j < F.n && ok; ++j) {
+      Vec2 px;
+      ok = cam.project(F.v[static_cast<std::size_t>(j)], px) && px.allFinite() &&
+           px.cwiseAbs().maxCoeff() < 1e6;
+      if (ok) {
+        pts[j] = cv::Point(static_cast<int>(std::lround(px.x() * (1 << kShift))),
+                           static_cast<int>(std::lround(px.y() * (1 << kShift))));
+      }
+    }
+    if (!ok) continue;
+    cv::fillConvexPoly(image, pts, F.n, cv::Scalar(std::clamp(o.level, 0.0, 255.0)), cv::LINE_AA,
+                       kShift);
   }
 }
 

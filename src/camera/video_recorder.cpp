@@ -1,7 +1,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
 
 #include <deformservo/camera/video_recorder.hpp>
 #include <deformservo/core/check.hpp>
@@ -38,12 +41,38 @@ VideoRecorder::VideoRecorder(const std::string& path, cv::Size frame_size, Video
 }
 
 void VideoRecorder::write(const cv::Mat& image, const VecX& s, const MarkerMask* valid,
-                          const VecX& s_star) {
+                          const VecX& s_star, const VideoCaption& caption) {
   DS_REQUIRE(image.size() == size_, "VideoRecorder::write",
              describe(path_, ": frame is ", image.cols, " x ", image.rows, ", expected ",
                       size_.width, " x ", size_.height));
   toColor(image, bgr_);
   drawFeatureOverlay(bgr_, s, valid, s_star, config_.style);
+  char text[128];
+  int n = 0;
+  auto add = [&](const char* part) {
+    if (n > 0 && n < static_cast<int>(sizeof text) - 2)
+      n += std::snprintf(text + n, sizeof text - n, "  ");
+    if (n < static_cast<int>(sizeof text))
+      n += std::snprintf(text + n, sizeof text - n, "%s", part);
+  };
+  char part[48];
+  text[0] = '\0';
+  if (std::isfinite(caption.time)) {
+    std::snprintf(part, sizeof part, "t = %.2f s", caption.time);
+    add(part);
+  }
+  if (caption.phase != nullptr) add(caption.phase);
+  if (std::isfinite(caption.error_norm)) {
+    std::snprintf(part, sizeof part, "|dy| = %.4f", caption.error_norm);
+    add(part);
+  }
+  if (n > 0) {
+    // Dark outline under white text: readable over the object and over the background.
+    const cv::Point at(8, 20);
+    cv::putText(bgr_, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+    cv::putText(bgr_, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1,
+                cv::LINE_AA);
+  }
   put();
 }
 

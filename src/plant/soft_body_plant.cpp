@@ -257,6 +257,8 @@ MarkerPoints SoftBodyPlant::markerPositions() const {
   return r;
 }
 
+Vec3 SoftBodyPlant::node(int i) const { return toEigen(bt_->body->m_nodes[i].m_x); }
+
 std::vector<Vec3> SoftBodyPlant::nodePositions() const {
   const btSoftBody& sb = *bt_->body;
   std::vector<Vec3> out(static_cast<std::size_t>(sb.m_nodes.size()));

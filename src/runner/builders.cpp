@@ -1,6 +1,10 @@
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
+
+#include <Eigen/Geometry>
 
 #include <deformservo/core/check.hpp>
 #include <deformservo/estimation/affine_estimator.hpp>
@@ -73,12 +77,93 @@ RunImages::Due RunImages::due(double t) {
   return d;
 }
 
-void RunImages::render(const Due& d, const std::vector<Vec3>& markers) {
-  if ((d.tracker && klt_) || d.video) renderer_->render(markers, image_);
+void RunImages::render(const Due& d, const std::vector<Vec3>& markers,
+                       const std::vector<Facet>* facets) {
+  if (!needsImage(d)) return;
+  SceneView view;
+  view.markers = &markers;
+  view.facets = facets;
+  renderer_->render(view, image_);
 }
 
-void RunImages::writeVideo(const VecX& s, const MarkerMask& valid) {
-  if (video_) video_->write(image_, s, &valid, target_pixels_);
+namespace {
+
+/// The six faces of the box [lo, hi] (world, m), outward.
+void boxFacets(const Vec3& lo, const Vec3& hi, double albedo, std::vector<Facet>& out) {
+  auto corner = [&](int bx, int by, int bz) {
+    return Vec3(bx ? hi.x() : lo.x(), by ? hi.y() : lo.y(), bz ? hi.z() : lo.z());
+  };
+  static const int kFaces[6][4][3] = {
+      {{0, 0, 0}, {0, 0, 1}, {0, 1, 1}, {0, 1, 0}}, {{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}},
+      {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}}, {{0, 1, 0}, {0, 1, 1}, {1, 1, 1}, {1, 1, 0}},
+      {{0, 0, 0}, {0, 1, 0}, {1, 1, 0}, {1, 0, 0}}, {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}}};
+  for (const auto& f : kFaces) {
+    Facet F;
+    F.n = 4;
+    F.albedo = albedo;
+    for (int j = 0; j < 4; ++j)
+      F.v[static_cast<std::size_t>(j)] = corner(f[j][0], f[j][1], f[j][2]);
+    out.push_back(F);
+  }
+}
+
+/// A fixed texture: an albedo in [0.95, 1] per surface triangle (a hash of its index).
+double triangleAlbedo(std::size_t t) {
+  std::uint64_t h = static_cast<std::uint64_t>(t) * 0x9E3779B97F4A7C15ULL;
+  h ^= h >> 31;
+  h *= 0xBF58476D1CE4E5B9ULL;
+  h ^= h >> 29;
+  return 0.95 + 0.05 * static_cast<double>(h >> 11) * 0x1.0p-53;
+}
+
+}  // namespace
+
+void sceneFacets(const plant::SoftBodyPlant& plant, std::vector<Facet>& out) {
+  out.clear();
+  const plant::TetMesh& mesh = plant.mesh();
+  for (std::size_t t = 0; t < mesh.surface.size(); ++t) {
+    Facet F;
+    for (int j = 0; j < 3; ++j)
+      F.v[static_cast<std::size_t>(j)] = plant.node(mesh.surface[t][static_cast<std::size_t>(j)]);
+    F.albedo = triangleAlbedo(t);
+    out.push_back(F);
+  }
+  const config::SceneSpec& scene = plant.scene();
+  const config::EffectorSpec& tool = scene.effector;
+  const Vec3 d = plant.endEffector() - scene.x0();  // the tool translates with x
+  constexpr double kToolAlbedo = 0.4;
+  if (tool.type == config::EffectorType::kRod) {
+    const Vec3 a = tool.rod_axis.normalized();
+    const Vec3 tip = scene.x0() + d;
+    const Vec3 u = a.unitOrthogonal(), w = a.cross(u);  // u x w = a: sides face outward
+    constexpr int kSides = 8;
+    constexpr double kStep = 2.0 * 3.14159265358979323846 / kSides;
+    for (int j = 0; j < kSides; ++j) {
+      const Vec3 r0 = tool.rod_radius * (std::cos(j * kStep) * u + std::sin(j * kStep) * w);
+      const Vec3 r1 =
+          tool.rod_radius * (std::cos((j + 1) * kStep) * u + std::sin((j + 1) * kStep) * w);
+      Facet F;
+      F.n = 4;
+      F.albedo = kToolAlbedo;
+      F.v = {tip + r0, tip + r1, tip + r1 + tool.rod_length * a, tip + r0 + tool.rod_length * a};
+      out.push_back(F);
+    }
+  } else {
+    // Jaws 1 cm thick either side of the held box along y, 3 mm beyond it in x; a 1.5 cm palm.
+    const Vec3 lo = scene.object.centre + tool.region.min + d;
+    const Vec3 hi = scene.object.centre + tool.region.max + d;
+    constexpr double kJaw = 0.01, kLip = 0.003, kPalm = 0.015;
+    boxFacets(Vec3(lo.x() - kLip, lo.y() - kJaw, lo.z()), Vec3(hi.x() + kLip, lo.y(), hi.z()),
+              kToolAlbedo, out);
+    boxFacets(Vec3(lo.x() - kLip, hi.y(), lo.z()), Vec3(hi.x() + kLip, hi.y() + kJaw, hi.z()),
+              kToolAlbedo, out);
+    boxFacets(Vec3(lo.x() - kLip, lo.y() - kJaw, lo.z() - kPalm),
+              Vec3(hi.x() + kLip, hi.y() + kJaw, lo.z()), kToolAlbedo, out);
+  }
+}
+
+void RunImages::writeVideo(const VecX& s, const MarkerMask& valid, const VideoCaption& caption) {
+  if (video_) video_->write(image_, s, &valid, target_pixels_, caption);
 }
 
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {

@@ -166,6 +166,11 @@ class ExperimentPlant final : public ServoPlant {
   /// The joint velocities of the last command (rad/s), or null without an arm.
   const JointVector* jointCommand() const { return arm_ ? &arm_->omega() : nullptr; }
   void closeVideo() { images_.closeVideo(); }
+  /// The phase and ||dy|| of the last tick, for the next video frame's caption.
+  void setCaption(const char* phase, double error_norm) {
+    caption_.phase = phase;
+    caption_.error_norm = error_norm;
+  }
 
  private:
   void observe() {
@@ -173,7 +178,8 @@ class ExperimentPlant final : public ServoPlant {
     if (!due.any()) return;
     world_->markers(markers_);
     projectMarkers(rig_, markers_, truth_);
-    images_.render(due, markers_);
+    if (images_.needsImage(due)) world_->facets(facets_);
+    images_.render(due, markers_, &facets_);
     if (due.tracker) {
       for (std::size_t i = 0; i < truth_px_.size(); ++i) {
         truth_px_[i] = truth_.segment<2>(2 * static_cast<Eigen::Index>(i));
@@ -190,7 +196,10 @@ class ExperimentPlant final : public ServoPlant {
         }
       }
     }
-    if (due.video) images_.writeVideo(meas_.s, meas_.valid);
+    if (due.video) {
+      caption_.time = t_;
+      images_.writeVideo(meas_.s, meas_.valid, caption_);
+    }
   }
 
   const ExperimentSpec& e_;
@@ -202,6 +211,8 @@ class ExperimentPlant final : public ServoPlant {
   MeasuredState measured_;
   double t_ = 0.0;
   std::vector<Vec3> markers_;
+  std::vector<Facet> facets_;
+  VideoCaption caption_;
   VecX truth_;
   std::vector<Vec2> truth_px_;
   std::unique_ptr<MarkerTracker> tracker_;
@@ -411,6 +422,8 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
       servo_start = plant.time() - dt;
     acc.add(r, extras);
     if (trace) trace->add(r);
+    const bool servo = r.phase == ServoPhase::kServo;
+    plant.setCaption(servo ? "servo" : "init", servo ? r.dy.norm() : kNaN);
     if (log) {
       const PointJacobian* Js = estimator ? &estimator->pointJacobian() : nullptr;
       if (!Js) {

@@ -11,6 +11,7 @@
 #include <deformservo/core/check.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
+#include <deformservo/runner/builders.hpp>
 #include <deformservo/runner/experiment.hpp>
 
 namespace deformservo::runner {
@@ -31,6 +32,8 @@ class World {
   /// True pixel Jacobian ds/dx (2k x 3, px/m) at the current state, for evaluation only.
   virtual void oracle(PointJacobian& Js) = 0;
   virtual bool healthy() const { return true; }
+  /// What the camera sees of the object and the tool (sceneFacets); none for an analytic scene.
+  virtual void facets(std::vector<Facet>& out) const { out.clear(); }
 };
 
 class BulletWorld final : public World {
@@ -46,6 +49,7 @@ class BulletWorld final : public World {
   }
   void oracle(PointJacobian& Js) override { Js = plant_.oraclePixelJacobian(); }
   bool healthy() const override { return plant_.healthy(); }
+  void facets(std::vector<Facet>& out) const override { sceneFacets(plant_, out); }
   plant::SoftBodyPlant& plant() { return plant_; }
 
  private:

@@ -158,7 +158,11 @@ void Sim::observe() {
 
   image_due_ = false;
   if (renderer_ && clock_->due(static_cast<double>(tick_) * config_.period + 1e-9)) {
-    renderer_->render(points_, frame_);
+    object_->facets(facets_);
+    SceneView view;
+    view.markers = &points_;
+    view.facets = &facets_;
+    renderer_->render(view, frame_);
     image_.header.utime = utime;
     image_.tick = tick_;
     image_.capture_utime = utime;

@@ -34,17 +34,27 @@ std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) 
   return std::make_unique<AffineObject>(scene.plant);
 }
 
-/// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last. Returns
-/// the frames written.
+/// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last, over the
+/// object and the tool of a copy of the plant driven through the logged x (the plant is a
+/// function of its x sequence, so it is the sim's). Returns the frames written.
 long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
                 const std::string& path) {
   VecX target_pixels;
   runner::computeTarget(e, &target_pixels);
   runner::RunImages images(e, runner::makeRig(e), target_pixels, path);
+  Vec3 x0;
+  const std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
+  Eigen::Matrix3Xd r;
   std::vector<Vec3> markers;
+  std::vector<Facet> facets;
   double t = 0.0;  // summed as runSingle's plant sums its time
   for (long i = 0; i <= last; ++i, t += e.period) {
     const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(i)];
+    if (!lt.have_state) {
+      throw std::runtime_error(
+          describe(e.name, ": the run's log has no ROBOT_STATE for tick ", i, " (the video)"));
+    }
+    object->step(lt.state.x, Pose::Identity(), i == 0 ? 0.0 : e.period, r);
     const runner::RunImages::Due due = images.due(t + 1e-9);
     if (!due.any()) continue;
     if (!lt.have_truth) {
@@ -54,8 +64,21 @@ long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
     markers.resize(static_cast<std::size_t>(lt.truth.r.cols()));
     for (Eigen::Index j = 0; j < lt.truth.r.cols(); ++j)
       markers[static_cast<std::size_t>(j)] = lt.truth.r.col(j);
-    images.render(due, markers);
-    if (due.video) images.writeVideo(lt.points.s, lt.points.valid);
+    if (images.needsImage(due)) object->facets(facets);
+    images.render(due, markers, &facets);
+    if (due.video) {
+      // runSingle's caption: it renders frame i while commanding tick i - 1, whose record it
+      // sees after; the last one seen is tick i - 2's.
+      VideoCaption caption;
+      caption.time = t;
+      const LoggedTick* before = i >= 2 ? &ch.ticks[static_cast<std::size_t>(i - 2)] : nullptr;
+      if (before && before->have_deformation) {
+        const bool servo = before->deformation.phase != RunPhase::kInit;
+        caption.phase = servo ? "servo" : "init";
+        if (servo) caption.error_norm = before->deformation.dy.norm();
+      }
+      images.writeVideo(lt.points.s, lt.points.valid, caption);
+    }
   }
   images.closeVideo();
   return images.videoFrames();
@@ -84,6 +107,8 @@ bool BulletObject::oracle(PointJacobian& Js) {
   Js = plant_.oraclePixelJacobian();
   return true;
 }
+
+void BulletObject::facets(std::vector<Facet>& out) const { runner::sceneFacets(plant_, out); }
 
 // ---------------------------------------------------------------------------------------------
 void requireComponentLaw(const ExperimentSpec& e) {

@@ -3,6 +3,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -118,7 +119,9 @@ void KltTracker::findBlobs(const cv::Mat& image, const Vec2& center, double radi
 bool KltTracker::refine(const cv::Mat& image, int i, Vec2& p, double& mass) const {
   const Marker& m = markers_[static_cast<std::size_t>(i)];
   // Linear weights |b - I| over a disc that holds the blob's whole anti-aliased edge, with the
-  // surround level b measured on a ring just outside: no clipping, so no sub-pixel bias.
+  // surround b a plane fitted to a ring just outside: no clipping, so no sub-pixel bias, and a
+  // textured or shaded object (a surround that is not one grey level) biases the centroid only
+  // by what a plane does not explain.
   const double rw = 1.25 * m.radius0 + 2.5, rr = rw + 2.0;
   const double rw2 = rw * rw, rr2 = rr * rr;
   const int h = static_cast<int>(std::ceil(rr)) + 1;
@@ -133,7 +136,14 @@ bool KltTracker::refine(const cv::Mat& image, int i, Vec2& p, double& mass) cons
   mass = 0.0;
   for (int it = 0; it < config_.refine_iterations; ++it) {
     const int u0 = static_cast<int>(std::lround(p.x())), v0 = static_cast<int>(std::lround(p.y()));
-    double n = 0, su = 0, sv = 0, sI = 0, sIu = 0, sIv = 0, nr = 0, sIr = 0;
+    // Disc sums (offsets x, y from p): 1, x, y, x^2, xy, y^2, I, I x, I y; ring sums for the
+    // plane's normal equations.
+    Eigen::Matrix<double, 3, 3> D =
+        Eigen::Matrix<double, 3, 3>::Zero();       // sum of [1 x y]^T [1 x y]
+    Eigen::Vector3d DI = Eigen::Vector3d::Zero();  // sum of I [1 x y]
+    Eigen::Matrix<double, 3, 3> R = Eigen::Matrix<double, 3, 3>::Zero();
+    Eigen::Vector3d RI = Eigen::Vector3d::Zero();
+    double nr = 0;
     for (int v = std::max(0, v0 - h); v <= std::min(image.rows - 1, v0 + h); ++v) {
       const std::uint8_t* row = image.ptr<std::uint8_t>(v);
       const double dy = v - p.y();
@@ -148,23 +158,32 @@ bool KltTracker::refine(const cv::Mat& image, int i, Vec2& p, double& mass) cons
         }
         if (other) continue;
         const double I = row[u];
+        const Eigen::Vector3d q(1.0, dx, dy);
         if (d2 <= rw2) {
-          n += 1;
-          su += u;
-          sv += v;
-          sI += I;
-          sIu += I * u;
-          sIv += I * v;
+          D.noalias() += q * q.transpose();
+          DI += I * q;
         } else {
+          R.noalias() += q * q.transpose();
+          RI += I * q;
           nr += 1;
-          sIr += I;
         }
       }
     }
-    const double b = nr >= 8 ? sIr / nr : m.bright;
-    mass = sign * (b * n - sI);
+    // The surround plane b(x, y) = c0 + c1 x + c2 y; a flat level when the ring is too thin for
+    // a plane (at the image border, or split with a neighbour).
+    Eigen::Vector3d c(nr >= 8 ? RI(0) / nr : m.bright, 0.0, 0.0);
+    if (nr >= 24) {
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(R);
+      if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+        const Eigen::Vector3d fit = ldlt.solve(RI);
+        if (fit.allFinite()) c = fit;
+      }
+    }
+    // Weights w = sign (b - I): mass = sum w, first moments sum w (x, y).
+    const Eigen::Vector3d moments = sign * (D * c - DI);
+    mass = moments(0);
     if (!(mass > 0)) return false;
-    p = Vec2(sign * (b * su - sIu), sign * (b * sv - sIv)) / mass;
+    p += Vec2(moments(1), moments(2)) / mass;
   }
   return m.mass0 <= 0 ||
          (mass >= config_.min_mass_ratio * m.mass0 && mass <= m.mass0 / config_.min_mass_ratio);

@@ -18,7 +18,8 @@ deformservo_strict(test_plant_long)
 add_test(NAME plant_long_60s COMMAND test_plant_long)
 set_tests_properties(plant_long_60s PROPERTIES LABELS long TIMEOUT 1800)
 
-# The KLT tracker on rendered images of the Bullet scenes.
+# The KLT tracker on rendered images of the Bullet scenes (object, tool and markers).
 deformservo_add_gtest(test_tracking_scenes SOURCES tracking_scenes_test.cpp
-                      LIBS deformservo::plant deformservo::camera deformservo::tracking)
+                      LIBS deformservo::plant deformservo::camera deformservo::tracking
+                      deformservo::runner opencv_imgcodecs)
 target_compile_definitions(test_tracking_scenes PRIVATE ${_scene_dir})

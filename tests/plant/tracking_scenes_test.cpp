@@ -1,15 +1,18 @@
 // The KLT tracker on images of the real scenes: the Bullet plant deforms the object along a slow
-// path, the scene's camera rig renders its markers at 30 fps, and the tracked pixels are
-// compared with the analytic projection of the simulated markers (issue 5's accuracy budget).
+// path, the scene's camera rig renders the object's textured surface, the tool and the markers
+// at 30 fps, and the tracked pixels are compared with the analytic projection of the simulated
+// markers (issue 5's accuracy budget).
 
 #include <cmath>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <deformservo/camera/renderer.hpp>
 #include <deformservo/config/scene.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
+#include <deformservo/runner/builders.hpp>
 #include <deformservo/tracking/klt_tracker.hpp>
 
 #include "support/seeded.hpp"
@@ -32,12 +35,41 @@ TEST_P(KltOnScenes, StaysWithinTheAccuracyBudgetWithoutDrift) {
     MarkerRenderer renderer(pinholeCamera(scene.camera), rc);
     const int k = plant.markerCount();
     std::vector<Vec3> markers(static_cast<std::size_t>(k));
+    std::vector<Facet> facets;
     auto grab = [&](cv::Mat& img) {
       for (int i = 0; i < k; ++i) markers[static_cast<std::size_t>(i)] = plant.marker(i);
-      renderer.render(markers, img);
+      runner::sceneFacets(plant, facets);
+      SceneView view;
+      view.markers = &markers;
+      view.facets = &facets;
+      renderer.render(view, img);
     };
     cv::Mat img;
     grab(img);
+    // Every marker sits on the drawn object: the ring around its disc is the object's surface
+    // (lit, textured: well above the background), not the background.
+    for (int i = 0; i < k; ++i) {
+      const Vec2 c = renderer.truth().pixels[static_cast<std::size_t>(i)];
+      const double r = renderer.truth().radii[static_cast<std::size_t>(i)];
+      double sum = 0;
+      int n_ring = 0;
+      for (int v = static_cast<int>(c.y() - 3 * r); v <= static_cast<int>(c.y() + 3 * r); ++v) {
+        for (int u = static_cast<int>(c.x() - 3 * r); u <= static_cast<int>(c.x() + 3 * r); ++u) {
+          const double d = (Vec2(u, v) - c).norm();
+          if (d < 1.5 * r + 2 || d > 3 * r) continue;
+          sum += img.at<std::uint8_t>(v, u);
+          ++n_ring;
+        }
+      }
+      ASSERT_GT(n_ring, 0);
+      EXPECT_GT(sum / n_ring, rc.background_level + 40)
+          << "marker " << i << " is not on the object";
+    }
+    if (noise == 0.0) {
+      const std::string png = ::testing::TempDir() + "deformservo_" + GetParam() + "_frame.png";
+      cv::imwrite(png, img);
+      std::printf("[  FRAME   ] %s\n", png.c_str());
+    }
     KltTrackerConfig kc;  // approximate initial pixels, as an experiment file gives them
     std::normal_distribution<double> guess(0.0, 3.0);
     for (const Vec2& p : renderer.truth().pixels) {

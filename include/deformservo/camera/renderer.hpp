@@ -1,8 +1,10 @@
 #pragma once
 // Synthetic 8-bit grayscale images of the markers (section 6.1's webcam, 640 x 480), drawn with
-// OpenCV on the CPU only: background, optional object silhouette, anti-aliased marker discs
-// whose radius follows depth, Gaussian sensor noise, a frame clock.
+// OpenCV on the CPU only: background, the object's surface and the tool as shaded facets (or a
+// silhouette), anti-aliased marker discs whose radius follows depth, Gaussian sensor noise, a
+// frame clock.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -17,11 +19,14 @@ namespace deformservo {
 struct RenderConfig {
   double marker_radius = 0.006;  ///< m, physical radius of every marker (a disc facing the camera)
   double background_level = 60.0;  ///< grey level of the scene behind the object
-  double object_level = 190.0;     ///< grey level of the object silhouette
-  double marker_level = 20.0;      ///< grey level of a marker (dark on the bright object)
-  double noise_mean = 0.0;         ///< grey levels, Gaussian sensor noise added to every pixel
-  double noise_std = 0.0;          ///< grey levels; 0 disables noise
-  std::uint64_t noise_seed = 1;    ///< the noise sequence is a function of the seed only
+  double object_level = 190.0;     ///< grey level of the object silhouette, and of a lit facet
+  /// Share of a facet's level that does not depend on its angle to the camera (the rest is
+  /// |cos| of the angle between its normal and the line of sight: a light at the camera).
+  double ambient = 0.45;
+  double marker_level = 20.0;    ///< grey level of a marker (dark on the bright object)
+  double noise_mean = 0.0;       ///< grey levels, Gaussian sensor noise added to every pixel
+  double noise_std = 0.0;        ///< grey levels; 0 disables noise
+  std::uint64_t noise_seed = 1;  ///< the noise sequence is a function of the seed only
   /// Rows per pixel sampled on a disc's edge (1..128). Each pixel holds the disc's coverage
   /// filtered by a bilinear (tent) kernel, integrated exactly along x and by these rows along
   /// y. The tent is a partition of unity that reproduces linear functions, so a blob's
@@ -55,11 +60,23 @@ class FrameClock {
   long last_ = -1;
 };
 
+/// A flat polygon of the scene (world, m): a triangle of the object's surface or a face of the
+/// tool. Vertices in order (counter-clockwise seen from outside for a closed body).
+struct Facet {
+  std::array<Vec3, 4> v{};
+  int n = 3;            ///< 3 or 4 vertices
+  double albedo = 1.0;  ///< in [0, 1], times RenderConfig::object_level
+  bool cull = true;     ///< skipped when seen from behind (part of a closed body)
+};
+
 /// What one frame shows (world coordinates, m).
 struct SceneView {
   const std::vector<Vec3>* markers = nullptr;  ///< k marker centres r_i
   const MarkerMask* visible = nullptr;         ///< k flags, 0 = hidden (occluded); null = all
   const std::vector<Vec3>* outline = nullptr;  ///< object silhouette polygon; null = none
+  /// The object's surface and the tool, drawn back to front (painter's order) after the
+  /// outline and before the markers, flat shaded; null = none.
+  const std::vector<Facet>* facets = nullptr;
   /// Per-marker radius override (m, k entries); null = RenderConfig::marker_radius.
   const std::vector<double>* radii = nullptr;
 };
@@ -122,6 +139,14 @@ class MarkerRenderer {
   std::vector<std::uint8_t> float_rows_;  ///< per image row: 1 when a disc may touch it
   std::vector<std::size_t> to_draw_;      ///< markers whose disc is drawn this frame
   std::vector<cv::Point> polygon_;
+  /// Facets in front of the camera, farthest first: (depth, index, grey level).
+  struct FacetOrder {
+    double depth;
+    std::size_t index;
+    double level;
+  };
+  std::vector<FacetOrder> facet_order_;
+  void drawFacets(const PinholeCamera& cam, const std::vector<Facet>& facets, cv::Mat& image);
 };
 
 }  // namespace deformservo

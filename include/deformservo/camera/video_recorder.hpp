@@ -2,6 +2,7 @@
 // The experiment video: camera frames with the tracked features (red) and targets (green)
 // drawn over them, as in Figs 8 and 17, written with cv::VideoWriter.
 
+#include <limits>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -22,6 +23,14 @@ struct VideoConfig {
   OverlayStyle style;
 };
 
+/// The text in a frame's top-left corner: "t = 12.34 s  servo  |dy| = 0.0123"; what is unknown
+/// (a NaN, a null phase) is left out.
+struct VideoCaption {
+  double time = std::numeric_limits<double>::quiet_NaN();        ///< s since the run started
+  const char* phase = nullptr;                                   ///< e.g. "init", "servo"
+  double error_norm = std::numeric_limits<double>::quiet_NaN();  ///< ||dy|| (feature units)
+};
+
 /// Writes frames of one size to a video file. The colour frame buffer is allocated once.
 class VideoRecorder {
  public:
@@ -31,7 +40,8 @@ class VideoRecorder {
 
   /// Draws targets s_star (2k' px, may be empty) and features s (2k px; valid: k flags or
   /// null) over a colour copy of `image` (CV_8UC1 or CV_8UC3, frame_size) and writes it.
-  void write(const cv::Mat& image, const VecX& s, const MarkerMask* valid, const VecX& s_star);
+  void write(const cv::Mat& image, const VecX& s, const MarkerMask* valid, const VecX& s_star,
+             const VideoCaption& caption = {});
   /// Writes `image` as it is (CV_8UC1 or CV_8UC3, frame_size).
   void write(const cv::Mat& image);
   /// Finishes the file (also done by the destructor).

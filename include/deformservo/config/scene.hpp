@@ -64,11 +64,11 @@ enum class EffectorType { kGripper, kRod };
 /// orientation is held, so they translate by x - x0); x0 = centre + anchor.
 struct EffectorSpec {
   EffectorType type = EffectorType::kGripper;
-  Vec3 anchor = Vec3::Zero();  ///< object frame: the tool point that is at x0 (m)
-  BoxRegion region;            ///< nodes held by the gripper jaws or the rod tip
-  double rod_radius = 0.005;   ///< m, for drawing the rod
-  Vec3 rod_axis{1.0, 0.0, 0.0};
-  double rod_length = 0.15;  ///< m, from the anchor along -rod_axis to the end-effector
+  Vec3 anchor = Vec3::Zero();    ///< object frame: the tool point that is at x0 (m)
+  BoxRegion region;              ///< nodes held by the gripper jaws or the rod tip
+  double rod_radius = 0.005;     ///< m, for drawing the rod
+  Vec3 rod_axis{1.0, 0.0, 0.0};  ///< unit, from the rod's tip (the anchor) to the end-effector
+  double rod_length = 0.15;      ///< m, from the tip along rod_axis
 };
 
 /// A marker on the object's surface (object frame, m); embedded in the tetrahedron containing it.

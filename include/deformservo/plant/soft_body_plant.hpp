@@ -90,6 +90,8 @@ class SoftBodyPlant {
   int tetraCount() const { return static_cast<int>(mesh_.tets.size()); }
   /// Current node positions (world, m).
   std::vector<Vec3> nodePositions() const;
+  /// Current position of node i (world, m).
+  Vec3 node(int i) const;
   /// Rest mesh (nodes, tetrahedra, surface triangles, e.g. for a silhouette).
   const TetMesh& mesh() const { return mesh_; }
   /// Nodes held by the fixtures / by the tool.

@@ -15,6 +15,7 @@
 #include <deformservo/camera/renderer.hpp>
 #include <deformservo/camera/video_recorder.hpp>
 #include <deformservo/estimation/estimator.hpp>
+#include <deformservo/plant/soft_body_plant.hpp>
 #include <deformservo/robot/resolver.hpp>
 #include <deformservo/runner/experiment.hpp>
 #include <deformservo/runner/runner.hpp>
@@ -60,6 +61,13 @@ ResolverConfig resolverConfig(const ExperimentSpec& e);
 /// the KLT tracker's initial pixels.
 TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const VecX& truth0);
 
+/// What the camera sees of a Bullet plant at its current state (world, m): the boundary
+/// triangles of its mesh, each with an albedo of its own in [0.95, 1] (a fixed texture that
+/// moves with the object, for the tracker to see a surface rather than a flat colour), and the
+/// tool at its current position: the rod as an 8-sided prism from its tip along rod_axis, the
+/// gripper as two jaws either side of the held box (y) and a palm below it. Replaces `out`.
+void sceneFacets(const plant::SoftBodyPlant& plant, std::vector<Facet>& out);
+
 /// The images of a run as the embedded runner renders them: the tracker's frames (KLT only) at
 /// the rig's rate and video.avi's at outputs.video_fps, from one renderer (one noise
 /// sequence), overlays as in docs/outputs.md (tracked markers and feature lines red, target
@@ -76,11 +84,16 @@ class RunImages {
   };
   /// Frames due at time t (s) of the run; marks them taken (FrameClock::due).
   Due due(double t);
-  /// Renders the markers (world frame, m) when `due` needs an image; image() holds it.
-  void render(const Due& due, const std::vector<Vec3>& markers);
+  /// True when render() draws for `due` (a KLT frame or a video frame).
+  bool needsImage(const Due& due) const { return (due.tracker && klt_) || due.video; }
+  /// Renders the markers (world frame, m) over the facets (null: none) when `due` needs an
+  /// image; image() holds it.
+  void render(const Due& due, const std::vector<Vec3>& markers,
+              const std::vector<Facet>* facets = nullptr);
   const cv::Mat& image() const { return image_; }
-  /// Writes image() with the tracked pixels s (2k px) and their valid flags over it.
-  void writeVideo(const VecX& s, const MarkerMask& valid);
+  /// Writes image() with the tracked pixels s (2k px) and their valid flags over it, and the
+  /// caption in its corner.
+  void writeVideo(const VecX& s, const MarkerMask& valid, const VideoCaption& caption = {});
   long videoFrames() const { return video_ ? video_->frames() : 0; }
   void closeVideo() {
     if (video_) video_->close();

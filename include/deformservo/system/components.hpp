@@ -47,6 +47,9 @@ class DeformableObject {
     static_cast<void>(Js);
     return false;
   }
+  /// What the camera sees of the object and the tool at the last step (world, m); none by
+  /// default (the analytic objects have no surface).
+  virtual void facets(std::vector<Facet>& out) const { out.clear(); }
 };
 
 /// r_i = C_i x + o_i (eq 3): the analytic model of core, quasi-static.
@@ -147,6 +150,7 @@ class Sim {
   std::optional<MarkerRenderer> renderer_;
   std::optional<FrameClock> clock_;
   std::vector<Vec3> points_;
+  std::vector<Facet> facets_;  ///< the object and the tool, for the camera frames
   cv::Mat frame_;
 };
 

@@ -41,6 +41,8 @@ class BulletObject final : public DeformableObject {
   /// plant::SoftBodyPlant::oraclePixelJacobian (the plant restored after it); false once the
   /// plant is unstable.
   bool oracle(PointJacobian& Js) override;
+  /// runner::sceneFacets of the plant.
+  void facets(std::vector<Facet>& out) const override;
   bool healthy() const { return plant_.healthy(); }
 
  private:
