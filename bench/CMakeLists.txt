@@ -31,7 +31,8 @@ add_executable(bench_robot bench_robot.cpp)
 target_link_libraries(bench_robot PRIVATE deformservo::robot benchmark::benchmark)
 deformservo_strict(bench_robot)
 add_executable(bench_plant plant_bench.cpp)
-target_link_libraries(bench_plant PRIVATE deformservo::plant deformservo::camera benchmark::benchmark)
+target_link_libraries(bench_plant PRIVATE deformservo::plant deformservo::camera deformservo::runner
+                      benchmark::benchmark)
 target_compile_definitions(bench_plant PRIVATE DEFORMSERVO_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
 deformservo_strict(bench_plant)
 

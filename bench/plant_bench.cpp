@@ -11,13 +11,17 @@
 #include <deformservo/camera/renderer.hpp>
 #include <deformservo/config/scene.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
+#include <deformservo/runner/builders.hpp>
 
 namespace {
 
 using deformservo::Vec3;
 
-// fps = 0: physics only; noise: sensor noise of the rendered frames (grey levels).
-void BM_PlantTick(benchmark::State& state, const std::string& name, double fps, double noise) {
+// fps = 0: physics only; noise: sensor noise of the rendered frames (grey levels); object: the
+// frames show the object and the tool (runner::sceneFacets, as the runs draw them), else the
+// markers alone.
+void BM_PlantTick(benchmark::State& state, const std::string& name, double fps, double noise,
+                  bool object = false) {
   using namespace deformservo;
   const config::SceneSpec scene =
       config::loadScene(std::string(DEFORMSERVO_SCENE_DIR) + "/" + name + ".yaml");
@@ -32,6 +36,10 @@ void BM_PlantTick(benchmark::State& state, const std::string& name, double fps, 
                                         CameraPose::lookAt(rig.eye, rig.target, rig.up)),
                           rc);
   std::vector<Vec3> markers(static_cast<std::size_t>(plant.markerCount()));
+  std::vector<Facet> facets;
+  SceneView view;
+  view.markers = &markers;
+  view.facets = object ? &facets : nullptr;
   cv::Mat image;
   long t = 0, frames = 0;
   for (auto _ : state) {
@@ -42,7 +50,8 @@ void BM_PlantTick(benchmark::State& state, const std::string& name, double fps, 
     if (fps > 0 && renderer.frameDue(time)) {
       for (int i = 0; i < plant.markerCount(); ++i)
         markers[static_cast<std::size_t>(i)] = plant.marker(i);
-      renderer.render(markers, image);
+      if (object) runner::sceneFacets(plant, facets);
+      renderer.render(view, image);
       ++frames;
     }
   }
@@ -70,6 +79,12 @@ BENCHMARK_CAPTURE(BM_PlantTick, beam_render30, std::string("beam"), 30.0, 0.0)
 BENCHMARK_CAPTURE(BM_PlantTick, foam_render30, std::string("foam"), 30.0, 0.0)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_PlantTick, point_render30, std::string("point"), 30.0, 0.0)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PlantTick, beam_render30_noise_object, std::string("beam"), 30.0, 2.0, true)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PlantTick, foam_render30_noise_object, std::string("foam"), 30.0, 2.0, true)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_PlantTick, foam_render250_noise_object, std::string("foam"), 250.0, 2.0, true)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_PlantTick, beam_render250_noise, std::string("beam"), 250.0, 2.0)
     ->Unit(benchmark::kMicrosecond);
