@@ -49,4 +49,4 @@ camera:                      # a 640 x 480 webcam 0.8 m away, tilted off every w
   target: [0.49, 0.155, 0.055]
   up: [0.05, 0, 1]
   noise: 0.0
-  frame_rate: 250
+  frame_rate: 30           # Hz, the paper's Logitech C210; the tracker holds its last measurement between frames

@@ -59,4 +59,4 @@ camera:
   target: [0.5, 0.15, -0.03]
   up: [0.05, 0, 1]
   noise: 0.0
-  frame_rate: 250
+  frame_rate: 30           # Hz, the paper's Logitech C210; the tracker holds its last measurement between frames

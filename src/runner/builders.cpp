@@ -240,6 +240,7 @@ TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const V
   TrackerSettings ts;
   ts.markers = k;
   ts.kind = e.tracker.type;
+  ts.frame_rate = rig.frame_rate;
   ts.ideal.noise_std = e.tracker.noise;
   ts.ideal.dropout_rate = e.tracker.dropout;
   ts.ideal.delay_frames = e.tracker.delay_frames;

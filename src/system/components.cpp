@@ -227,6 +227,7 @@ Track::Track(TrackerSettings settings)
       k_(settings.kind == TrackerKind::kKlt ? static_cast<int>(settings.klt.initial_pixels.size())
                                             : settings.markers),
       tracker_(makeTracker(settings)) {
+  if (kind_ == TrackerKind::kIdeal && settings.frame_rate > 0) frames_.emplace(settings.frame_rate);
   truth_px_.resize(static_cast<std::size_t>(k_));
   s_last_ = VecX::Zero(2 * k_);
 }
@@ -237,13 +238,16 @@ bool Track::step(std::int64_t tick, const MarkersTruth* truth, const CameraImage
   if (kind_ == TrackerKind::kIdeal) {
     DS_REQUIRE(truth != nullptr && truth->s.size() == 2 * k_, "Track::step",
                describe("the ideal tracker needs the truth of ", k_, " markers every tick"));
-    for (int i = 0; i < k_; ++i)
-      truth_px_[static_cast<std::size_t>(i)] = truth->s.segment<2>(2 * i);
-    TrackerFrame f;
-    f.time = static_cast<double>(truth->header.utime) * 1e-6;
-    f.truth = &truth_px_;
-    f.truth_visible = &truth->visible;
-    fresh = tracker_->track(f, meas_);
+    const double time = static_cast<double>(truth->header.utime) * 1e-6;
+    if (!frames_ || frames_->due(time + 1e-9)) {
+      for (int i = 0; i < k_; ++i)
+        truth_px_[static_cast<std::size_t>(i)] = truth->s.segment<2>(2 * i);
+      TrackerFrame f;
+      f.time = time;
+      f.truth = &truth_px_;
+      f.truth_visible = &truth->visible;
+      fresh = tracker_->track(f, meas_);
+    }
   } else if (image != nullptr) {
     DS_REQUIRE(image->encoding == ImageEncoding::kGray8, "Track::step",
                "the KLT tracker takes GRAY8 images");

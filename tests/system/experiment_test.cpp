@@ -604,13 +604,16 @@ TEST(ExperimentComponents, AdaptiveAndFeedForwardTicksAllocateNothing) {
 // counted.
 TEST(ExperimentComponents, DefaultPipelineTickAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocations not countable here";
-  ComponentLoop loop = makeLoop(runner::loadExperiment(configFile("default.yaml"), shortRun("1")));
+  // A camera frame every tick (the scene's is 30 fps): every tick renders, tracks and encodes.
+  std::vector<std::string> o = shortRun("1");
+  o.push_back("scene_set=[\"camera.frame_rate=250\"]");
+  ComponentLoop loop = makeLoop(runner::loadExperiment(configFile("default.yaml"), o));
   Sim& sim = *loop.sim;
   long parts[4] = {0, 0, 0, 0};
   long frames = 0;
   for (int i = 0; i < 60; ++i) {
     const std::int64_t t = sim.tick();
-    ASSERT_NE(sim.image(), nullptr) << "tick " << t;  // the default camera runs at the tick rate
+    ASSERT_NE(sim.image(), nullptr) << "tick " << t;  // a frame every tick (above)
     long n[4] = {0, 0, 0, 0};
     bool have = false;
     {

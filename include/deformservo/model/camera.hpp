@@ -52,7 +52,7 @@ struct CameraRig {
   Vec3 target = Vec3::Zero();                             ///< world (m)
   Vec3 up{0.0, 0.0, 1.0};
   std::vector<double> distortion;  ///< empty or (k1, k2, p1, p2, k3), OpenCV's model
-  double frame_rate = 250.0;       ///< Hz, frames seen by the tracker
+  double frame_rate = 30.0;        ///< Hz, frames seen by the tracker (the paper's C210)
   /// The 3x4 pinhole projection of eq 6 (distortion is not part of it).
   PerspectiveCamera camera() const {
     return PerspectiveCamera::lookAt(fx, fy, cx, cy, eye, target, up);

@@ -28,7 +28,7 @@ namespace deformservo::runner {
 /// (truth pixels) and as the renderer's pinhole model (images).
 struct Rig {
   PinholeCamera pinhole;
-  double frame_rate = 250.0;  ///< Hz, frames seen by the tracker
+  double frame_rate = 30.0;  ///< Hz, frames seen by the tracker
   const PerspectiveCamera& perspective() const { return pinhole.perspective(); }
 };
 

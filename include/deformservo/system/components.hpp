@@ -161,8 +161,10 @@ class Track {
  public:
   explicit Track(TrackerSettings settings);
   int markerCount() const { return k_; }
-  /// truth: needed by the ideal tracker every tick; image: the frame of this tick or nullptr.
-  /// Returns false (out untouched) when the tracker has no measurement yet.
+  /// truth: needed by the ideal tracker every tick (measured only when a camera frame is due
+  /// at the truth's time, TrackerSettings::frame_rate, as runSingle does); image: the frame of
+  /// this tick or nullptr. Returns false (out untouched) when the tracker has no measurement
+  /// yet.
   bool step(std::int64_t tick, const MarkersTruth* truth, const CameraImage* image,
             FeaturePoints& out);
 
@@ -170,6 +172,7 @@ class Track {
   TrackerKind kind_;
   int k_;
   std::unique_ptr<MarkerTracker> tracker_;
+  std::optional<FrameClock> frames_;  ///< the ideal tracker's camera frames
   MarkerMeasurement meas_;
   std::vector<Vec2> truth_px_;
   VecX s_last_;

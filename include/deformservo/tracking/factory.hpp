@@ -21,6 +21,10 @@ const char* toString(TrackerKind kind);
 struct TrackerSettings {
   TrackerKind kind = TrackerKind::kKlt;
   int markers = 0;  ///< k (the KLT tracker takes it from klt.initial_pixels)
+  /// Hz, the camera's frames: a component given the truth every tick measures only when a
+  /// frame is due and holds the last measurement between (0 = every tick). The KLT tracker
+  /// sees only the frames it is given.
+  double frame_rate = 0.0;
   IdealTrackerConfig ideal;
   KltTrackerConfig klt;
 };
