@@ -37,7 +37,10 @@ VideoRecorder::VideoRecorder(const std::string& path, cv::Size frame_size, Video
   if (!writer_.open(path, code, config_.frame_rate, size_, true)) {
     throw std::runtime_error(describe(path, ": OpenCV cannot write ", fourcc_, " video here"));
   }
+  backend_ = writer_.getBackendName();
   bgr_.create(size_, CV_8UC3);
+  for (cv::Mat& b : buffers_) b.create(size_, CV_8UC3);
+  encoder_ = std::thread([this] { encode(); });
 }
 
 void VideoRecorder::write(const cv::Mat& image, const VecX& s, const MarkerMask* valid,
@@ -84,12 +87,43 @@ void VideoRecorder::write(const cv::Mat& image) {
   put();
 }
 
+VideoRecorder::~VideoRecorder() { close(); }
+
 void VideoRecorder::put() {
-  DS_REQUIRE(writer_.isOpened(), "VideoRecorder::write", describe(path_, " is closed"));
-  writer_.write(bgr_);
+  std::unique_lock<std::mutex> lock(mutex_);
+  DS_REQUIRE(!closed_, "VideoRecorder::write", describe(path_, " is closed"));
+  changed_.wait(lock, [this] { return queued_ < kQueued; });
+  bgr_.copyTo(buffers_[static_cast<std::size_t>((head_ + queued_) % kQueued)]);
+  ++queued_;
   ++frames_;
+  changed_.notify_all();
 }
 
-void VideoRecorder::close() { writer_.release(); }
+void VideoRecorder::encode() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [this] { return queued_ > 0 || closing_; });
+    if (queued_ == 0) return;  // closing, nothing left
+    cv::Mat& frame = buffers_[static_cast<std::size_t>(head_)];
+    lock.unlock();  // the slot is the encoder's until it is released below
+    writer_.write(frame);
+    lock.lock();
+    head_ = (head_ + 1) % kQueued;
+    --queued_;
+    changed_.notify_all();
+  }
+}
+
+void VideoRecorder::close() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;
+    closing_ = true;
+    closed_ = true;
+  }
+  changed_.notify_all();
+  if (encoder_.joinable()) encoder_.join();
+  writer_.release();
+}
 
 }  // namespace deformservo
