@@ -102,7 +102,7 @@ void VideoRecorder::put() {
 void VideoRecorder::encode() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    changed_.wait(lock, [this] { return queued_ > 0 || closing_; });
+    changed_.wait(lock, [this] { return queued_ > 0 || closed_; });
     if (queued_ == 0) return;  // closing, nothing left
     cv::Mat& frame = buffers_[static_cast<std::size_t>(head_)];
     lock.unlock();  // the slot is the encoder's until it is released below
@@ -118,7 +118,6 @@ void VideoRecorder::close() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;
-    closing_ = true;
     closed_ = true;
   }
   changed_.notify_all();

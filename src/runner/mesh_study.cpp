@@ -24,13 +24,19 @@ double largestDistanceMm(const std::vector<Vec3>& a, const std::vector<Vec3>& b)
   return 1e3 * d;
 }
 
-/// dy/dx (h x 3) at the world's state: the features' dy/ds times the oracle's ds/dx.
-MatX featureJacobian(BulletWorld& w, const plant::OracleConfig& c, const Rig& rig,
-                     const FeatureStack& f, VecX& s) {
+/// y (h) and dy/dx (h x 3) at the world's state: FeatureStack::evaluate on the oracle's ds/dx,
+/// as the runs pair the oracle with the features.
+void featureJacobian(BulletWorld& w, const plant::OracleConfig& c, const Rig& rig,
+                     const FeatureStack& f, VecX& y, MatX& J) {
   std::vector<Vec3> r;
   w.markers(r);
+  VecX s(2 * f.markerCount());
   projectMarkers(rig, r, s);
-  return f.dyds(s) * w.plant().oraclePixelJacobian(c);
+  const PointJacobian Js = w.plant().oraclePixelJacobian(c);  // restores the plant after
+  y.resize(f.dimension());
+  DeformationJacobian Jy(f.dimension(), kDof);
+  f.evaluate(s, Js, y, Jy);
+  J = Jy;
 }
 
 }  // namespace
@@ -73,7 +79,7 @@ MeshStudy runMeshStudy(const ExperimentSpec& spec, const MeshStudyOptions& optio
   study.scene_file = spec.scene.file;
   const FeatureStack f = spec.featureStack();
   const Rig rig = makeRig(spec);
-  VecX s(2 * f.markerCount());
+  VecX y_target;
   for (int r : refinements) {
     ExperimentSpec e = spec;
     MeshLevel L;
@@ -88,9 +94,7 @@ MeshStudy runMeshStudy(const ExperimentSpec& spec, const MeshStudyOptions& optio
     settleAtRest(w, e);
     const auto t1 = std::chrono::steady_clock::now();
     w.markers(L.r_rest);
-    L.J_rest = featureJacobian(w, options.oracle, rig, f,
-                               s);  // the oracle restores the state it started from
-    L.y_rest = f.value(s);
+    featureJacobian(w, options.oracle, rig, f, L.y_rest, L.J_rest);
     const auto t2 = std::chrono::steady_clock::now();
     moveToTarget(w, e);
     const auto t3 = std::chrono::steady_clock::now();
@@ -110,10 +114,10 @@ MeshStudy runMeshStudy(const ExperimentSpec& spec, const MeshStudyOptions& optio
       L.target_creep_mm = largestDistanceMm(L.r_target, later);
       w.plant().restoreState(at_target);
     }
-    L.J_target = featureJacobian(w, options.oracle, rig, f, s);
+    featureJacobian(w, options.oracle, rig, f, y_target, L.J_target);
     L.oracle_settle_ticks = std::max(L.oracle_settle_ticks, w.plant().lastOracleSettleTicks());
     L.dy_target.resize(f.dimension());
-    f.error(f.value(s), L.y_rest, L.dy_target);
+    f.error(y_target, L.y_rest, L.dy_target);
     if (done) done(L);
     study.levels.push_back(std::move(L));
   }

@@ -80,7 +80,7 @@ class VideoRecorder {
   // Frames handed to the encoder: buffers_[(head_ + i) % kQueued] for i < queued_.
   std::array<cv::Mat, kQueued> buffers_;
   int head_ = 0, queued_ = 0;
-  bool closing_ = false, closed_ = false;
+  bool closed_ = false;  // no more frames: the encoder drains the queue and ends
   std::mutex mutex_;
   std::condition_variable changed_;
   std::thread encoder_;
