@@ -1,9 +1,12 @@
 // deformservo-command: the control law and the resolver (CommandLaw) on LCM.
 //   deformservo-command [system flags] [--experiment FILE [--set KEY=VALUE]...]
 // For each tick with ROBOT_STATE, FEATURE_POINTS and JACOBIAN it publishes COMMAND and
-// DEFORMATION. Safety: when no inputs arrived for --stale-ticks periods of wall time it
-// publishes zero velocity (status STALE_INPUT) once per period, answering the newest tick seen
-// (lockstep: after --command-timeout-ms if that is longer).
+// DEFORMATION. Safety: when any one of the three inputs has not arrived for --stale-ticks
+// periods of wall time it publishes zero velocity (status STALE_INPUT) once per period,
+// answering the newest tick seen (lockstep: after --command-timeout-ms if that is longer).
+// COMMAND and DEFORMATION go out with this process's id; the sim takes no other's.
+
+#include <array>
 
 #include <deformservo/system/components.hpp>
 
@@ -27,13 +30,16 @@ int main(int argc, char** argv) {
     DeformationState def;
     std::int64_t done = -1, stale_sent = 0;
     std::string error;
-    auto last_input = Clock::now();
+    // When each input last arrived: each has its own staleness check.
+    enum Input { kState, kPoints, kJacobian, kInputs };
+    std::array<Clock::time_point, kInputs> last_input{};
     bool started = false;
     std::unique_ptr<Subscriber<RobotState>> states;
     std::unique_ptr<Subscriber<FeaturePoints>> points;
     std::unique_ptr<Subscriber<JacobianEstimate>> jacobians;
-    auto tryStep = [&]() {
-      last_input = Clock::now();
+    auto tryStep = [&](Input arrived) {
+      if (!started) last_input.fill(Clock::now());
+      last_input[arrived] = Clock::now();
       started = true;
       const RobotState* s = states->latest();
       const FeaturePoints* p = points->latest();
@@ -50,12 +56,16 @@ int main(int argc, char** argv) {
       done = s->tick;
       proc.status().tick = done;
     };
-    states = std::make_unique<Subscriber<RobotState>>(bus, std::string(channels::kRobotState),
-                                                      [&](const RobotState&) { tryStep(); });
-    points = std::make_unique<Subscriber<FeaturePoints>>(bus, std::string(channels::kFeaturePoints),
-                                                         [&](const FeaturePoints&) { tryStep(); });
+    // Inputs that do not fit this run (another arm, k or Jacobian size) are dropped, counted.
+    states = std::make_unique<Subscriber<RobotState>>(
+        bus, std::string(channels::kRobotState), [&](const RobotState&) { tryStep(kState); },
+        [&](const RobotState& m, std::string* why) { return law->accepts(m, why); });
+    points = std::make_unique<Subscriber<FeaturePoints>>(
+        bus, std::string(channels::kFeaturePoints), [&](const FeaturePoints&) { tryStep(kPoints); },
+        [&](const FeaturePoints& m, std::string* why) { return law->accepts(m, why); });
     jacobians = std::make_unique<Subscriber<JacobianEstimate>>(
-        bus, std::string(channels::kJacobian), [&](const JacobianEstimate&) { tryStep(); });
+        bus, std::string(channels::kJacobian), [&](const JacobianEstimate&) { tryStep(kJacobian); },
+        [&](const JacobianEstimate& m, std::string* why) { return law->accepts(m, why); });
     proc.setState(ProcessState::kRunning,
                   std::string("law ") + (args.experiment ? toString(args.experiment->controller.law)
                                                          : cfg.law.c_str()));
@@ -74,15 +84,21 @@ int main(int argc, char** argv) {
           !apps::g_stop)
         throw std::runtime_error("LCM failed");
       const auto now = Clock::now();
-      if (started && now - last_input > stale_after && now >= next_stale) {
-        // The inputs stopped: zero velocity, so a sim that is still alive holds the arm.
+      const auto oldest = *std::min_element(last_input.begin(), last_input.end());
+      if (started && now - oldest > stale_after && now >= next_stale) {
+        // An input stopped: zero velocity, so a sim that is still alive holds the arm.
         const std::int64_t t = states->latest() ? states->latest()->tick : done + 1;
         law->stale(t, cmd);
         cmd.header.utime = wallClockUtime();
         cmd_pub.publish(cmd, &error);
         ++stale_sent;
         next_stale = now + period;
-        proc.status().detail = "stale inputs: " + std::to_string(stale_sent) + " zero commands";
+        static constexpr const char* kNames[kInputs] = {"ROBOT_STATE", "FEATURE_POINTS",
+                                                        "JACOBIAN"};
+        const auto which =
+            std::min_element(last_input.begin(), last_input.end()) - last_input.begin();
+        proc.status().detail =
+            std::string(kNames[which]) + " stale: " + std::to_string(stale_sent) + " zero commands";
       }
     }
     if (started) {  // stopping: a last zero velocity for whatever still listens (the arm)

@@ -36,8 +36,9 @@ int main(int argc, char** argv) {
     };
     states = std::make_unique<Subscriber<RobotState>>(bus, std::string(channels::kRobotState),
                                                       [&](const RobotState&) { tryStep(); });
-    points = std::make_unique<Subscriber<FeaturePoints>>(bus, std::string(channels::kFeaturePoints),
-                                                         [&](const FeaturePoints&) { tryStep(); });
+    points = std::make_unique<Subscriber<FeaturePoints>>(
+        bus, std::string(channels::kFeaturePoints), [&](const FeaturePoints&) { tryStep(); },
+        [&](const FeaturePoints& p, std::string* why) { return estimate->accepts(p, why); });
     proc.setState(ProcessState::kRunning, std::string("estimator ") + cfg.estimator);
     while (!apps::g_stop) {
       if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)

@@ -29,6 +29,8 @@ using namespace deformservo;
 
 /// As deformservo-embedded: the run ended normally but ||dy|| is not below small_val.
 constexpr int kExitNotConverged = 3;
+/// No heartbeat for this long: the process is named as stalled.
+constexpr std::chrono::milliseconds kStallAfter{1000};
 
 struct Child {
   std::string name;
@@ -79,8 +81,11 @@ int main(int argc, char** argv) {
     // A run of its own unless told: concurrent runs must not hear each other.
     std::optional<RunUrlLease> lease;
     if (cfg.lcm_url.empty()) cfg.lcm_url = lease.emplace().url();
+    // The run's id in every header: the processes drop any other run's messages.
+    if (cfg.run_id == 0) cfg.run_id = newRunId();
     apps::installSignalHandlers();
     LcmBus bus(cfg.lcm_url);
+    bus.setIdentity({cfg.run_id, static_cast<std::int64_t>(::getpid())});
     // The run's outcome, as deformservo-embedded's: the command's last DEFORMATION against
     // small_val (a feed-forward run has none to judge).
     Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation));
@@ -88,8 +93,18 @@ int main(int argc, char** argv) {
     const double small_val =
         args.experiment ? args.experiment->small_val : flowConfigFor(cfg).small_val;
     std::map<std::string, ProcessStatus> seen;
-    Subscriber<ProcessStatus> status(bus, std::string(channels::kStatus),
-                                     [&](const ProcessStatus& s) { seen[s.process] = s; });
+    std::map<std::string, apps::Clock::time_point> heard;  // last heartbeat of each process
+    std::set<std::string> stalled;
+    Subscriber<ProcessStatus> status(
+        bus, std::string(channels::kStatus),
+        [&](const ProcessStatus& s) {
+          seen[s.process] = s;
+          heard[s.process] = apps::Clock::now();
+          if (stalled.erase(s.process))
+            std::fprintf(stderr, "deformservo-launch: %s is back (heartbeat again)\n",
+                         s.process.c_str());
+        },
+        {}, Subscriber<ProcessStatus>::Sources::kAny);
 
     std::vector<Child> children;
     if (!cfg.log_path.empty()) {
@@ -111,7 +126,8 @@ int main(int argc, char** argv) {
     children.push_back({"sim", runner::spawnChild(bin + "/deformservo-sim", sim_flags)});
     std::fprintf(stderr, "deformservo-launch: started");
     for (const Child& c : children) std::fprintf(stderr, " %s (%d)", c.name.c_str(), c.pid);
-    std::fprintf(stderr, " on %s\n", cfg.lcm_url.c_str());
+    std::fprintf(stderr, " on %s, run id %lld\n", cfg.lcm_url.c_str(),
+                 static_cast<long long>(cfg.run_id));
 
     const auto start = apps::Clock::now();
     bool alive_reported = false;
@@ -146,6 +162,13 @@ int main(int argc, char** argv) {
         ended = true;
       }
       if (ended) break;
+      // A process that stops beating (SIGSTOP, a hang) is named; it beats at 2-10 Hz.
+      for (const auto& [name, at] : heard) {
+        if (apps::Clock::now() - at > kStallAfter && stalled.insert(name).second)
+          std::fprintf(stderr, "deformservo-launch: %s has sent no heartbeat for %.1f s\n",
+                       name.c_str(),
+                       std::chrono::duration<double>(apps::Clock::now() - at).count());
+      }
       if (!alive_reported) {
         std::vector<std::string> missing;
         for (const char* n : {"sim", "track", "estimate", "command"})
@@ -164,6 +187,13 @@ int main(int argc, char** argv) {
       }
     }
     stopAll(children);
+    for (const auto& [name, st] : seen) {
+      if (st.messages_dropped > 0)
+        std::fprintf(stderr, "deformservo-launch: %s dropped %lld messages (its stderr says why)\n",
+                     name.c_str(), static_cast<long long>(st.messages_dropped));
+    }
+    if (bus.droppedCount() > 0)
+      std::fprintf(stderr, "deformservo-launch: dropped: %s\n", bus.dropSummary().c_str());
     return code;
   });
 }

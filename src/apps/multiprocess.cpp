@@ -86,10 +86,21 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   // A URL of the run's own unless one is given: concurrent runs must not hear each other.
   std::optional<RunUrlLease> lease;
   const std::string url = o.lcm_url.empty() ? lease.emplace().url() : o.lcm_url;
-  std::vector<std::string> args = {"--mode",    "lockstep",     "--lcm-url",
-                                   url,         "--sim-log",    log,
-                                   "--bin-dir", bin_dir,        "--start-timeout-s",
-                                   "60",        "--experiment", fs::absolute(spec.file).string()};
+  const std::int64_t run_id = newRunId();
+  std::vector<std::string> args = {"--mode",
+                                   "lockstep",
+                                   "--lcm-url",
+                                   url,
+                                   "--run-id",
+                                   std::to_string(run_id),
+                                   "--sim-log",
+                                   log,
+                                   "--bin-dir",
+                                   bin_dir,
+                                   "--start-timeout-s",
+                                   "60",
+                                   "--experiment",
+                                   fs::absolute(spec.file).string()};
   for (const std::string& s : spec.overrides) {
     args.push_back("--set");
     args.push_back(s);
@@ -100,6 +111,7 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   std::optional<Subscriber<DeformationState>> deformation;
   if (o.progress) {
     listen.emplace(url);
+    listen->setIdentity({run_id, static_cast<std::int64_t>(::getpid())});
     deformation.emplace(*listen, std::string(channels::kDeformation));
   }
   std::int64_t reported = -1;

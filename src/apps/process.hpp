@@ -48,7 +48,14 @@ class Process {
         status_pub_(bus_, std::string(channels::kStatus)) {
     status_.process = name_;
     status_.pid = static_cast<std::int32_t>(::getpid());
+    bus_.setIdentity({config.run_id, static_cast<std::int64_t>(::getpid())});
     installSignalHandlers();
+  }
+  /// Says on stderr what was dropped and why, when anything was.
+  ~Process() {
+    if (bus_.droppedCount() > 0)
+      std::fprintf(stderr, "deformservo-%s: dropped %lld messages: %s\n", name_.c_str(),
+                   static_cast<long long>(bus_.droppedCount()), bus_.dropSummary().c_str());
   }
 
   LcmBus& bus() { return bus_; }

@@ -13,6 +13,7 @@
 // FINAL (converged, Algorithm 1 step 10 / Algorithm 2 step 8, or the duration reached): that
 // tick's command is not applied.
 
+#include <map>
 #include <set>
 #include <thread>
 
@@ -40,8 +41,23 @@ int main(int argc, char** argv) {
     Publisher<CameraImage> image_pub(bus, std::string(channels::kCameraImage));
     Publisher<MarkersTruth> truth_pub(bus, std::string(channels::kMarkersTruth));
     Publisher<JacobianEstimate> oracle_pub(bus, std::string(channels::kOracle));
-    Subscriber<Command> commands(bus, std::string(channels::kCommand));
-    Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation));
+    // COMMAND and DEFORMATION only from the command process (its pid in its STATUS, once it
+    // has announced itself): no other publisher moves the arm or ends the run.
+    std::map<std::string, std::int64_t> peer_pid;
+    auto fromCommand = [&](std::int64_t source, std::string* why) {
+      const auto it = peer_pid.find("command");
+      if (it == peer_pid.end() || it->second == source) return true;
+      *why = describe("not from the command process (pid ", it->second, ") but from ", source);
+      return false;
+    };
+    Subscriber<Command> commands(bus, std::string(channels::kCommand), {},
+                                 [&](const Command& c, std::string* why) {
+                                   return fromCommand(c.header.source, why) && sim->accepts(c, why);
+                                 });
+    Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation), {},
+                                              [&](const DeformationState& d, std::string* why) {
+                                                return fromCommand(d.header.source, why);
+                                              });
     std::unique_ptr<LogWriter> log;
     if (!record.empty()) {
       log = std::make_unique<LogWriter>(record);
@@ -51,11 +67,15 @@ int main(int argc, char** argv) {
     }
     proc.bus().setQueueCapacity(1000);  // one handle() may come after a whole tick's messages
     std::set<std::string> running;
-    Subscriber<ProcessStatus> peers(bus, std::string(channels::kStatus),
-                                    [&](const ProcessStatus& s) {
-                                      if (s.state == ProcessState::kRunning)
-                                        running.insert(s.process);
-                                    });
+    Subscriber<ProcessStatus> peers(
+        bus, std::string(channels::kStatus),
+        [&](const ProcessStatus& s) {
+          if (s.state == ProcessState::kRunning) {
+            running.insert(s.process);
+            peer_pid.emplace(s.process, s.header.source);
+          }
+        },
+        {}, Subscriber<ProcessStatus>::Sources::kAny);
 
     // Lockstep needs every peer subscribed before tick 0, or its first messages are lost.
     proc.setState(ProcessState::kStarting, "waiting for track, estimate, command");

@@ -18,8 +18,13 @@ int main(int argc, char** argv) {
     apps::Process proc("track", cfg);
     Bus& bus = proc.bus();
     Publisher<FeaturePoints> points_pub(bus, std::string(channels::kFeaturePoints));
-    Subscriber<MarkersTruth> truth(bus, std::string(channels::kMarkersTruth));
-    Subscriber<CameraImage> images(bus, std::string(channels::kCameraImage));
+    // What does not fit this run (another k, another image size) is dropped and counted.
+    Subscriber<MarkersTruth> truth(
+        bus, std::string(channels::kMarkersTruth), {},
+        [&](const MarkersTruth& m, std::string* why) { return track->accepts(m, why); });
+    Subscriber<CameraImage> images(
+        bus, std::string(channels::kCameraImage), {},
+        [&](const CameraImage& m, std::string* why) { return track->accepts(m, why); });
     FeaturePoints points;
     std::string error;
     Subscriber<RobotState> states(

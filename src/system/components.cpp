@@ -221,6 +221,13 @@ SimCommandUse Sim::step(const Command* command) {
   return use;
 }
 
+bool Sim::accepts(const Command& command, std::string* why) const {
+  const Eigen::Index g = arm_ ? kArmJoints : 0;
+  if (command.omega.size() == g) return true;
+  *why = describe("command has ", command.omega.size(), " joint velocities, this arm ", g);
+  return false;
+}
+
 // ---------------------------------------------------------------------------------------------
 Track::Track(TrackerSettings settings)
     : kind_(settings.kind),
@@ -273,6 +280,27 @@ bool Track::step(std::int64_t tick, const MarkersTruth* truth, const CameraImage
   return true;
 }
 
+bool Track::accepts(const MarkersTruth& truth, std::string* why) const {
+  if (truth.s.size() == 2 * k_ && truth.visible.size() == static_cast<std::size_t>(k_)) return true;
+  *why = describe("the truth of ", truth.s.size() / 2, " markers, this run has ", k_);
+  return false;
+}
+
+bool Track::accepts(const CameraImage& image, std::string* why) {
+  if (image.encoding != ImageEncoding::kGray8) {
+    *why = "not a GRAY8 image";
+    return false;
+  }
+  if (image_width_ == 0) {
+    image_width_ = image.width;
+    image_height_ = image.height;
+  }
+  if (image.width == image_width_ && image.height == image_height_) return true;
+  *why = describe("a ", image.width, " x ", image.height, " image, this camera's are ",
+                  image_width_, " x ", image_height_);
+  return false;
+}
+
 // ---------------------------------------------------------------------------------------------
 Estimate::Estimate(FeatureStack features, EstimateConfig config)
     : Estimate(features, makeEstimator(config.estimator, features.markerCount()), config) {}
@@ -305,6 +333,18 @@ void Estimate::step(const FeaturePoints& points, const RobotState& state, Jacobi
   features_.evaluate(points.s, out.point, y_, out.deformation);
 }
 
+namespace {
+bool pointsFit(const FeaturePoints& p, int k, std::string* why) {
+  if (p.s.size() == 2 * k && p.valid.size() == static_cast<std::size_t>(k)) return true;
+  *why = describe("the pixels of ", p.s.size() / 2, " markers, the features have ", k);
+  return false;
+}
+}  // namespace
+
+bool Estimate::accepts(const FeaturePoints& points, std::string* why) const {
+  return pointsFit(points, features_.markerCount(), why);
+}
+
 // ---------------------------------------------------------------------------------------------
 CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
     : features_(std::move(features)), y_star_(std::move(y_star)), config_(std::move(config)) {
@@ -329,6 +369,25 @@ CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
   dy_ = VecX::Zero(h);
   ydot_ = VecX::Zero(h);
   m_ = VecX::Zero(h);
+}
+
+bool CommandLaw::accepts(const RobotState& state, std::string* why) const {
+  const Eigen::Index g = resolver_ ? kArmJoints : 0;
+  if (state.q.size() == g) return true;
+  *why = describe("the state of ", state.q.size(), " joints, this arm has ", g);
+  return false;
+}
+
+bool CommandLaw::accepts(const FeaturePoints& points, std::string* why) const {
+  return pointsFit(points, features_.markerCount(), why);
+}
+
+bool CommandLaw::accepts(const JacobianEstimate& jacobian, std::string* why) const {
+  const Eigen::Index rows = 2 * features_.markerCount();
+  if (jacobian.point.rows() == rows && jacobian.point.cols() == kDof) return true;
+  *why = describe("a ", jacobian.point.rows(), " x ", jacobian.point.cols(),
+                  " point Jacobian, expected ", rows, " x ", kDof);
+  return false;
 }
 
 void CommandLaw::zero(std::int64_t tick, CommandStatus status, Command& out) {

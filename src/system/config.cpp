@@ -102,6 +102,8 @@ void addSystemFlags(CLI::App& app, SystemConfig* c) {
       ->check(member({"0", "1"}));
   app.add_option("--lcm-url", c->lcm_url, "LCM URL (default: udpm on 239.255.76.67:7667)");
   app.add_option("--log", c->log_path, "LCM log of every channel");
+  app.add_option("--run-id", c->run_id,
+                 "the run's id in every header (default: the launcher picks one; 0 by hand)");
 }
 
 void parseSystemFlags(const std::vector<std::string>& args, SystemConfig* c) {
@@ -150,6 +152,10 @@ std::vector<std::string> toFlags(const SystemConfig& c) {
   if (!c.lcm_url.empty()) {
     f.push_back("--lcm-url");
     f.push_back(c.lcm_url);
+  }
+  if (c.run_id != 0) {
+    f.push_back("--run-id");
+    f.push_back(std::to_string(c.run_id));
   }
   return f;
 }

@@ -317,11 +317,12 @@ RunChannels readRunChannels(const std::string& path) {
                                          if (s && !s->have_oracle)
                                            s->oracle = m, s->have_oracle = true;
                                        });
-  Subscriber<ProcessStatus> status(bus, std::string(channels::kStatus),
-                                   [&](const ProcessStatus& m) {
-                                     if (m.process == "sim")
-                                       out.deadline_misses = static_cast<long>(m.deadline_misses);
-                                   });
+  Subscriber<ProcessStatus> status(
+      bus, std::string(channels::kStatus),
+      [&](const ProcessStatus& m) {
+        if (m.process == "sim") out.deadline_misses = static_cast<long>(m.deadline_misses);
+      },
+      {}, Subscriber<ProcessStatus>::Sources::kAny);
   while (bus.handle(std::chrono::milliseconds(0)) >= 0) {
   }
   out.dropped = static_cast<long>(bus.droppedCount());

@@ -2,7 +2,8 @@
 # the bus (LCM udpm/memq, log recording and replay).
 add_library(deformservo_transport
   bus.cpp
-  translation.cpp)
+  translation.cpp
+  wire_check.cpp)
 add_library(deformservo::transport ALIAS deformservo_transport)
 set_target_properties(deformservo_transport PROPERTIES EXPORT_NAME transport
                       POSITION_INDEPENDENT_CODE ON)

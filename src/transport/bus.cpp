@@ -1,4 +1,5 @@
 #include <fcntl.h>
+#include <random>
 #include <stdexcept>
 #include <sys/file.h>
 #include <unistd.h>
@@ -10,9 +11,51 @@
 
 namespace deformservo {
 
-void Bus::countDropped(std::string_view channel, const std::string& reason) {
+const char* toString(DropKind kind) {
+  switch (kind) {
+    case DropKind::kUndecodable:
+      return "undecodable";
+    case DropKind::kOtherRun:
+      return "other run";
+    case DropKind::kForeignPublisher:
+      return "foreign publisher";
+    case DropKind::kRefused:
+      return "refused";
+  }
+  return "unknown";
+}
+
+void Bus::countDropped(std::string_view channel, std::int64_t source, DropKind kind,
+                       const std::string& reason) {
   ++dropped_;
   last_drop_ = std::string(channel) + ": " + reason;
+  for (DropCount& d : drops_) {
+    if (d.channel == channel && d.source == source && d.kind == kind) {
+      ++d.count;
+      d.last_reason = reason;
+      return;
+    }
+  }
+  drops_.push_back({std::string(channel), source, kind, 1, reason});
+}
+
+std::int64_t newRunId() {
+  std::random_device rd;
+  std::int64_t id = 0;
+  while (id == 0) id = static_cast<std::int64_t>((std::uint64_t{rd()} << 32 | rd()) >> 1);
+  return id;
+}
+
+std::string Bus::dropSummary() const {
+  if (drops_.empty()) return "none";
+  std::string out;
+  for (const DropCount& d : drops_) {
+    if (!out.empty()) out += "; ";
+    out += d.channel + " from " + (d.source < 0 ? std::string("?") : std::to_string(d.source)) +
+           ": " + std::to_string(d.count) + " " + toString(d.kind) + " (last: " + d.last_reason +
+           ")";
+  }
+  return out;
 }
 
 std::string defaultUdpmUrl() {
@@ -183,6 +226,9 @@ struct LogReplayBus::Impl {
 
 LogReplayBus::LogReplayBus(const std::string& path) : impl_(std::make_unique<Impl>(path)) {
   if (!impl_->file.good()) throw std::runtime_error("cannot read LCM log '" + path + "'");
+  BusIdentity any;
+  any.any_run = true;
+  setIdentity(any);
 }
 
 LogReplayBus::~LogReplayBus() = default;

@@ -36,11 +36,15 @@ bool fitsInt32(Eigen::Index n) { return n >= 0 && n <= std::numeric_limits<std::
 void toHeader(const Header& in, header_t* out) {
   out->utime = in.utime;
   out->seq = in.seq;
+  out->run_id = in.run_id;
+  out->source = in.source;
 }
 
 void fromHeader(const header_t& in, Header* out) {
   out->utime = in.utime;
   out->seq = in.seq;
+  out->run_id = in.run_id;
+  out->source = in.source;
 }
 
 void toVector(const VecX& in, std::vector<double>* out) {

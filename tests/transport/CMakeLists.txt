@@ -1,7 +1,7 @@
 # Transport: translation pairs, buses, undecodable messages, logs (also read from Python),
 # udpm on loopback, and the channel list in docs/channels.md.
 deformservo_add_gtest(test_transport
-  SOURCES translation_test.cpp bus_test.cpp channels_doc_test.cpp
+  SOURCES translation_test.cpp bus_test.cpp wire_test.cpp channels_doc_test.cpp
   LIBS deformservo::transport)
 target_compile_definitions(test_transport PRIVATE
   DEFORMSERVO_CHANNELS_DOC="${PROJECT_SOURCE_DIR}/docs/channels.md")

@@ -159,8 +159,8 @@ TEST(Decode, CorruptContentIsRefused) {
             DecodeResult::kInvalid);
   EXPECT_NE(error.find("trailing"), std::string::npos) << error;
 
-  // num_markers follows the fingerprint, the header (2 x 8) and tick and capture_utime (2 x 8).
-  const std::size_t count_at = 8 + 16 + 16;
+  // num_markers follows the fingerprint, the header (4 x 8) and tick and capture_utime (2 x 8).
+  const std::size_t count_at = 8 + 32 + 16;
   for (std::uint8_t fill : {std::uint8_t{0xff}, std::uint8_t{0x80}}) {  // -1, a large negative
     std::vector<std::uint8_t> negative = bytes;
     for (std::size_t i = 0; i < 4; ++i) negative[count_at + i] = i == 0 ? fill : 0xff;
@@ -195,7 +195,8 @@ TEST(Decode, GarbageOnEveryChannelIsCountedNotFatal) {
   Subscriber<Command> f(bus, std::string(channels::kCommand));
   Subscriber<DeformationState> g(bus, std::string(channels::kDeformation));
   Subscriber<Tick> h(bus, std::string(channels::kTick));
-  Subscriber<ProcessStatus> i(bus, std::string(channels::kStatus));
+  Subscriber<ProcessStatus> i(bus, std::string(channels::kStatus), {}, {},
+                              Subscriber<ProcessStatus>::Sources::kAny);
   const std::uint8_t junk[5] = {1, 2, 3, 4, 5};
   for (const auto& ch : channels::kAll) {
     ASSERT_TRUE(bus.publish(ch.name, junk, sizeof junk));

@@ -22,6 +22,8 @@ def close(a, b):
 def header(msg, base):
     check(msg.header.utime == HEADER_UTIME + base, f"header.utime {msg.header.utime}")
     check(msg.header.seq == 0, f"header.seq {msg.header.seq} (first of its publisher)")
+    check(msg.header.run_id == 4242, f"header.run_id {msg.header.run_id} (the bus's identity)")
+    check(msg.header.source == 4343, f"header.source {msg.header.source} (the bus's identity)")
 
 
 def robot_state(m):

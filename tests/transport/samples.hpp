@@ -7,7 +7,9 @@
 
 namespace deformservo::testing {
 
-inline Header sampleHeader(int base) { return Header{1'700'000'000'000'000 + base, 100 + base}; }
+inline Header sampleHeader(int base) {
+  return Header{1'700'000'000'000'000 + base, 100 + base, 5'000'000'000 + base, 300 + base};
+}
 
 inline RobotState sampleRobotState() {
   RobotState v;

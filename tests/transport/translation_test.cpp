@@ -18,11 +18,15 @@ namespace {
 void expectHeader(const header_t& m, const Header& h) {
   EXPECT_EQ(m.utime, h.utime);
   EXPECT_EQ(m.seq, h.seq);
+  EXPECT_EQ(m.run_id, h.run_id);
+  EXPECT_EQ(m.source, h.source);
 }
 
 void expectHeader(const Header& a, const Header& b) {
   EXPECT_EQ(a.utime, b.utime);
   EXPECT_EQ(a.seq, b.seq);
+  EXPECT_EQ(a.run_id, b.run_id);
+  EXPECT_EQ(a.source, b.source);
 }
 
 // Encodes to bytes and decodes them again.

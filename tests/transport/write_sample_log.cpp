@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
     LogWriter log(argv[1]);
     std::int64_t t = 0;
     RecordingBus bus(memq, log, [&] { return t += 4000; });
+    bus.setIdentity({4242, 4343});  // read_log.py checks both in every header
     const bool ok = send(bus, channels::kTick, sampleTick()) &&
                     send(bus, channels::kRobotState, sampleRobotState()) &&
                     send(bus, channels::kCameraImage, sampleCameraImage()) &&

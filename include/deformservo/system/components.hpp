@@ -73,7 +73,7 @@ struct SimConfig {
   ArmKind arm = ArmKind::kTx60;
   /// Base frame = scene frame + offset (m): brings the scenes' workspace before the TX-60.
   Vec3 scene_offset = Vec3(-0.10, -0.05, 0.45);
-  int hold_ticks = 5;  ///< commands older than this many ticks are not applied
+  int hold_ticks = 2;  ///< commands older than this many ticks are not applied
   /// Eq 2 where the arm is moved, whatever a command says: c of v (m/s, the ideal arm) and of
   /// omega (rad/s, the TX-60). A command beyond them is scaled into them.
   Vec3 velocity_limits = Vec3::Constant(0.05);
@@ -120,6 +120,9 @@ class Sim {
 
   /// Applies `command` (nullptr: none arrived) for one period and moves to the next tick.
   SimCommandUse step(const Command* command);
+  /// Whether a received command fits this arm (omega has the TX-60's 6 joints, or none for
+  /// the ideal arm); false with *why otherwise. The process drops what does not fit.
+  bool accepts(const Command& command, std::string* why) const;
   /// Ticks in a row without a fresh command.
   std::int64_t missedCommands() const { return missed_; }
   /// Commands taken so far that were beyond eq 2 (SimConfig's limits) and scaled into it.
@@ -167,6 +170,10 @@ class Track {
   /// yet.
   bool step(std::int64_t tick, const MarkersTruth* truth, const CameraImage* image,
             FeaturePoints& out);
+  /// Whether a received input fits this tracker: the truth of its k markers; a GRAY8 image of
+  /// the size of the first one taken (a camera does not change size). false with *why.
+  bool accepts(const MarkersTruth& truth, std::string* why) const;
+  bool accepts(const CameraImage& image, std::string* why);
 
  private:
   TrackerKind kind_;
@@ -178,6 +185,7 @@ class Track {
   VecX s_last_;
   bool have_ = false;
   std::int64_t capture_utime_ = 0;
+  int image_width_ = 0, image_height_ = 0;  ///< of the first image taken
 };
 
 struct EstimateConfig {
@@ -198,6 +206,8 @@ class Estimate {
            EstimateConfig config);
   /// Inputs of the same tick. Throws std::invalid_argument on size mismatches.
   void step(const FeaturePoints& points, const RobotState& state, JacobianEstimate& out);
+  /// Whether received points fit: the pixels of the features' k markers. false with *why.
+  bool accepts(const FeaturePoints& points, std::string* why) const;
   const PointJacobianEstimator& estimator() const { return *estimator_; }
 
  private:
@@ -219,7 +229,7 @@ struct CommandConfig {
   FeedForwardConfig feedforward;  ///< kFeedForward
   AdaptiveServoConfig adaptive;   ///< kAdaptive
   int adaptive_marker = 0;        ///< kAdaptive: y = s_marker (eq 42); y* is its target pixel
-  int stale_ticks = 5;            ///< inputs older than this: zero velocity
+  int stale_ticks = 2;            ///< inputs older than this: zero velocity
   ArmKind arm = ArmKind::kTx60;
   ArmKinematics kinematics{};  ///< used with kTx60: resolves v into omega
   ResolverConfig resolver;
@@ -241,6 +251,11 @@ class CommandLaw {
                      const JacobianEstimate* jacobian, Command& out, DeformationState& deformation);
   /// Zero velocity for `tick`, status kStaleInput (the inputs stopped arriving).
   void stale(std::int64_t tick, Command& out);
+  /// Whether a received input fits this run: the arm's joints, the features' k markers, a
+  /// 2k x 3 point Jacobian. false with *why; the process drops what does not fit.
+  bool accepts(const RobotState& state, std::string* why) const;
+  bool accepts(const FeaturePoints& points, std::string* why) const;
+  bool accepts(const JacobianEstimate& jacobian, std::string* why) const;
 
   /// Ticks of Algorithm 1 step 1 (flow, feed-forward); the adaptive law's step 1 has no fixed
   /// length: 0 (DEFORMATION's phase tells).

@@ -30,16 +30,18 @@ struct SystemConfig {
   double camera_fps = 0.0;
   double pixel_noise = 0.0;  ///< px, ideal tracker noise (standard deviation)
   std::uint64_t seed = 1;    ///< of the ideal tracker's noise
-  /// Command sends zero velocity when its newest input is older than this many ticks.
-  int stale_ticks = 5;
+  /// Command sends zero velocity when any of its inputs is older than this many ticks.
+  int stale_ticks = 2;
   /// Sim holds the arm still when no command arrived for this many ticks.
-  int hold_ticks = 5;
+  int hold_ticks = 2;
   /// Lockstep: how long (ms) the sim waits for the command of a tick before it steps without.
   int command_timeout_ms = 1000;
   /// Embedded runner: stop at ||dy|| < small_val (Algorithm 1 step 10); else run the duration.
   bool stop_on_convergence = true;
   std::string lcm_url;   ///< empty = defaultUdpmUrl()
   std::string log_path;  ///< LCM log of every channel; empty = none
+  /// header.run_id of the run's messages (BusIdentity); 0: the launcher picks one at random.
+  std::int64_t run_id = 0;
   /// Throws std::invalid_argument naming the field and what was expected.
   void validate() const;
 };
@@ -49,7 +51,7 @@ struct SystemConfig {
 /// tx60|ideal|kinematic, --mode lockstep|realtime, --period, --duration, --camera-fps,
 /// --pixel-noise,
 /// --seed, --stale-ticks, --hold-ticks, --command-timeout-ms, --stop-on-convergence 0|1,
-/// --lcm-url, --log). Call config->validate() after parsing.
+/// --lcm-url, --log, --run-id). Call config->validate() after parsing.
 void addSystemFlags(CLI::App& app, SystemConfig* config);
 /// The system flags alone: parses args into *config and validates it. Throws
 /// std::invalid_argument naming the flag on an unknown flag, a missing or malformed value.

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <deformservo/transport/translation.hpp>
 
@@ -27,6 +28,26 @@ struct ReceivedMessage {
   /// Receive time, microseconds since the Unix epoch (for a log: the event's timestamp).
   std::int64_t recv_utime = 0;
 };
+
+/// Who publishes on a bus: every Publisher stamps it into header.run_id / header.source, every
+/// Subscriber drops messages of another run_id.
+struct BusIdentity {
+  std::int64_t run_id = 0;  ///< the run (the launcher picks one; 0: by hand, or embedded)
+  std::int64_t source = 0;  ///< this publisher: the process id, 0 inside an embedded run
+  bool any_run = false;     ///< take every run's messages (a log read back)
+};
+
+/// A fresh random run id (> 0) for BusIdentity::run_id.
+std::int64_t newRunId();
+
+/// Why a received message was dropped.
+enum class DropKind {
+  kUndecodable,       ///< wrong type, truncated, counts beyond the limits, bad values
+  kOtherRun,          ///< header.run_id is another run's
+  kForeignPublisher,  ///< another source than the channel's publisher
+  kRefused,           ///< decodes, but does not fit this run (the subscriber's check)
+};
+const char* toString(DropKind kind);
 
 class Bus {
  public:
@@ -46,15 +67,34 @@ class Bus {
   /// end of log.
   virtual int handle(std::chrono::milliseconds timeout) = 0;
 
-  /// Received messages that did not decode, counted (and then dropped) by the Subscribers.
+  void setIdentity(const BusIdentity& identity) { identity_ = identity; }
+  const BusIdentity& identity() const { return identity_; }
+
+  /// Dropped messages of one channel, source and kind.
+  struct DropCount {
+    std::string channel;
+    std::int64_t source = -1;  ///< -1: not known (the message did not decode)
+    DropKind kind = DropKind::kUndecodable;
+    std::int64_t count = 0;
+    std::string last_reason;
+  };
+  /// Received messages dropped by the Subscribers (none reaches a callback), in all.
   std::int64_t droppedCount() const { return dropped_; }
   /// "<channel>: <reason>" of the last dropped message, or empty.
   const std::string& lastDropReason() const { return last_drop_; }
-  void countDropped(std::string_view channel, const std::string& reason);
+  /// The drops per channel, source and kind, in the order first seen.
+  const std::vector<DropCount>& drops() const { return drops_; }
+  /// One line per DropCount ("FEATURE_POINTS from 4242: 3 foreign publisher (last: ...)"),
+  /// or "none".
+  std::string dropSummary() const;
+  void countDropped(std::string_view channel, std::int64_t source, DropKind kind,
+                    const std::string& reason);
 
  private:
+  BusIdentity identity_;
   std::int64_t dropped_ = 0;
   std::string last_drop_;
+  std::vector<DropCount> drops_;
 };
 
 /// LCM's default udpm URL, usable on loopback (ttl=0), with a receive buffer large enough for
@@ -147,7 +187,8 @@ class RecordingBus final : public Bus {
 
 /// Plays an LCM log back: each handle() dispatches the next event to the subscribers of its
 /// channel (exact channel names here, no regular expressions; "" or ".*" is every channel).
-/// The timeout is ignored: replay is as fast as the caller. publish() is refused.
+/// The timeout is ignored: replay is as fast as the caller. publish() is refused. Its
+/// subscribers take the messages of whatever run the log holds (BusIdentity::any_run).
 class LogReplayBus final : public Bus {
  public:
   /// Throws std::runtime_error naming the path when the file cannot be read.
@@ -172,7 +213,8 @@ class LogReplayBus final : public Bus {
   bool at_end_ = false;
 };
 
-/// Sends values of one type on one channel; numbers them with header.seq = 0, 1, 2, ...
+/// Sends values of one type on one channel; numbers them with header.seq = 0, 1, 2, ... and
+/// stamps the bus's identity (run_id, source).
 template <typename T>
 class Publisher {
  public:
@@ -183,6 +225,8 @@ class Publisher {
   bool publish(const T& value, std::string* error = nullptr) {
     if (!toMessage(value, &msg_, error)) return false;
     msg_.header.seq = seq_;
+    msg_.header.run_id = bus_.identity().run_id;
+    msg_.header.source = bus_.identity().source;
     const int n = msg_.getEncodedSize();
     bytes_.resize(static_cast<std::size_t>(n));
     if (msg_.encode(bytes_.data(), 0, n) != n ||
@@ -204,15 +248,26 @@ class Publisher {
   std::int64_t seq_ = 0;
 };
 
-/// Receives values of one type from one channel. A message that does not decode is counted
-/// here and on the bus (Bus::countDropped) and dropped; it never reaches the callback.
+/// Receives values of one type from one channel. Dropped, counted here and on the bus
+/// (Bus::countDropped) and never passed to the callback: a message that does not decode, one
+/// of another run (header.run_id), one from a foreign publisher (a source other than the first
+/// this subscriber heard, unless it takes every source: STATUS), and one that the check
+/// refuses (e.g. another marker count than the run's).
 template <typename T>
 class Subscriber {
  public:
   using Callback = std::function<void(const T&)>;
+  /// true to take the value; false (with *why) to drop it as not fitting the run.
+  using Check = std::function<bool(const T&, std::string* why)>;
+  enum class Sources { kOne, kAny };
 
-  Subscriber(Bus& bus, std::string channel, Callback callback = {})
-      : bus_(bus), channel_(std::move(channel)), callback_(std::move(callback)) {
+  Subscriber(Bus& bus, std::string channel, Callback callback = {}, Check check = {},
+             Sources sources = Sources::kOne)
+      : bus_(bus),
+        channel_(std::move(channel)),
+        callback_(std::move(callback)),
+        check_(std::move(check)),
+        sources_(sources) {
     id_ = bus_.subscribe(channel_, [this](const ReceivedMessage& m) { onMessage(m); });
   }
   ~Subscriber() { bus_.unsubscribe(id_); }
@@ -224,15 +279,30 @@ class Subscriber {
   std::int64_t received() const { return received_; }
   std::int64_t dropped() const { return dropped_; }
   const std::string& lastError() const { return last_error_; }
+  /// The channel's publisher (header.source of the first message taken), or -1.
+  std::int64_t publisher() const { return publisher_; }
 
  private:
+  void drop(std::int64_t source, DropKind kind) {
+    ++dropped_;
+    bus_.countDropped(channel_, source, kind, last_error_);
+  }
   void onMessage(const ReceivedMessage& m) {
     const DecodeResult r = decode<T>(m.data, m.size, &msg_, &incoming_, &last_error_);
-    if (r != DecodeResult::kOk) {
-      ++dropped_;
-      bus_.countDropped(channel_, last_error_);
-      return;
+    if (r != DecodeResult::kOk) return drop(-1, DropKind::kUndecodable);
+    const Header& h = incoming_.header;
+    if (!bus_.identity().any_run && h.run_id != bus_.identity().run_id) {
+      last_error_ = "from run " + std::to_string(h.run_id) + ", this is run " +
+                    std::to_string(bus_.identity().run_id);
+      return drop(h.source, DropKind::kOtherRun);
     }
+    if (sources_ == Sources::kOne && publisher_ >= 0 && h.source != publisher_) {
+      last_error_ = "foreign publisher " + std::to_string(h.source) + ", the channel's is " +
+                    std::to_string(publisher_);
+      return drop(h.source, DropKind::kForeignPublisher);
+    }
+    if (check_ && !check_(incoming_, &last_error_)) return drop(h.source, DropKind::kRefused);
+    if (publisher_ < 0) publisher_ = h.source;
     std::swap(value_, incoming_);
     ++received_;
     if (callback_) callback_(value_);
@@ -241,12 +311,15 @@ class Subscriber {
   Bus& bus_;
   std::string channel_;
   Callback callback_;
+  Check check_;
+  Sources sources_;
   Bus::SubscriptionId id_ = 0;
   LcmType<T> msg_;
   T incoming_;
   T value_;
   std::int64_t received_ = 0;
   std::int64_t dropped_ = 0;
+  std::int64_t publisher_ = -1;
   std::string last_error_;
 };
 

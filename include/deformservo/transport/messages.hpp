@@ -19,6 +19,10 @@ struct Header {
   std::int64_t utime = 0;
   /// Publisher's per-channel counter, 0 first.
   std::int64_t seq = 0;
+  /// The run (Bus::identity): 0 for processes started by hand and embedded runs.
+  std::int64_t run_id = 0;
+  /// The publisher: a process id, 0 inside an embedded run.
+  std::int64_t source = 0;
 };
 
 /// Arm state at one tick (ROBOT_STATE).

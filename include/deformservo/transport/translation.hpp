@@ -110,9 +110,50 @@ enum class DecodeResult {
 };
 const char* toString(DecodeResult r);
 
+/// The most a message may announce, checked before anything is allocated for it (the run's
+/// own sizes, e.g. its k markers, are checked by the components that use the message).
+namespace wire_limits {
+inline constexpr std::int32_t kMaxMarkers = 1024;         ///< k
+inline constexpr std::int32_t kMaxJoints = 32;            ///< g
+inline constexpr std::int32_t kMaxDof = 6;                ///< n (v and omega of the end effector)
+inline constexpr std::int32_t kMaxFeatures = 256;         ///< h
+inline constexpr std::int32_t kMaxImageSide = 16384;      ///< px, width or height
+inline constexpr std::int32_t kMaxImageBytes = 64 << 20;  ///< bytes of one image
+inline constexpr std::int32_t kMaxString = 4096;          ///< bytes of one string
+inline constexpr std::size_t kMaxMessage = kMaxImageBytes + 4096;  ///< bytes of one message
+}  // namespace wire_limits
+
 namespace detail {
 /// Big-endian fingerprint in the first 8 bytes, or kTruncated / kWrongType.
 DecodeResult checkFingerprint(const void* data, std::size_t size, std::int64_t hash);
+/// Walks a message of the type of the first argument (its value is not used) after its
+/// fingerprint: every count within wire_limits, every string NUL-terminated, no array beyond
+/// the bytes received, no trailing bytes. kOk, or kTruncated / kInvalid with *error naming
+/// the field (src/transport/wire_check.cpp).
+DecodeResult checkWire(const robot_state_t*, const void* data, std::size_t size,
+                       std::string* error);
+DecodeResult checkWire(const camera_image_t*, const void* data, std::size_t size,
+                       std::string* error);
+DecodeResult checkWire(const markers_truth_t*, const void* data, std::size_t size,
+                       std::string* error);
+DecodeResult checkWire(const feature_points_t*, const void* data, std::size_t size,
+                       std::string* error);
+DecodeResult checkWire(const jacobian_t*, const void* data, std::size_t size, std::string* error);
+DecodeResult checkWire(const command_t*, const void* data, std::size_t size, std::string* error);
+DecodeResult checkWire(const deformation_t*, const void* data, std::size_t size,
+                       std::string* error);
+DecodeResult checkWire(const tick_t*, const void* data, std::size_t size, std::string* error);
+DecodeResult checkWire(const status_t*, const void* data, std::size_t size, std::string* error);
+/// After a decode: the arrays whose count is 0 emptied (lcm-gen leaves them as they were).
+void clearEmptyArrays(robot_state_t* m);
+void clearEmptyArrays(camera_image_t* m);
+void clearEmptyArrays(markers_truth_t* m);
+void clearEmptyArrays(feature_points_t* m);
+void clearEmptyArrays(jacobian_t* m);
+void clearEmptyArrays(command_t* m);
+void clearEmptyArrays(deformation_t* m);
+void clearEmptyArrays(tick_t* m);
+void clearEmptyArrays(status_t* m);
 }  // namespace detail
 
 /// Encodes a value into *bytes (resized; reuses its capacity). *scratch holds the message.
@@ -129,7 +170,8 @@ bool encode(const T& value, LcmType<T>* scratch, std::vector<std::uint8_t>* byte
   return true;
 }
 
-/// Decodes received bytes into *out; never throws. *scratch holds the message.
+/// Decodes received bytes into *out; never throws, allocates nothing for a message that the
+/// wire check refuses. *scratch holds the message.
 template <typename T>
 DecodeResult decode(const void* data, std::size_t size, LcmType<T>* scratch, T* out,
                     std::string* error) {
@@ -139,25 +181,14 @@ DecodeResult decode(const void* data, std::size_t size, LcmType<T>* scratch, T* 
     if (error) *error = toString(fp);
     return fp;
   }
-  if (size > static_cast<std::size_t>(INT32_MAX)) {
-    if (error) *error = "message larger than 2 GiB";
+  // Every count and length checked before the generated decode allocates or copies.
+  const DecodeResult wire = detail::checkWire(scratch, data, size, error);
+  if (wire != DecodeResult::kOk) return wire;
+  if (scratch->decode(data, 0, static_cast<int>(size)) != static_cast<int>(size)) {
+    if (error) *error = "LCM decode failed after the wire check";  // a wire_check.cpp defect
     return DecodeResult::kInvalid;
   }
-  int used = -1;
-  try {
-    used = scratch->decode(data, 0, static_cast<int>(size));
-  } catch (const std::exception& e) {  // a negative or absurd count: vector::resize throws
-    if (error) *error = std::string("bad array count (") + e.what() + ")";
-    return DecodeResult::kInvalid;
-  }
-  if (used < 0) {
-    if (error) *error = "truncated: the message's arrays need more bytes than received";
-    return DecodeResult::kTruncated;
-  }
-  if (static_cast<std::size_t>(used) != size) {
-    if (error) *error = std::to_string(size - static_cast<std::size_t>(used)) + " trailing bytes";
-    return DecodeResult::kInvalid;
-  }
+  detail::clearEmptyArrays(scratch);
   return fromMessage(*scratch, out, error) ? DecodeResult::kOk : DecodeResult::kInvalid;
 }
 
