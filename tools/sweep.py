@@ -399,7 +399,8 @@ def run_one(deformservo, base, run, out_dir):
     marker = d / "sweep_run.json"
     if marker.exists():
         marker.unlink()
-    cmd = [deformservo, "run", str(base), "--out", str(d), "--quiet"]
+    # --force: the sweep owns its run directories (an interrupted run left its outputs there).
+    cmd = [deformservo, "run", str(base), "--out", str(d), "--quiet", "--force"]
     for o in run["overrides"]:
         cmd += ["--set", o]
     t0 = time.monotonic()

@@ -1,6 +1,6 @@
 // deformservo: runs servo experiments.
 //   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess
-//                   [--lcm-url URL]] [--quiet]
+//                   [--lcm-url URL]] [--quiet] [--force]
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
 //   deformservo sweep SWEEP.yaml ...   (tools/sweep.py)
 //   deformservo mesh-study EXPERIMENT.yaml [--levels 1,2,4] [--tolerance 0.05] [--json FILE]
@@ -53,6 +53,7 @@ struct Options {
   bool multiprocess = false;
   std::string lcm_url;
   bool quiet = false;
+  bool force = false;  ///< run: replace an earlier run's outputs in --out
   MeshStudyOptions study;
   double tolerance = 0.05;
   std::string json;
@@ -208,7 +209,14 @@ int run(const Options& o) {
   RunOptions ro;
   ro.out_dir = o.out.empty() ? "results/" + spec.name : o.out;
   try {  // decided before the run: one behaviour for every unwritable destination
-    checkOutputDirectory(ro.out_dir, spec);
+    // The default directory is ours: an earlier run's outputs there are replaced. A directory
+    // the user named is reused only with --force.
+    const std::vector<std::string> removed =
+        checkOutputDirectory(ro.out_dir, spec, o.force || o.out.empty());
+    if (!removed.empty() && !o.quiet) {
+      std::printf("deformservo: replacing the %zu output files of an earlier run in %s/\n",
+                  removed.size(), ro.out_dir.c_str());
+    }
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--out: ") + e.what());
   }
@@ -303,6 +311,9 @@ int main(int argc, char** argv) {
                    "the processes' LCM URL (default: a udpm port of the run's own)")
       ->needs(mp);
   run_cmd->add_flag("--quiet", o.quiet, "no progress, table or file list");
+  run_cmd->add_flag("--force", o.force,
+                    "replace the outputs of an earlier run in --out (the default directory "
+                    "results/<experiment> is always replaced)");
   CLI::App* check_cmd =
       app.add_subcommand("check", "validates an experiment file and prints what it would run");
   check_cmd->add_option("experiment", o.file, "EXPERIMENT.yaml")->required();

@@ -291,7 +291,7 @@ const std::vector<std::string>& runOutputNames() {
 
 namespace {
 
-void checkOneOutputDirectory(const std::string& dir) {
+void checkOneOutputDirectory(const std::string& dir, std::vector<std::string>& earlier) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir)) {
@@ -311,6 +311,7 @@ void checkOneOutputDirectory(const std::string& dir) {
     }
     std::ofstream probe(p, std::ios::app);  // opening to append changes nothing
     if (!probe) throw std::invalid_argument(describe(p.string(), ": cannot be written"));
+    earlier.push_back(p.string());
   }
   const fs::path probe_path = fs::path(dir) / ".deformservo-write-test";
   {
@@ -324,9 +325,21 @@ void checkOneOutputDirectory(const std::string& dir) {
 
 }  // namespace
 
-void checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec) {
-  checkOneOutputDirectory(dir);
-  for (const MemberSpec& m : spec.members) checkOneOutputDirectory(dir + "/" + m.name);
+std::vector<std::string> checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec,
+                                              bool replace) {
+  std::vector<std::string> earlier;
+  checkOneOutputDirectory(dir, earlier);
+  for (const MemberSpec& m : spec.members) checkOneOutputDirectory(dir + "/" + m.name, earlier);
+  if (!earlier.empty() && !replace) {
+    std::string names;
+    for (const std::string& f : earlier)
+      names += " " + fs::path(f).lexically_relative(dir).string();
+    throw std::invalid_argument(describe(dir, ": holds the outputs of an earlier run (",
+                                         names.substr(1),
+                                         "); --force replaces them, or give another --out"));
+  }
+  for (const std::string& f : earlier) fs::remove(f);  // only once every directory passed
+  return earlier;
 }
 
 RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {

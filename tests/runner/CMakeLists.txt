@@ -15,7 +15,8 @@ target_compile_definitions(test_mesh_study PRIVATE
 set(_cli ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
     $<TARGET_FILE:deformservo>)
 set(_out ${CMAKE_CURRENT_BINARY_DIR}/runs)
-set(_lean --quiet --set outputs.video=false --set outputs.plots=false)
+# --force: the build tree keeps the outputs of the last ctest run.
+set(_lean --quiet --force --set outputs.video=false --set outputs.plots=false)
 foreach(_exp beam_curvature_angle beam_curvature_angle_analytic foam_three_angles
         foam_three_angles_analytic point_adaptive)
   add_test(NAME runner_cli_${_exp}
@@ -33,14 +34,14 @@ add_test(NAME runner_cli_point_estimators_comparison
           error_norm_compare.png flow_compare.png --files ${_out}/estimators/affine
           summary.json trace.csv run.lcmlog flow.png --
           run ${PROJECT_SOURCE_DIR}/config/point_estimators_comparison.yaml
-          --out ${_out}/estimators --quiet --set outputs.video=false --set duration=8)
+          --out ${_out}/estimators --quiet --force --set outputs.video=false --set duration=8)
 # The default experiment with every output, as the README's run command produces it.
 add_test(NAME runner_cli_default
   COMMAND ${_cli} 0 --converged ${_out}/default --summary-is-trace ${_out}/default
           --stdout "converged"
           --files ${_out}/default experiment.yaml summary.json trace.csv run.lcmlog video.avi error.png
           error_norm.png image_trajectory.png ee_position.png velocity.png flow.png --
-          run --out ${_out}/default)
+          run --out ${_out}/default --force)
 # The run's LCM log is readable by Python's lcm with the generated types (plot_run.py).
 add_test(NAME runner_cli_log_plots
   COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/experiment/check_plots.py 6
@@ -106,7 +107,7 @@ add_test(NAME cli_process_set_needs_experiment
 add_test(NAME runner_cli_failed_run
   COMMAND ${_cli} 1 --stdout "NO" --summary-is-trace ${_out}/failed --
           run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
-          --out ${_out}/failed --set outputs.video=false --set outputs.plots=false
+          --out ${_out}/failed --force --set outputs.video=false --set outputs.plots=false
           --set duration=1)
 # An output that is a symlink is refused before the run, exit 2.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/symlinked_out)
@@ -121,16 +122,25 @@ add_test(NAME runner_cli_symlinked_output
 add_test(NAME runner_cli_failed_run_quiet
   COMMAND ${_cli} 1 --stderr "beam_curvature_angle_analytic: FAILED: |dy| = " --stderr "threshold" --
           run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
-          --out ${_out}/failed_quiet --quiet --set outputs.video=false --set outputs.plots=false
+          --out ${_out}/failed_quiet --quiet --force --set outputs.video=false --set outputs.plots=false
           --set duration=1)
 add_test(NAME runner_cli_comparison_header
   COMMAND ${_cli} 1 --stdout "comparison of 3 members by controller" --
           run ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml --out ${_out}/laws_header
-          --set outputs.video=false --set outputs.plots=false --set duration=0.5)
+          --force --set outputs.video=false --set outputs.plots=false --set duration=0.5)
 add_test(NAME runner_cli_check
   COMMAND ${_cli} 0 --stdout "comparison of 3 members" --
           check ${PROJECT_SOURCE_DIR}/config/point_laws_comparison.yaml)
 add_test(NAME runner_cli_progress
   COMMAND ${_cli} 0 --stderr "done" --stderr "servo  |dy| = 0." --stdout "results in" --
           run ${PROJECT_SOURCE_DIR}/config/foam_three_angles_analytic.yaml
-          --out ${_out}/progress --set outputs.video=false --set outputs.plots=false)
+          --out ${_out}/progress --force --set outputs.video=false --set outputs.plots=false)
+# A named --out holding an earlier run's outputs is refused before the run (exit 2, nothing
+# removed) unless --force.
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/earlier_out)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/earlier_out/error.png "an earlier run's\n")
+add_test(NAME runner_cli_earlier_outputs_refused
+  COMMAND ${_cli} 2 --stderr "holds the outputs of an earlier run (error.png)"
+          --stderr "--force" --files ${CMAKE_CURRENT_BINARY_DIR}/earlier_out error.png --
+          run ${PROJECT_SOURCE_DIR}/config/point_adaptive.yaml
+          --out ${CMAKE_CURRENT_BINARY_DIR}/earlier_out --quiet)

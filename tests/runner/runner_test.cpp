@@ -119,7 +119,7 @@ TEST(OutputDirectory, RefusesSymlinksAndNonFilesBeforeTheRun) {
   const ExperimentSpec e =
       loadExperiment(kConfigDir + "/point_laws_comparison.yaml", {"plant=analytic"});
   const std::string dir = outDir();
-  checkOutputDirectory(dir, e);
+  checkOutputDirectory(dir, e, false);
   EXPECT_TRUE(fs::is_directory(dir));
   EXPECT_TRUE(fs::is_directory(dir + "/" + e.members[0].name)) << "members are checked too";
   EXPECT_FALSE(fs::exists(dir + "/.deformservo-write-test"));
@@ -127,8 +127,8 @@ TEST(OutputDirectory, RefusesSymlinksAndNonFilesBeforeTheRun) {
   std::ofstream(target) << "keep";
   fs::create_symlink(target, dir + "/summary.json");
   try {
-    checkOutputDirectory(dir, e);
-    FAIL() << "a symlinked summary.json must be refused";
+    checkOutputDirectory(dir, e, true);
+    FAIL() << "a symlinked summary.json must be refused, even when replacing";
   } catch (const std::invalid_argument& err) {
     EXPECT_NE(std::string(err.what()).find("summary.json: is a symlink"), std::string::npos)
         << err.what();
@@ -139,10 +139,40 @@ TEST(OutputDirectory, RefusesSymlinksAndNonFilesBeforeTheRun) {
   EXPECT_EQ(text, "keep");
   fs::remove(dir + "/summary.json");
   fs::create_directories(dir + "/" + e.members[1].name + "/trace.csv");
-  EXPECT_THROW(checkOutputDirectory(dir, e), std::invalid_argument) << "trace.csv is a directory";
+  EXPECT_THROW(checkOutputDirectory(dir, e, true), std::invalid_argument)
+      << "trace.csv is a directory";
   const std::string file = outDir("_file");
   std::ofstream(file) << "x";
-  EXPECT_THROW(checkOutputDirectory(file, e), std::invalid_argument) << "--out is a file";
+  EXPECT_THROW(checkOutputDirectory(file, e, true), std::invalid_argument) << "--out is a file";
+}
+
+// An earlier run's outputs are refused unless replaced; replacing removes those (in the
+// members' directories too) and nothing else, and only once every directory passed.
+TEST(OutputDirectory, AnEarlierRunsOutputsAreRefusedOrReplacedNeverMixed) {
+  const ExperimentSpec e =
+      loadExperiment(kConfigDir + "/point_laws_comparison.yaml", {"plant=analytic"});
+  const std::string dir = outDir();
+  checkOutputDirectory(dir, e, false);
+  const std::string member = dir + "/" + e.members[0].name;
+  std::ofstream(dir + "/summary.md") << "old";
+  std::ofstream(member + "/error.png") << "old";
+  std::ofstream(dir + "/notes.txt") << "the user's";
+  try {
+    checkOutputDirectory(dir, e, false);
+    FAIL() << "an earlier run's outputs must be refused";
+  } catch (const std::invalid_argument& err) {
+    const std::string what = err.what();
+    EXPECT_NE(what.find("earlier run (summary.md " + e.members[0].name + "/error.png)"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("--force"), std::string::npos) << what;
+  }
+  EXPECT_TRUE(fs::exists(dir + "/summary.md")) << "refusing removes nothing";
+  const std::vector<std::string> removed = checkOutputDirectory(dir, e, true);
+  EXPECT_EQ(removed.size(), 2u);
+  EXPECT_FALSE(fs::exists(dir + "/summary.md"));
+  EXPECT_FALSE(fs::exists(member + "/error.png"));
+  EXPECT_TRUE(fs::exists(dir + "/notes.txt")) << "only a run's own outputs are replaced";
 }
 
 // Physically meaningless scenes are refused with a reason that names the scene, not run:

@@ -90,10 +90,10 @@ def determinism(exe, config, work):
     run_dir = a / "runs" / "r00004"
     alone = Path(work) / "alone"
     p = subprocess.run([exe, "run", str(run_dir / "experiment.yaml"), "--out", str(alone),
-                        "--quiet"], capture_output=True, text=True, timeout=300)
+                        "--quiet", "--force"], capture_output=True, text=True, timeout=300)
     if p.returncode not in (0, 1) or \
             (alone / "trace.csv").read_bytes() != (run_dir / "trace.csv").read_bytes():
-        fail(f"the run's experiment.yaml does not reproduce it (exit {p.returncode})")
+        fail(f"the run's experiment.yaml does not reproduce it (exit {p.returncode}): {p.stderr}")
     for r in ra:
         if not 0.5 * 5e4 <= float(r["scene_set.material.young_modulus"]) <= 2 * 5e4:
             fail(f"a relative draw off its base value: {r['scene_set.material.young_modulus']}")

@@ -53,10 +53,13 @@ const std::vector<std::string>& runOutputNames();
 
 /// Decides before a run whether `dir` (created when missing) can take its outputs: a writable
 /// directory (a file is created and removed in it), in which no output name is a symlink (a
-/// run never writes through one) or something that is not a regular file. Throws
-/// std::invalid_argument naming the path and the reason. A comparison checks its members'
-/// directories too.
-void checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec);
+/// run never writes through one) or something that is not a regular file. Outputs of an
+/// earlier run there (any of runOutputNames) are removed when `replace`, else refused, so
+/// that no run's files are mixed with another's. Throws std::invalid_argument naming the path
+/// and the reason. A comparison checks its members' directories too. Returns the files
+/// removed (paths).
+std::vector<std::string> checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec,
+                                              bool replace);
 
 /// How one member of a comparison is run (runSingle by default).
 using MemberRunner = std::function<RunOutcome(const ExperimentSpec&, const RunOptions&)>;
