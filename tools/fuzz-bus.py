@@ -3,37 +3,50 @@
 channel, and checks that it survives.
 
 usage: PYTHONPATH=build/lcmtypes/python /opt/deformservo/venv/bin/python3 tools/fuzz-bus.py \\
-           --bin-dir build/bin --port 7831 --mode lockstep --per-channel 300 \\
-           [--seed S] [--duration SECONDS] [--rate MSGS_PER_S] [--per-tick N] \\
-           [--source-pool N] [--json OUT]
+           --bin-dir build/bin --port 7831 --mode lockstep|realtime --per-channel 300 \\
+           [--seed S] [--duration SECONDS] [--json OUT] [--rate MSGS_PER_S] [--per-tick N] \\
+           [--source-pool N] [--stderr FILE] [--trace FILE] [--keep RECORD.lcmlog]
 
 It starts deformservo-launch (--scene point --arm tx60 --stop-on-convergence 0) with a run id
 of its own (printed) on udpm://239.255.76.67:PORT, learns each channel's real messages and
 publishers by listening, then publishes --per-channel messages on each of the ten channels,
-interleaved: mutations of the latest real message of the channel (random bytes after the
-fingerprint, truncation, extreme int32 counts and string lengths, another type's message,
-bytes inserted or removed, NaN / inf over doubles, bit flips) and well-formed messages of the
-wrong size or with extreme values (k = 1 markers, a 16 x 16 image, 0 or 7 joints, v = 100 m/s,
-omega = 100 rad/s, ...). Each carries one of three headers: another run's id, the run's id
-with a foreign source, or the run's id with the channel's real publisher spoofed, so that the
+interleaved (rounds of one per channel in random order): mutations of the latest real message
+of the channel (random bytes after the fingerprint, truncation, extreme int32 counts and
+string lengths over 4-byte windows, another type's message, bytes inserted or removed, NaN /
+inf over 8-byte windows, bit flips) and well-formed messages (WELL_FORMED: of the wrong size
+for the run, e.g. k = 1 markers, a 16 x 16 image, 0 or 7 joints; of the run's size with
+extreme values, e.g. v = 100 m/s, omega = 100 rad/s, a zero Jacobian; or with values the
+decoding refuses). CAMERA_IMAGE and ORACLE have no publisher in this run: their templates are
+built here. Each message carries one of three headers: another run's id, the run's id with a
+foreign source, or the run's id with the channel's real publisher spoofed, so that the
 messages reach every check (the wire check, the run id, the publisher, the run's sizes) and,
-spoofed and well-formed, the components themselves. Among them, DEFORMATION messages with
-phase FINAL for the current tick from a foreign source: they must not end the run.
+spoofed and well-formed, the components themselves; those, for the current tick, go out the
+moment its TICK is heard, when they race the real messages. The first DEFORMATION and one in
+20 are a well-formed FINAL for the current tick from a foreign source: they must not end the
+run.
 
 Pacing: at most --rate messages per second; in lockstep also at most --per-tick messages per
-tick the sim has stepped since the fuzzing began (plus a floor of 50/s for a stalled run), so
-that the fuzzing does not starve the loop and the run's length in ticks is known. The run's
---duration (simulated seconds of servoing after the 6 s exploration) is chosen so that the run
-outlasts the fuzzing, unless given; if the run ends first the fuzzing stops there (counted).
+tick the sim has stepped since the fuzzing began, plus 50/s, so that the fuzzing does not
+starve the loop and goes on when it stalls. A spoofed message of an older tick that lands
+between a tick's inputs leaves that tick without a command, and the lockstep sim waits its
+--command-timeout-ms (1 s) for it: those stalls, not the sending, set the lockstep pace. The
+run's --duration (servoing after the 6 s exploration) is chosen so that the run outlasts the
+fuzzing, unless given; if the run ends first the fuzzing stops there (counted and printed).
 
-Checks, after the run: the launcher exits 0 or 3 and names no failed process; the sim ran
-its full length (no forged FINAL ended it); every real ROBOT_STATE (from the sim's own record
-of the run, --sim-log) has finite q, qdot and x and |qdot_j| <= 1.0 rad/s (1 + 1e-9), eq 2
-of the TX-60; every real COMMAND is finite; the processes report dropped messages on stderr
-("deformservo-NAME: dropped N messages: ..."), printed per channel beside what was sent.
+Checks, after the run: the launcher exits 0 or 3 and says no "FAILED:" and no "did not stop";
+no process's last heartbeat says FAILED; the sim ran the run's full length (the command's
+own phases give it: no forged FINAL ended it); every real ROBOT_STATE (the sim's own record
+of the run, --sim-log, and those this listener heard) has finite q, qdot and x and
+|qdot_j| <= 1.0 rad/s (1 + 1e-9), eq 2 of the TX-60; every real COMMAND is finite; each of the
+four processes reports dropped messages on stderr ("deformservo-NAME: dropped N messages:
+..."), printed per channel beside what was sent, with the kinds (undecodable, other run,
+foreign publisher, refused) and STATUS.messages_dropped. The five processes share the
+launcher's stderr: a drop line longer than 4 KiB can be cut by another's; the pieces are
+counted under "?". --source-pool (default 3) keeps the foreign sources few, and the lines
+short.
 
 Exit status 0: survived; 1: a check failed (each failure printed, with the launcher's
-stderr); 77: no multicast route on this machine (the same test as
+stderr); 77: no multicast route on this machine (the test of
 tests/system/multiprocess_test.py).
 """
 
@@ -267,6 +280,13 @@ class Listener:
         self.received = 0
         self.tick = -1            # newest real ROBOT_STATE tick
         self.status = {}          # process -> latest real status_t
+        self.state_ticks = set()  # ticks of the real ROBOT_STATE heard
+        self.qdot_over = []       # (tick, joint, qdot) beyond eq 2 in them
+        self.max_qdot = 0.0
+        # Spoofed messages for the current tick, sent the moment its TICK comes (the sim
+        # then waits for its COMMAND, the others act on its inputs): [bytearray], and when
+        # each went out.
+        self.armed, self.lock, self.fired = [], threading.Lock(), threading.Event()
         self.stop = threading.Event()
         sub = self.lc.subscribe(".*", self.on_message)
         sub.set_queue_capacity(100000)
@@ -288,6 +308,40 @@ class Listener:
             return source in self.pids.values()
         return self.pids.get(PUBLISHER.get(channel)) == source
 
+    def check_state(self, tick, data):
+        """eq 2 on a real ROBOT_STATE: |qdot_j| <= the limit (and finite)."""
+        (g,) = struct.unpack_from(">i", data, 48)
+        if g < 0 or len(data) < 52 + 16 * g:
+            return
+        self.state_ticks.add(tick)
+        for j, w in enumerate(struct.unpack_from(f">{g}d", data, 52 + 8 * g)):
+            if math.isfinite(w):
+                self.max_qdot = max(self.max_qdot, abs(w))
+            if not abs(w) <= QDOT_LIMIT * (1 + 1e-9):
+                self.qdot_over.append((tick, j, w))
+
+    def arm(self, channel, data):
+        with self.lock:
+            self.fired.clear()
+            self.armed.append((channel, data))
+
+    def disarm(self):
+        """What was armed and not sent (the run stalled): the caller sends it."""
+        with self.lock:
+            left, self.armed = self.armed, []
+            return left
+
+    def fire(self, tick):
+        with self.lock:
+            armed, self.armed = self.armed, []
+        for channel, data in armed:
+            struct.pack_into(">q", data, 40, tick)
+            data = bytes(data)
+            self.ours.add(hash(data))
+            self.lc.publish(channel, data)
+        if armed:
+            self.fired.set()
+
     def on_message(self, channel, data):
         self.received += 1
         if channel not in TYPES or hash(data) in self.ours or data[:8] != FINGERPRINTS[channel]:
@@ -298,8 +352,12 @@ class Listener:
         self.templates[channel] = data
         self.sources.setdefault(channel, set()).add(h[3])
         self.real[channel] += 1
-        if channel == "ROBOT_STATE" and len(data) >= 48:
-            self.tick = max(self.tick, struct.unpack_from(">q", data, 40)[0])
+        if channel == "ROBOT_STATE" and len(data) >= 52:
+            t = struct.unpack_from(">q", data, 40)[0]
+            self.tick = max(self.tick, t)
+            self.check_state(t, data)
+        elif channel == "TICK" and len(data) >= 48:
+            self.fire(struct.unpack_from(">q", data, 40)[0])
         elif channel == "STATUS":
             try:
                 m = ds.status_t.decode(data)
@@ -751,6 +809,8 @@ def main():
     ap.add_argument("--json", help="write the counts here")
     ap.add_argument("--keep", help="keep the sim's record of the run here")
     ap.add_argument("--stderr", help="write the launcher's stderr (all five processes') here")
+    ap.add_argument("--trace", help="write one line per message sent here: wall time, "
+                    "channel, mutation, header, the newest tick, the bytes in hex")
     a = ap.parse_args()
 
     if not multicast_route():
@@ -802,12 +862,14 @@ def main():
     reader.start()
 
     fz = Fuzzer(rng, listener, run_id, a.source_pool)
+    trace = open(a.trace, "w") if a.trace else None
     sent = {c: 0 for c in CHANNELS}
     sent_kind = {k: 0 for k in MUTATIONS + ["forged-final"]}
     sent_header = {h: 0 for h in HEADERS}
     sent_in_run = 0
     fuzz_time = 0.0
     ticks_fuzzed = 0
+    timed = 0
     try:
         # The real templates: every channel the run publishes, and the four heartbeats.
         ceiling = time.monotonic() + 60.0
@@ -835,7 +897,7 @@ def main():
                 schedule.extend(rnd)
             t0 = time.monotonic()
             tick0 = listener.tick
-            defs = 0
+            defs = timed = 0
             i = 0
             while i < len(schedule):
                 if launch.poll() is not None:
@@ -853,10 +915,27 @@ def main():
                 else:
                     kind, how = rng.choice(MUTATIONS), rng.choice(HEADERS)
                     data = fz.message(c, kind, how)
+                if trace:
+                    trace.write(f"{time.time():.6f} {c} {kind} {how} {listener.tick} "
+                                f"{data.hex()}\n")
                 if c == "DEFORMATION":
                     defs += 1
-                listener.ours.add(hash(data))
-                tx.publish(c, data)
+                # Spoofed well-formed messages and the forged FINAL for the current tick go
+                # out the moment its TICK comes, when they race the real ones (the sim waits
+                # for the tick's COMMAND, the others for its inputs).
+                if (kind == "forged-final" or kind == "well-formed" and how == "spoofed"
+                        and c != "STATUS") and len(data) >= 48 and \
+                        struct.unpack_from(">q", data, 40)[0] == listener.tick:
+                    listener.arm(c, bytearray(data))
+                    timed += 1
+                    if not listener.fired.wait(0.2):
+                        for ch, d in listener.disarm():  # no tick within 0.2 s: now
+                            struct.pack_into(">q", d, 40, listener.tick)
+                            listener.ours.add(hash(bytes(d)))
+                            tx.publish(ch, bytes(d))
+                else:
+                    listener.ours.add(hash(data))
+                    tx.publish(c, data)
                 sent[c] += 1
                 sent_kind[kind] += 1
                 sent_header[how] += 1
@@ -889,14 +968,27 @@ def main():
         time.sleep(0.2)
         listener.close()
     wall = time.monotonic() - t_start
+    if trace:
+        trace.close()
 
     # ------------------------------------------------------------------------- the checks
     text = "".join(lines)
     if code not in (0, EXIT_NOT_CONVERGED):
         failures.append(f"the launcher exited with {code} (expected 0 or 3)")
+    # The launcher's own words on a process that died, or that did not stop when told to (a
+    # forged STATUS's process name is printed too, but never at the start of a line here).
     for line in lines:
-        if "FAILED" in line:
+        if re.match(r"deformservo-launch: (FAILED: |(sim|track|estimate|command) did not stop)",
+                    line):
             failures.append(f"the launcher says: {line.strip()}")
+    for p in PROCESSES:
+        st = listener.status.get(p)
+        if st is not None and st.state == ds.status_t.FAILED:
+            failures.append(f"{p}'s last heartbeat says FAILED: {st.detail}")
+    if listener.qdot_over:
+        failures.append(f"eq 2: {len(listener.qdot_over)} joint velocities beyond {QDOT_LIMIT} "
+                        f"rad/s in real ROBOT_STATE heard (tick, joint, qdot): "
+                        f"{listener.qdot_over[:5]}")
     sim_line = next((l for l in lines if re.match(r"deformservo-sim: \d+ ticks", l)), None)
     sim_ticks = int(re.match(r"deformservo-sim: (\d+) ticks", sim_line).group(1)) if sim_line \
         else None
@@ -969,11 +1061,17 @@ def main():
                 for k, v in ks.items():
                     kinds[k] = kinds.get(k, 0) + v
             print(f"  {n}: " + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())))
+    checked = set(listener.state_ticks) | set(rec["ticks"] if rec else [])
+    max_qdot = max(listener.max_qdot, rec["max_qdot"] if rec else 0.0)
+    print(f"  eq 2: real ROBOT_STATE of {len(checked)} ticks of the sim's {sim_ticks} checked "
+          f"(record {rec['states'] if rec else 0}, heard {len(listener.state_ticks)}), max "
+          f"|qdot| {max_qdot:.9f} rad/s; the sim scaled {beyond.group(1) if beyond else '?'} "
+          f"commands into eq 2")
     if rec is not None:
-        print(f"  real ROBOT_STATE checked {rec['states']} (max |qdot| {rec['max_qdot']:.6f} "
-              f"rad/s), real COMMAND {rec['commands']} (status {rec['command_status']}), "
-              f"sim {sim_ticks} ticks, {beyond.group(1) if beyond else '?'} commands beyond eq 2, "
-              f"{fz.forged_final} forged FINAL, record {rec['events']} events")
+        print(f"  real COMMAND {rec['commands']} (status {rec['command_status']}: 0 OK, 1 STALE, "
+              f"2 INVALID), none with NaN: {not rec['command_not_finite']}; {timed} spoofed "
+              f"well-formed sent on the TICK; {fz.forged_final} forged FINAL, real FINAL at tick "
+              f"{rec['final_ticks']}; sim's record {rec['events']} events")
     if a.stderr:
         with open(a.stderr, "w") as f:
             f.write(text)
@@ -992,6 +1090,8 @@ def main():
                "ticks_during_fuzzing": ticks_fuzzed, "sent": sent, "sent_during_run": sent_in_run,
                "sent_by_mutation": sent_kind, "sent_by_header": sent_header,
                "forged_final": fz.forged_final, "sim_ticks": sim_ticks,
+               "sent_on_tick": timed, "well_formed_variants": fz.variants,
+               "robot_state_ticks_checked": len(checked), "max_abs_qdot": max_qdot,
                "commands_beyond_eq2": int(beyond.group(1)) if beyond else None,
                "drops": {n: {"total": d["total"], "by_channel": d["by_channel"]}
                          for n, d in drops.items()},

@@ -29,9 +29,9 @@ settings (`--set duration=0.5 --set outputs.video=false --set outputs.plots=fals
   exit 2 (check passed) ............................................. DEFECT
   exit 1 naming neither, a signal, a timeout, any other exit ........ DEFECT
   converged with |dy(0)| = 0, a non-finite |dy(0)| or 0 servo ticks . DEFECT (summary.json)
-Each DEFECT is run again at the end (a binary rebuilt meanwhile can make one vanish: marked
-"not reproduced"), and a case with several mutations is retried with each mutation alone to
-find the one that causes it. Defect cases are kept under OUT/cases/ (with --keep-all every
+Each DEFECT but a timeout is run again at the end (a binary rebuilt meanwhile can make one
+vanish: marked "not reproduced"), and such a case with several mutations is retried with each
+mutation alone to find the one that causes it. Defect cases are kept under OUT/cases/ (with --keep-all every
 case is); the run outputs of a defect under OUT/cases/cNNNNN/run-out/.
 
 Exit status: 0 when no DEFECT was found, 1 when one was, 2 for bad arguments.
@@ -803,7 +803,9 @@ def signature(cls, r, case):
     for n in (case["exp"], case["scene"], Path(case["exp"]).name, Path(case["scene"]).name):
         msg = msg.replace(n, "FILE")
     msg = re.sub(r"(.)\1{20,}", r"\1...", msg)
+    msg = re.sub(r"(?<![\w.])/[^\s\]\[:'\"]+", "PATH", msg)
     msg = re.sub(r"[-+]?\d+(\.\d+)?([eE][-+]?\d+)?", "N", msg)
+    msg = re.sub(r"N(\s+N)+", "N N", msg)  # vectors printed with padding
     msg = re.sub(r"'[^']*'", "'...'", msg)
     return f"{cls}: {msg[:200]}"
 
@@ -859,12 +861,19 @@ def defect_result(case):
 
 
 def command_line(r):
+    """The command as a shell line; a run's temporary --out becomes a fresh directory."""
     def q(a):
+        if a == r.get("out_dir"):
+            return "$(mktemp -d)"
         return a if re.fullmatch(r"[\w./=,:+\-]+", a) else "'" + a.replace("'", "'\\''") + "'"
     return " ".join(q(a) for a in r["argv"])
 
 
-def clip(text, n=1500):
+def clip(text, n=1500, line=400):
+    """At most n characters, and at most `line` of each line (long paths fill whole screens)."""
+    lines = [ln if len(ln) <= line else ln[:line] + f"... ({len(ln) - line} more characters)"
+             for ln in text.splitlines()]
+    text = "\n".join(lines)
     return text if len(text) <= n else text[:n] + f"\n... ({len(text) - n} more characters)"
 
 
@@ -875,6 +884,20 @@ def show_file(path, n=1200):
         return f"(cannot read: {e})"
     text = data.decode("utf-8", "backslashreplace")
     return clip(text, n)
+
+
+def case_line(c):
+    """One case in a line of the JSON: what was done to it and how each stage ended."""
+    def last(r):
+        if not r:
+            return None
+        lines = [ln for ln in (r["stderr"] or r["stdout"]).splitlines() if ln.strip()]
+        return clip(lines[-1], 300, 300) if lines else None
+    return {"id": c["id"], "base": c["base"], "mutations": c["mutations"],
+            "check": c["check_class"], "check_exit": c["check"]["rc"],
+            "check_message": last(c["check"]) if c["check"]["rc"] != 0 else None,
+            "run": c.get("run_class"), "run_exit": (c.get("run") or {}).get("rc"),
+            "run_message": last(c.get("run")), "run_seconds": (c.get("run") or {}).get("seconds")}
 
 
 # --------------------------------------------------------------------------------- main
@@ -961,6 +984,7 @@ def main():
 
     # Every defect once more (a rebuilt binary may have fixed or changed it).
     defects = [c for c in cases if defect_class(c)]
+    slow = (D_CHECK_TIMEOUT, D_RUN_TIMEOUT)  # not repeated: each costs a whole timeout
 
     def confirm(c):
         cls = defect_class(c)
@@ -974,8 +998,9 @@ def main():
             c["second_try"] = {"class": again, "output": clip(output(r), 600)}
         return c
 
-    if defects:
-        pool_map(confirm, defects, "confirmed")
+    repeat = [c for c in defects if defect_class(c) not in slow]
+    if repeat:
+        pool_map(confirm, repeat, "confirmed")
 
     # A defect of several mutations: each mutation alone, to find the one that causes it.
     def reduce(c):
@@ -992,7 +1017,7 @@ def main():
         return c
 
     if not a.no_reduce:
-        multi = [c for c in defects if len(c["ops"]) > 1]
+        multi = [c for c in defects if len(c["ops"]) > 1 and defect_class(c) not in slow]
         if multi:
             pool_map(reduce, multi, "reduced")
 
@@ -1093,7 +1118,8 @@ def main():
             "passed_check": len(passed), "ran": len(sample), "run_seconds": a.run_seconds,
             "binary": str(runner.binary), "out": str(out), "counts": counts,
             "single_mutation_by_kind": by_kind,
-            "defects": len(defects), "groups": len(groups), "defect_cases": report},
+            "defects": len(defects), "groups": len(groups), "defect_cases": report,
+            "cases": [case_line(c) for c in cases]},
             indent=2) + "\n", encoding="utf-8")
     print(f"cases kept in {cases_dir}")
     return 1 if defects else 0

@@ -56,16 +56,24 @@ int main(int argc, char** argv) {
       done = s->tick;
       proc.status().tick = done;
     };
-    // Inputs that do not fit this run (another arm, k or Jacobian size) are dropped, counted.
+    // Each input from its own process only; what does not fit this run (another arm, k or
+    // Jacobian size) is dropped and counted.
     states = std::make_unique<Subscriber<RobotState>>(
         bus, std::string(channels::kRobotState), [&](const RobotState&) { tryStep(kState); },
-        [&](const RobotState& m, std::string* why) { return law->accepts(m, why); });
+        [&](const RobotState& m, std::string* why) {
+          return proc.fromPeer("sim", m.header.source, why) && law->accepts(m, why);
+        });
     points = std::make_unique<Subscriber<FeaturePoints>>(
         bus, std::string(channels::kFeaturePoints), [&](const FeaturePoints&) { tryStep(kPoints); },
-        [&](const FeaturePoints& m, std::string* why) { return law->accepts(m, why); });
+        [&](const FeaturePoints& m, std::string* why) {
+          return proc.fromPeer("track", m.header.source, why) && law->accepts(m, why);
+        });
     jacobians = std::make_unique<Subscriber<JacobianEstimate>>(
         bus, std::string(channels::kJacobian), [&](const JacobianEstimate&) { tryStep(kJacobian); },
-        [&](const JacobianEstimate& m, std::string* why) { return law->accepts(m, why); });
+        [&](const JacobianEstimate& m, std::string* why) {
+          return proc.fromPeer("estimate", m.header.source, why) && law->accepts(m, why);
+        });
+    proc.waitForPeers({"sim", "track", "estimate"});
     proc.setState(ProcessState::kRunning,
                   std::string("law ") + (args.experiment ? toString(args.experiment->controller.law)
                                                          : cfg.law.c_str()));

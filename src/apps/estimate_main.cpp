@@ -34,11 +34,18 @@ int main(int argc, char** argv) {
       done = p->tick;
       proc.status().tick = done;
     };
-    states = std::make_unique<Subscriber<RobotState>>(bus, std::string(channels::kRobotState),
-                                                      [&](const RobotState&) { tryStep(); });
+    // Inputs from the sim and the tracker only, points of the features' k markers.
+    states = std::make_unique<Subscriber<RobotState>>(
+        bus, std::string(channels::kRobotState), [&](const RobotState&) { tryStep(); },
+        [&](const RobotState& m, std::string* why) {
+          return proc.fromPeer("sim", m.header.source, why);
+        });
     points = std::make_unique<Subscriber<FeaturePoints>>(
         bus, std::string(channels::kFeaturePoints), [&](const FeaturePoints&) { tryStep(); },
-        [&](const FeaturePoints& p, std::string* why) { return estimate->accepts(p, why); });
+        [&](const FeaturePoints& p, std::string* why) {
+          return proc.fromPeer("track", p.header.source, why) && estimate->accepts(p, why);
+        });
+    proc.waitForPeers({"sim", "track"});
     proc.setState(ProcessState::kRunning, std::string("estimator ") + cfg.estimator);
     while (!apps::g_stop) {
       if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)

@@ -88,7 +88,15 @@ int main(int argc, char** argv) {
     bus.setIdentity({cfg.run_id, static_cast<std::int64_t>(::getpid())});
     // The run's outcome, as deformservo-embedded's: the command's last DEFORMATION against
     // small_val (a feed-forward run has none to judge).
-    Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation));
+    pid_t command_pid = -1;  // DEFORMATION from the command process this launcher started only
+    Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation), {},
+                                              [&](const DeformationState& d, std::string* why) {
+                                                if (d.header.source == command_pid) return true;
+                                                *why = describe(
+                                                    "not from the command process (pid ",
+                                                    command_pid, ") but from ", d.header.source);
+                                                return false;
+                                              });
     const bool judge = !args.experiment || args.experiment->controller.law != LawKind::kFeedForward;
     const double small_val =
         args.experiment ? args.experiment->small_val : flowConfigFor(cfg).small_val;
@@ -123,6 +131,7 @@ int main(int argc, char** argv) {
     }
     for (const char* name : {"track", "estimate", "command"})
       children.push_back({name, runner::spawnChild(bin + "/deformservo-" + name, flags)});
+    command_pid = children.back().pid;
     children.push_back({"sim", runner::spawnChild(bin + "/deformservo-sim", sim_flags)});
     std::fprintf(stderr, "deformservo-launch: started");
     for (const Child& c : children) std::fprintf(stderr, " %s (%d)", c.name.c_str(), c.pid);

@@ -1,12 +1,14 @@
 #pragma once
 // What the four process mains share: the command line (command_line.hpp), the bus,
-// Ctrl-C / SIGTERM, and the STATUS heartbeat (10 Hz) that the launcher waits for.
+// Ctrl-C / SIGTERM, the STATUS heartbeat (10 Hz) that the launcher waits for, and the peers'
+// pids from their STATUS, so that each input is taken only from the process that publishes it.
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -45,7 +47,11 @@ class Process {
   Process(std::string name, const SystemConfig& config)
       : name_(std::move(name)),
         bus_(config.lcm_url.empty() ? defaultUdpmUrl() : config.lcm_url),
-        status_pub_(bus_, std::string(channels::kStatus)) {
+        status_pub_(bus_, std::string(channels::kStatus)),
+        peers_sub_(
+            bus_, std::string(channels::kStatus),
+            [this](const ProcessStatus& s) { peers_.emplace(s.process, s.header.source); }, {},
+            Subscriber<ProcessStatus>::Sources::kAny) {
     status_.process = name_;
     status_.pid = static_cast<std::int32_t>(::getpid());
     bus_.setIdentity({config.run_id, static_cast<std::int64_t>(::getpid())});
@@ -59,6 +65,34 @@ class Process {
   }
 
   LcmBus& bus() { return bus_; }
+
+  /// Beats STARTING until every one of `names` has sent its STATUS (or a stop signal came):
+  /// only then can this process tell their messages from forged ones, so it says RUNNING
+  /// (which the sim waits for before tick 0) only after this.
+  void waitForPeers(const std::vector<std::string>& names) {
+    auto missing = [&] {
+      std::string m;
+      for (const std::string& n : names)
+        if (!peers_.count(n)) m += " " + n;
+      return m;
+    };
+    setState(ProcessState::kStarting, "waiting for the STATUS of" + missing());
+    while (!g_stop && !missing().empty()) handle(std::chrono::milliseconds(20));
+  }
+
+  /// For a Subscriber's check: whether `source` is the pid that `process` announced in its
+  /// STATUS (the first it sent). Refused, with *why, before that process has announced itself:
+  /// a message that claims to be from it cannot be told from a forged one.
+  bool fromPeer(const std::string& process, std::int64_t source, std::string* why) const {
+    const auto it = peers_.find(process);
+    if (it == peers_.end()) {
+      *why = process + " has not announced itself on STATUS yet";
+      return false;
+    }
+    if (it->second == source) return true;
+    *why = describe("not from ", process, " (pid ", it->second, ") but from ", source);
+    return false;
+  }
   ProcessStatus& status() { return status_; }
   const std::string& name() const { return name_; }
 
@@ -97,6 +131,8 @@ class Process {
   std::string name_;
   LcmBus bus_;
   Publisher<ProcessStatus> status_pub_;
+  std::map<std::string, std::int64_t> peers_;  ///< process name -> pid, from STATUS
+  Subscriber<ProcessStatus> peers_sub_;
   ProcessStatus status_;
   Clock::time_point last_{};
 };

@@ -13,7 +13,6 @@
 // FINAL (converged, Algorithm 1 step 10 / Algorithm 2 step 8, or the duration reached): that
 // tick's command is not applied.
 
-#include <map>
 #include <set>
 #include <thread>
 
@@ -41,14 +40,10 @@ int main(int argc, char** argv) {
     Publisher<CameraImage> image_pub(bus, std::string(channels::kCameraImage));
     Publisher<MarkersTruth> truth_pub(bus, std::string(channels::kMarkersTruth));
     Publisher<JacobianEstimate> oracle_pub(bus, std::string(channels::kOracle));
-    // COMMAND and DEFORMATION only from the command process (its pid in its STATUS, once it
-    // has announced itself): no other publisher moves the arm or ends the run.
-    std::map<std::string, std::int64_t> peer_pid;
+    // COMMAND and DEFORMATION only from the command process (the pid of its STATUS): no
+    // other publisher moves the arm or ends the run.
     auto fromCommand = [&](std::int64_t source, std::string* why) {
-      const auto it = peer_pid.find("command");
-      if (it == peer_pid.end() || it->second == source) return true;
-      *why = describe("not from the command process (pid ", it->second, ") but from ", source);
-      return false;
+      return proc.fromPeer("command", source, why);
     };
     Subscriber<Command> commands(bus, std::string(channels::kCommand), {},
                                  [&](const Command& c, std::string* why) {
@@ -70,10 +65,7 @@ int main(int argc, char** argv) {
     Subscriber<ProcessStatus> peers(
         bus, std::string(channels::kStatus),
         [&](const ProcessStatus& s) {
-          if (s.state == ProcessState::kRunning) {
-            running.insert(s.process);
-            peer_pid.emplace(s.process, s.header.source);
-          }
+          if (s.state == ProcessState::kRunning) running.insert(s.process);
         },
         {}, Subscriber<ProcessStatus>::Sources::kAny);
 

@@ -18,17 +18,22 @@ int main(int argc, char** argv) {
     apps::Process proc("track", cfg);
     Bus& bus = proc.bus();
     Publisher<FeaturePoints> points_pub(bus, std::string(channels::kFeaturePoints));
-    // What does not fit this run (another k, another image size) is dropped and counted.
-    Subscriber<MarkersTruth> truth(
-        bus, std::string(channels::kMarkersTruth), {},
-        [&](const MarkersTruth& m, std::string* why) { return track->accepts(m, why); });
+    // Inputs from the sim only; what does not fit this run (another k, another image size) is
+    // dropped and counted.
+    Subscriber<MarkersTruth> truth(bus, std::string(channels::kMarkersTruth), {},
+                                   [&](const MarkersTruth& m, std::string* why) {
+                                     return proc.fromPeer("sim", m.header.source, why) &&
+                                            track->accepts(m, why);
+                                   });
     Subscriber<CameraImage> images(
-        bus, std::string(channels::kCameraImage), {},
-        [&](const CameraImage& m, std::string* why) { return track->accepts(m, why); });
+        bus, std::string(channels::kCameraImage), {}, [&](const CameraImage& m, std::string* why) {
+          return proc.fromPeer("sim", m.header.source, why) && track->accepts(m, why);
+        });
     FeaturePoints points;
     std::string error;
     Subscriber<RobotState> states(
-        bus, std::string(channels::kRobotState), [&](const RobotState& s) {
+        bus, std::string(channels::kRobotState),
+        [&](const RobotState& s) {
           const MarkersTruth* tr =
               truth.latest() && truth.latest()->tick == s.tick ? truth.latest() : nullptr;
           const CameraImage* im =
@@ -41,7 +46,11 @@ int main(int argc, char** argv) {
           points.header.utime = s.header.utime;
           if (!points_pub.publish(points, &error)) proc.status().detail = error;
           proc.status().tick = s.tick;
+        },
+        [&](const RobotState& m, std::string* why) {
+          return proc.fromPeer("sim", m.header.source, why);
         });
+    proc.waitForPeers({"sim"});
     proc.setState(ProcessState::kRunning, std::string("tracker ") + cfg.tracker);
     while (!apps::g_stop) {
       if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)

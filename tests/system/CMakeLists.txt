@@ -9,7 +9,8 @@ target_compile_definitions(test_system PRIVATE
 set(_mp ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.py)
 set(_port 7801)
 foreach(_case same-trajectory kill-command kill-sim launcher-failure realtime heartbeat
-        interrupt-run)
+        interrupt-run kill-track-realtime kill-estimate-realtime kill-command-realtime
+        kill-track-lockstep kill-estimate-lockstep stall forged)
   add_test(NAME system_multiprocess_${_case}
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DEFORMSERVO_LCMTYPES_PYTHONPATH}
             ${DEFORMSERVO_PYTHON} ${_mp} $<TARGET_FILE_DIR:deformservo-sim> ${_port} ${_case})
@@ -43,7 +44,7 @@ set(_xmp_cases
   "same-trajectory-feedforward|same-trajectory|point_estimators_comparison.yaml|no-compare|duration=1|controller.exploration.period=0.5|estimator.type=affine"
   "comparison|comparison|point_laws_comparison.yaml|duration=2|plant=analytic|target.displacement=[0,0.03,0.02]"
   "concurrent|concurrent|beam_curvature_angle_analytic.yaml|duration=3")
-set(_port 7811)
+set(_port 7841)
 foreach(_case IN LISTS _xmp_cases)
   string(REPLACE "|" ";" _args "${_case}")
   list(POP_FRONT _args _name _what _file)
@@ -54,5 +55,21 @@ foreach(_case IN LISTS _xmp_cases)
             ${_port} ${_what} ${_file} ${_args})
   set_tests_properties(system_experiment_multiprocess_${_name} PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS test_system RUN_SERIAL TRUE)
+  math(EXPR _port "${_port} + 1")
+endforeach()
+
+# The bus fuzzer (tools/fuzz-bus.py) against a four-process run, lockstep and realtime: 300
+# malformed and forged messages on each of the ten channels; the run must end normally (exit
+# 0 or 3), eq 2 hold in every ROBOT_STATE and the drops be reported. One port per test (exit
+# 77 = no multicast route); a fixed seed, so that a failure's messages can be sent again.
+set(_fuzz ${PROJECT_SOURCE_DIR}/tools/fuzz-bus.py)
+set(_port 7831)
+foreach(_mode lockstep realtime)
+  add_test(NAME fuzz-bus-${_mode}
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DEFORMSERVO_LCMTYPES_PYTHONPATH}
+            ${DEFORMSERVO_PYTHON} ${_fuzz} --bin-dir $<TARGET_FILE_DIR:deformservo-sim>
+            --port ${_port} --mode ${_mode} --per-channel 300 --seed 1)
+  set_tests_properties(fuzz-bus-${_mode} PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS test_system RUN_SERIAL TRUE)
   math(EXPR _port "${_port} + 1")
 endforeach()

@@ -13,6 +13,12 @@
                                                      1 ms of a tick's input, and at least every
                                                      0.5 s on a bus that is never quiet
   multiprocess_test.py BIN_DIR PORT decode LOG       every event of a run's log decodes
+  multiprocess_test.py BIN_DIR PORT kill-NAME-MODE   NAME (track, estimate, command) killed in
+                                                     MODE (lockstep, realtime): the arm held
+                                                     within 2 ticks of the last OK command
+  multiprocess_test.py BIN_DIR PORT stall            SIGSTOP of a process: the launcher names it
+  multiprocess_test.py BIN_DIR PORT forged           other runs' and a foreign publisher's
+                                                     commands and FINAL: dropped, counted
 
 Exit status 77 (ctest: skipped) when this machine has no multicast route (decided from the
 routing table, not from LCM: with a route, LCM failing fails the test).
@@ -39,7 +45,7 @@ TYPES = {
     "TICK": ds.tick_t, "ROBOT_STATE": ds.robot_state_t, "CAMERA_IMAGE": ds.camera_image_t,
     "MARKERS_TRUTH": ds.markers_truth_t, "FEATURE_POINTS": ds.feature_points_t,
     "JACOBIAN": ds.jacobian_t, "COMMAND": ds.command_t, "DEFORMATION": ds.deformation_t,
-    "STATUS": ds.status_t,
+    "STATUS": ds.status_t, "ORACLE": ds.jacobian_t,
 }
 EXPERIMENT = ["--scene", "point", "--arm", "tx60", "--duration", "2", "--stop-on-convergence", "0"]
 
@@ -539,6 +545,155 @@ def heartbeat(bin_dir, port):
         proc.wait(timeout=10)
 
 
+def kill_any(bin_dir, port, name, mode):
+    """Any process killed, in either mode: the arm is held within the hold ticks (2) of the
+    last command computed from fresh inputs (status OK). The command process's watchdog on
+    each input sends zero velocity; the sim stops applying a command older than the hold.
+    Every state from tick (last OK command) + hold + 1 on has the same x, whatever the load."""
+    lc = lcm_or_skip(port)
+    hold = 2
+    p = Processes(bin_dir, port, ["--mode", mode, "--hold-ticks", str(hold),
+                                  "--stale-ticks", "2", "--command-timeout-ms", "50"])
+    try:
+        states, ok = [], []  # ROBOT_STATE messages, ticks of OK commands
+        lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
+
+        def on_command(c, d):
+            m = TYPES[c].decode(d)
+            if m.status == ds.command_t.OK:
+                ok.append(m.tick)
+        lc.subscribe("COMMAND", on_command)
+        if not wait_for(lc, lambda: len(ok) >= 300, 120.0):
+            fail(f"only {len(ok)} commands in 120 s before the kill")
+        n0 = len(states)
+        p.kill(name)
+
+        def held():
+            first = max(ok) + hold + 1
+            return [s for s in states[n0:] if s.tick >= first]
+        if not wait_for(lc, lambda: len(held()) >= 20, 60.0):
+            fail(f"{name} killed ({mode}): {len(states) - n0} ticks in 60 s, {len(held())} of "
+                 "them past the hold (the sim must go on ticking)")
+        tail = held()
+        if any(tuple(s.x) != tuple(tail[0].x) for s in tail):
+            fail(f"{name} killed ({mode}): x kept changing from tick {tail[0].tick} (last OK "
+                 f"command tick {max(ok)} + hold {hold} + 1)")
+        print(f"kill {name} ({mode}): x constant from tick {tail[0].tick} = last OK command "
+              f"{max(ok)} + {hold} + 1, over {len(tail)} ticks")
+    finally:
+        p.stop()
+
+
+def launch(bin_dir, port, extra):
+    return subprocess.Popen([f"{bin_dir}/deformservo-launch", "--lcm-url", url(port), *extra],
+                            stderr=subprocess.PIPE, text=True)
+
+
+def stall(bin_dir, port):
+    """SIGSTOP of one process for 1.5 s: the launcher names it, and again when it is back; the
+    run then goes on to its end (lockstep: the sim holds the arm while it waits)."""
+    lcm_or_skip(port)
+    run = launch(bin_dir, port, ["--scene", "point", "--duration", "3",
+                                 "--stop-on-convergence", "0"])
+    pids, lines = {}, []
+    try:
+        for line in run.stderr:
+            lines.append(line)
+            if "started" in line:
+                for word, pid in zip(line.split(), line.split()[1:]):
+                    if pid.startswith("(") and pid.endswith(")"):
+                        pids[word] = int(pid[1:-1])
+            if "all four processes alive" in line:
+                break
+        time.sleep(0.5)
+        os.kill(pids["estimate"], signal.SIGSTOP)
+        time.sleep(1.5)
+        os.kill(pids["estimate"], signal.SIGCONT)
+        rest = run.stderr.read()
+        code = run.wait(timeout=120)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    if code not in (0, 3):
+        fail(f"launcher exit {code} after a stall: {rest}")
+    if "estimate has sent no heartbeat" not in rest or "estimate is back" not in rest:
+        fail(f"the launcher did not name the stalled process: {rest}")
+    print("stall: the launcher named the stopped process and its return; the run finished "
+          f"(exit {code})")
+
+
+def forged(bin_dir, port):
+    """Messages of another run, a foreign publisher's commands of 100 m/s and its DEFORMATION
+    FINAL, sent all through a run of the right run id: the run ends at the command process's
+    own FINAL, the arm never moves faster than eq 2 allows, and the drops are counted and
+    named."""
+    lc = lcm_or_skip(port)
+    run_id = 987654321
+    with tempfile.TemporaryDirectory() as d:
+        log = os.path.join(d, "sim.lcmlog")
+        experiment = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
+                                  "config", "beam_curvature_angle_analytic.yaml")
+        run = launch(bin_dir, port, ["--experiment", experiment, "--set", "duration=2",
+                                     "--run-id", str(run_id), "--sim-log", log])
+        stop = threading.Event()
+        sent = {"n": 0}
+
+        def forge():
+            cmd = ds.command_t()
+            cmd.header = ds.header_t()
+            cmd.num_dof, cmd.v, cmd.v_saturated = 3, [100.0, 0.0, 0.0], [0, 0, 0]
+            cmd.num_joints, cmd.omega, cmd.omega_saturated = 6, [100.0] * 6, [0] * 6
+            fin = ds.deformation_t()
+            fin.header = ds.header_t()
+            fin.num_features = 2
+            fin.y = fin.y_desired = fin.dy = fin.m = fin.ydot = [0.0, 0.0]
+            fin.phase = ds.deformation_t.FINAL
+            latest = {"tick": 0}
+            lc.subscribe("TICK", lambda c, data: latest.update(tick=ds.tick_t.decode(data).tick))
+            while not stop.is_set():
+                lc.handle_timeout(2)
+                for rid, src in ((run_id, 424242), (run_id + 1, 0)):
+                    for m, ch in ((cmd, "COMMAND"), (fin, "DEFORMATION")):
+                        m.header.run_id, m.header.source = rid, src
+                        m.tick = latest["tick"]
+                        lc.publish(ch, m.encode())
+                        sent["n"] += 1
+        t = threading.Thread(target=forge)
+        t.start()
+        try:
+            rest = run.stderr.read()
+            code = run.wait(timeout=300)
+        finally:
+            stop.set()
+            t.join()
+            if run.poll() is None:
+                run.kill()
+        if code not in (0, 3):
+            fail(f"launcher exit {code}: {rest}")
+        logged = read_log(log)
+        states = [m for m in logged["ROBOT_STATE"] if m.header.run_id == run_id]
+        real = [m for m in logged.get("DEFORMATION", [])
+                if m.header.run_id == run_id and m.header.source != 424242]
+        # Forged FINALs came from the first ticks on: had one been obeyed, the run would have
+        # ended before the command process's own FINAL, at the sim's last tick.
+        if "ended at the law's final tick" not in rest or not real or \
+                real[-1].phase != ds.deformation_t.FINAL or real[-1].tick != states[-1].tick:
+            fail(f"the run did not end at the command process's own FINAL (last tick "
+                 f"{states[-1].tick}, last real DEFORMATION {real[-1].tick if real else None}, "
+                 f"phase {real[-1].phase if real else None}): {rest}")
+        ticks = states[-1].tick + 1
+        # The experiment's ideal arm: eq 2 is its velocity_limits, 0.05 m/s per axis.
+        fastest = max(abs(v) for m in states for v in m.xdot)
+        if fastest > 0.05 * (1 + 1e-9):
+            fail(f"the arm moved at {fastest} m/s, beyond eq 2's 0.05 m/s")
+        if "foreign publisher" not in rest and "not from the command process" not in rest:
+            fail(f"no process named the foreign publisher: {rest}")
+        if "other run" not in rest:
+            fail(f"no process counted the other run's messages: {rest}")
+        print(f"forged: {sent['n']} forged messages, the run went its {ticks} ticks to its own "
+              f"FINAL, max |xdot| {fastest:.4f} m/s, exit {code}")
+
+
 def main():
     bin_dir, port, what = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     if what == "same-trajectory":
@@ -557,6 +712,13 @@ def main():
         interrupt_run(bin_dir, port)
     elif what == "decode":
         decode(sys.argv[4])
+    elif what.startswith("kill-") and what.count("-") == 2:
+        _, name, mode = what.split("-")
+        kill_any(bin_dir, port, name, mode)
+    elif what == "stall":
+        stall(bin_dir, port)
+    elif what == "forged":
+        forged(bin_dir, port)
     else:
         fail(f"unknown test {what}")
 
