@@ -751,7 +751,7 @@ def read_record(path, run_id, pids, ours):
     """The real messages of the sim's record (every message of the port, as the sim received
     them): the checks of eq 2 and of finite commands, and the run's phases."""
     r = {"states": 0, "max_qdot": 0.0, "qdot_over": [], "state_not_finite": [],
-         "commands": 0, "command_not_finite": [], "command_status": {}, "ticks": [],
+         "commands": 0, "command_not_finite": [], "command_ticks": [], "command_status": {}, "ticks": [],
          "final_ticks": [], "last_init": None, "first_servo": None, "events": 0}
     for ev in lcm.EventLog(path, "r"):
         r["events"] += 1
@@ -778,6 +778,7 @@ def read_record(path, run_id, pids, ours):
                     r["qdot_over"].append((m.tick, j, w))
         elif c == "COMMAND":
             r["commands"] += 1
+            r["command_ticks"].append((m.tick, m.status))
             r["command_status"][m.status] = r["command_status"].get(m.status, 0) + 1
             if not all(math.isfinite(v) for v in list(m.v) + list(m.omega)):
                 r["command_not_finite"].append((m.tick, list(m.v), list(m.omega)))
@@ -870,6 +871,7 @@ def main():
     fuzz_time = 0.0
     ticks_fuzzed = 0
     timed = 0
+    tick_fuzz_end = None
     try:
         # The real templates: every channel the run publishes, and the four heartbeats.
         ceiling = time.monotonic() + 60.0
@@ -942,6 +944,7 @@ def main():
                 i += 1
             fuzz_time = time.monotonic() - t0
             ticks_fuzzed = listener.tick - tick0
+            tick_fuzz_end = listener.tick
             sent_in_run = i if launch.poll() is None else sum(sent.values())
             if launch.poll() is not None and i < len(schedule):
                 sent_in_run = i
@@ -1029,6 +1032,23 @@ def main():
             elif lo is None and hi is None:
                 failures.append("no real DEFORMATION phases in the record: the run's length "
                                 "is not known")
+    # The loop works again once the fuzzing has stopped: the command process answers the
+    # ticks after it with computed commands (OK), not zeros (its inputs stale or invalid).
+    after = []
+    if rec is not None and tick_fuzz_end is not None:
+        first = {}
+        for t, st in rec["command_ticks"]:
+            first.setdefault(t, st)
+        # 50 ticks for the messages still in flight, then the rest of the run.
+        after = [st for t, st in first.items() if t > tick_fuzz_end + 50]
+        ok = sum(1 for st in after if st == ds.command_t.OK)
+        if len(after) >= 100 and ok < 0.9 * len(after):
+            failures.append(
+                f"the loop did not recover after the fuzzing: of the {len(after)} ticks after "
+                f"tick {tick_fuzz_end + 50}, {ok} have a computed (OK) command, the others "
+                f"zero (STALE / INVALID); the processes' last words: " + "; ".join(
+                    f"{p}: {listener.status[p].detail!r}" for p in PROCESSES
+                    if p in listener.status))
     drops = parse_drops(text)
     procs_reported = {p: drops.get(p, {}).get("total", 0) for p in PROCESSES}
     if sent_in_run > 0 and not any(procs_reported.values()):
@@ -1067,11 +1087,18 @@ def main():
           f"(record {rec['states'] if rec else 0}, heard {len(listener.state_ticks)}), max "
           f"|qdot| {max_qdot:.9f} rad/s; the sim scaled {beyond.group(1) if beyond else '?'} "
           f"commands into eq 2")
+    if after:
+        print(f"  after the fuzzing (from tick {tick_fuzz_end + 50}): {len(after)} ticks, "
+              f"{sum(1 for st in after if st == ds.command_t.OK)} with a computed command")
+    print("  last heartbeats: " + "; ".join(
+        f"{p} {listener.status[p].detail!r}" for p in PROCESSES if p in listener.status))
     if rec is not None:
         print(f"  real COMMAND {rec['commands']} (status {rec['command_status']}: 0 OK, 1 STALE, "
               f"2 INVALID), none with NaN: {not rec['command_not_finite']}; {timed} spoofed "
-              f"well-formed sent on the TICK; {fz.forged_final} forged FINAL, real FINAL at tick "
-              f"{rec['final_ticks']}; sim's record {rec['events']} events")
+              f"well-formed sent on the TICK; {fz.forged_final} forged FINAL, real FINAL at "
+              f"{len(rec['final_ticks'])} ticks {rec['final_ticks'][:3]}"
+              f"{' ...' if len(rec['final_ticks']) > 3 else ''}; sim's record {rec['events']} "
+              f"events")
     if a.stderr:
         with open(a.stderr, "w") as f:
             f.write(text)
@@ -1090,7 +1117,9 @@ def main():
                "ticks_during_fuzzing": ticks_fuzzed, "sent": sent, "sent_during_run": sent_in_run,
                "sent_by_mutation": sent_kind, "sent_by_header": sent_header,
                "forged_final": fz.forged_final, "sim_ticks": sim_ticks,
-               "sent_on_tick": timed, "well_formed_variants": fz.variants,
+               "sent_on_tick": timed, "tick_fuzzing_ended": tick_fuzz_end,
+               "ticks_after_fuzzing": len(after),
+               "ok_commands_after_fuzzing": sum(1 for st in after if st == ds.command_t.OK), "well_formed_variants": fz.variants,
                "robot_state_ticks_checked": len(checked), "max_abs_qdot": max_qdot,
                "commands_beyond_eq2": int(beyond.group(1)) if beyond else None,
                "drops": {n: {"total": d["total"], "by_channel": d["by_channel"]}

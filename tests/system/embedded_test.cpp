@@ -166,6 +166,56 @@ TEST(CommandLaw, ZeroVelocityOnStaleInputs) {
   EXPECT_EQ(c.v.norm(), 0.0);
 }
 
+// Received inputs that do not fit the run are refused before any step sees them (a
+// MARKERS_TRUTH or FEATURE_POINTS of another marker count made track exit and estimate abort, a 16
+// x 16 image aborted the KLT tracker, a 6-joint state on an ideal-arm run stalled the command).
+TEST(Components, RefuseInputsThatDoNotFitTheRun) {
+  SystemConfig cfg = kinematicConfig("point");
+  ComponentLoop loop = makeLoop(cfg);
+  std::string why;
+  const int k = loop.track->markerCount();
+  MarkersTruth truth = loop.sim->truth();
+  EXPECT_TRUE(loop.track->accepts(truth, &why)) << why;
+  truth.s = VecX::Zero(2 * (k + 1));  // another marker count than the run's
+  truth.visible.assign(static_cast<std::size_t>(k + 1), 1);
+  EXPECT_FALSE(loop.track->accepts(truth, &why));
+  EXPECT_NE(why.find("this run has " + std::to_string(k)), std::string::npos) << why;
+
+  CameraImage image;
+  image.width = 640;
+  image.height = 480;
+  image.data.assign(640 * 480, 0);
+  EXPECT_TRUE(loop.track->accepts(image, &why)) << why;
+  image.width = image.height = 16;
+  image.data.assign(256, 0);
+  EXPECT_FALSE(loop.track->accepts(image, &why));
+  EXPECT_NE(why.find("this camera's are 640 x 480"), std::string::npos) << why;
+
+  ASSERT_TRUE(loop.track->step(0, &loop.sim->truth(), nullptr, loop.points));
+  FeaturePoints one = loop.points;
+  EXPECT_TRUE(loop.estimate->accepts(one, &why)) << why;
+  EXPECT_TRUE(loop.law->accepts(one, &why)) << why;
+  one.s = VecX::Zero(2 * (k + 1));
+  one.valid.assign(static_cast<std::size_t>(k + 1), 1);
+  EXPECT_FALSE(loop.estimate->accepts(one, &why));
+  EXPECT_FALSE(loop.law->accepts(one, &why));
+
+  RobotState state = loop.sim->state();
+  EXPECT_TRUE(loop.law->accepts(state, &why)) << why;
+  state.q = VecX::Zero(6);
+  EXPECT_FALSE(loop.law->accepts(state, &why)) << "the ideal arm has no joints";
+  loop.estimate->step(loop.points, loop.sim->state(), loop.jacobian);
+  JacobianEstimate J = loop.jacobian;
+  EXPECT_TRUE(loop.law->accepts(J, &why)) << why;
+  J.point = Eigen::MatrixXd::Zero(2 * (k + 1), 3);
+  EXPECT_FALSE(loop.law->accepts(J, &why));
+
+  Command c;
+  EXPECT_TRUE(loop.sim->accepts(c, &why)) << why;
+  c.omega = VecX::Zero(6);
+  EXPECT_FALSE(loop.sim->accepts(c, &why)) << "6 joint velocities for the ideal arm";
+}
+
 TEST(SystemConfig, BadFlagsNameTheFlag) {
   SystemConfig c;
   try {
