@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Summarises an LCM log of a deformservo run: per channel the type (by fingerprint), the
-number of events, the rate, the gaps in header.seq (lost messages) and the events that do
-not decode.
+number of events, the rate, the publishers (header.source), the gaps in header.seq (lost
+messages, counted per publisher: STATUS has one per process) and the events that do not
+decode. LCM's own LCM_SELF_TEST is left out.
 
 usage: PYTHONPATH=build/lcmtypes/python /opt/deformservo/venv/bin/python3 \\
            tools/log-summary.py run.lcmlog
@@ -19,8 +20,10 @@ BY_FINGERPRINT = {t._get_packed_fingerprint(): t for t in TYPES}
 
 def summarise(path):
     stats = defaultdict(lambda: {"type": "?", "n": 0, "bad": 0, "lost": 0, "t0": None,
-                                 "t1": None, "seq": None})
+                                 "t1": None, "seq": {}})
     for ev in lcm.EventLog(path, "r"):
+        if ev.channel == "LCM_SELF_TEST":  # LCM's udpm self-test, not a deformservo message
+            continue
         s = stats[ev.channel]
         s["n"] += 1
         s["t0"] = ev.timestamp if s["t0"] is None else s["t0"]
@@ -35,9 +38,10 @@ def summarise(path):
             s["bad"] += 1
             continue
         s["type"] = t.__name__
-        if s["seq"] is not None and msg.header.seq > s["seq"] + 1:
-            s["lost"] += msg.header.seq - s["seq"] - 1
-        s["seq"] = msg.header.seq
+        last = s["seq"].get(msg.header.source)
+        if last is not None and msg.header.seq > last + 1:
+            s["lost"] += msg.header.seq - last - 1
+        s["seq"][msg.header.source] = msg.header.seq
     return stats
 
 
@@ -45,14 +49,14 @@ def main(argv):
     if len(argv) != 2:
         raise SystemExit(__doc__)
     stats = summarise(argv[1])
-    print(f"{'channel':<16} {'type':<18} {'events':>7} {'rate_hz':>8} {'seq_gaps':>8} "
-          f"{'undecodable':>11}")
+    print(f"{'channel':<16} {'type':<18} {'events':>7} {'rate_hz':>8} {'sources':>7} "
+          f"{'seq_gaps':>8} {'undecodable':>11}")
     for channel in sorted(stats):
         s = stats[channel]
         span = (s["t1"] - s["t0"]) / 1e6
         rate = (s["n"] - 1) / span if span > 0 else 0.0
-        print(f"{channel:<16} {s['type']:<18} {s['n']:>7} {rate:>8.1f} {s['lost']:>8} "
-              f"{s['bad']:>11}")
+        print(f"{channel:<16} {s['type']:<18} {s['n']:>7} {rate:>8.1f} {len(s['seq']):>7} "
+              f"{s['lost']:>8} {s['bad']:>11}")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 // Writes one sample of every message type (samples.hpp), each on its channel, to the LCM log
 // named on the command line, through a RecordingBus as a run would. read_log.py checks it.
-// With --faults it writes instead a log with a lost FEATURE_POINTS message (seq 0, 1, 3) and
-// two COMMAND events that do not decode (junk, truncated), for tools/log-summary.py.
+// With --faults it writes instead a log with a lost FEATURE_POINTS message (seq 0, 1, 3), two
+// COMMAND events that do not decode (junk, truncated), STATUS from two processes whose seqs
+// interleave (no loss) and an LCM_SELF_TEST event, for tools/log-summary.py.
 
 #include <cstdio>
 #include <exception>
@@ -43,6 +44,17 @@ int writeFaults(const char* path) {
   command_t cmd;
   if (!encode(testing::sampleCommand(), &cmd, &bytes, nullptr)) return 1;
   log.write(t += 4000, channels::kCommand, bytes.data(), bytes.size() / 2);
+  status_t st;
+  ProcessStatus s = testing::sampleStatus();
+  for (std::int64_t seq : {0, 1}) {
+    for (std::int64_t source : {100, 200}) {
+      s.header.seq = seq;
+      s.header.source = source;
+      if (!encode(s, &st, &bytes, nullptr)) return 1;
+      log.write(t += 4000, channels::kStatus, bytes.data(), bytes.size());
+    }
+  }
+  log.write(t += 4000, "LCM_SELF_TEST", junk, sizeof junk);
   return 0;
 }
 
