@@ -310,22 +310,34 @@ def kill_sim(bin_dir, port):
         p.stop()
 
 
+def launcher(bin_dir, port, extra):
+    """deformservo-launch on this test's port, its stderr piped."""
+    return subprocess.Popen([f"{bin_dir}/deformservo-launch", "--lcm-url", url(port), *extra],
+                            stderr=subprocess.PIPE, text=True)
+
+
+def children_alive(launch):
+    """Reads the launcher's stderr until "all four processes alive"; name -> pid of each."""
+    pids, lines = {}, []
+    for line in launch.stderr:
+        lines.append(line)
+        if "started" in line:
+            for word, pid in zip(line.split(), line.split()[1:]):
+                if pid.startswith("(") and pid.endswith(")"):
+                    pids[word] = int(pid[1:-1])
+        if "all four processes alive" in line:
+            break
+    if set(pids) != {"sim", "track", "estimate", "command"}:
+        fail(f"launcher did not report the four processes alive: {lines}")
+    return pids
+
+
 def launcher_reports_failure(bin_dir, port):
     lcm_or_skip(port)
-    launch = subprocess.Popen([f"{bin_dir}/deformservo-launch", "--scene", "point", "--duration",
-                               "60", "--lcm-url", url(port)], stderr=subprocess.PIPE, text=True)
-    pids, lines = {}, []
+    launch = launcher(bin_dir, port, ["--scene", "point", "--duration", "60"])
+    pids = {}
     try:
-        for line in launch.stderr:
-            lines.append(line)
-            if "started" in line:
-                for word, pid in zip(line.split(), line.split()[1:]):
-                    if pid.startswith("(") and pid.endswith(")"):
-                        pids[word] = int(pid[1:-1])
-            if "all four processes alive" in line:
-                break
-        if set(pids) != {"sim", "track", "estimate", "command"}:
-            fail(f"launcher did not report the four processes alive: {lines}")
+        pids = children_alive(launch)
         time.sleep(0.5)
         os.kill(pids["estimate"], signal.SIGKILL)
         rest = launch.stderr.read()
@@ -584,27 +596,14 @@ def kill_any(bin_dir, port, name, mode):
         p.stop()
 
 
-def launch(bin_dir, port, extra):
-    return subprocess.Popen([f"{bin_dir}/deformservo-launch", "--lcm-url", url(port), *extra],
-                            stderr=subprocess.PIPE, text=True)
-
-
 def stall(bin_dir, port):
     """SIGSTOP of one process for 1.5 s: the launcher names it, and again when it is back; the
     run then goes on to its end (lockstep: the sim holds the arm while it waits)."""
     lcm_or_skip(port)
-    run = launch(bin_dir, port, ["--scene", "point", "--duration", "3",
-                                 "--stop-on-convergence", "0"])
-    pids, lines = {}, []
+    run = launcher(bin_dir, port, ["--scene", "point", "--duration", "3",
+                                   "--stop-on-convergence", "0"])
     try:
-        for line in run.stderr:
-            lines.append(line)
-            if "started" in line:
-                for word, pid in zip(line.split(), line.split()[1:]):
-                    if pid.startswith("(") and pid.endswith(")"):
-                        pids[word] = int(pid[1:-1])
-            if "all four processes alive" in line:
-                break
+        pids = children_alive(run)
         time.sleep(0.5)
         os.kill(pids["estimate"], signal.SIGSTOP)
         time.sleep(1.5)
@@ -633,7 +632,7 @@ def forged(bin_dir, port):
         log = os.path.join(d, "sim.lcmlog")
         experiment = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
                                   "config", "beam_curvature_angle_analytic.yaml")
-        run = launch(bin_dir, port, ["--experiment", experiment, "--set", "duration=2",
+        run = launcher(bin_dir, port, ["--experiment", experiment, "--set", "duration=2",
                                      "--run-id", str(run_id), "--sim-log", log])
         stop = threading.Event()
         sent = {"n": 0}
