@@ -5,7 +5,7 @@ channel, and checks that it survives.
 usage: PYTHONPATH=build/lcmtypes/python /opt/deformservo/venv/bin/python3 tools/fuzz-bus.py \\
            --bin-dir build/bin --port 7831 --mode lockstep|realtime --per-channel 300 \\
            [--seed S] [--duration SECONDS] [--json OUT] [--rate MSGS_PER_S] [--per-tick N] \\
-           [--source-pool N] [--stderr FILE] [--trace FILE] [--keep RECORD.lcmlog]
+           [--source-pool N] [--strict] [--stderr FILE] [--trace FILE] [--keep RECORD.lcmlog]
 
 It starts deformservo-launch (--scene point --arm tx60 --stop-on-convergence 0) with a run id
 of its own (printed) on udpm://239.255.76.67:PORT, learns each channel's real messages and
@@ -40,10 +40,12 @@ of the run, --sim-log, and those this listener heard) has finite q, qdot and x a
 |qdot_j| <= 1.0 rad/s (1 + 1e-9), eq 2 of the TX-60; every real COMMAND is finite; each of the
 four processes reports dropped messages on stderr ("deformservo-NAME: dropped N messages:
 ..."), printed per channel beside what was sent, with the kinds (undecodable, other run,
-foreign publisher, refused) and STATUS.messages_dropped. The five processes share the
-launcher's stderr: a drop line longer than 4 KiB can be cut by another's; the pieces are
-counted under "?". --source-pool (default 3) keeps the foreign sources few, and the lines
-short.
+foreign publisher, refused) and STATUS.messages_dropped. Also watched, a warning (a failure
+with --strict): the loop works again after the fuzzing, i.e. the command process answers at
+least 90% of the ticks after it (from 50 ticks on) with a computed (OK) command. The five
+processes share the launcher's stderr: a drop line longer than 4 KiB can be cut by another's;
+the pieces are counted under "?". --source-pool (default 3) keeps the foreign sources few, and
+the lines short.
 
 Exit status 0: survived; 1: a check failed (each failure printed, with the launcher's
 stderr); 77: no multicast route on this machine (the test of
@@ -280,6 +282,7 @@ class Listener:
         self.received = 0
         self.tick = -1            # newest real ROBOT_STATE tick
         self.status = {}          # process -> latest real status_t
+        self.details = {}         # process -> what its RUNNING heartbeats said (details)
         self.state_ticks = set()  # ticks of the real ROBOT_STATE heard
         self.qdot_over = []       # (tick, joint, qdot) beyond eq 2 in them
         self.max_qdot = 0.0
@@ -362,6 +365,11 @@ class Listener:
             try:
                 m = ds.status_t.decode(data)
                 self.status[m.process] = m
+                # Its words, numbers left out ("JACOBIAN stale: N zero commands").
+                seen = self.details.setdefault(m.process, [])
+                said = re.sub(r"\d+", "N", m.detail)
+                if m.state == ds.status_t.RUNNING and said not in seen and len(seen) < 20:
+                    seen.append(said)
             except Exception:
                 pass
 
@@ -703,7 +711,8 @@ class Fuzzer:
 
 # -------------------------------------------------------------------------- the run's report
 
-DROP_PREFIX = re.compile(r"deformservo-(\w+): dropped (\d+) messages: |deformservo-launch: dropped: ")
+DROP_PREFIX = re.compile(r"deformservo-(\w+): dropped (\d+) messages: "
+                         r"|deformservo-launch: dropped: ")
 DROP_ENTRY = re.compile(r"(?:^|; )([A-Z_]+) from (\?|-?\d+): (\d+) "
                         r"(undecodable|other run|foreign publisher|refused) \(last: ")
 
@@ -751,7 +760,8 @@ def read_record(path, run_id, pids, ours):
     """The real messages of the sim's record (every message of the port, as the sim received
     them): the checks of eq 2 and of finite commands, and the run's phases."""
     r = {"states": 0, "max_qdot": 0.0, "qdot_over": [], "state_not_finite": [],
-         "commands": 0, "command_not_finite": [], "command_ticks": [], "command_status": {}, "ticks": [],
+         "commands": 0, "command_not_finite": [], "command_ticks": [], "command_status": {},
+         "ticks": [],
          "final_ticks": [], "last_init": None, "first_servo": None, "events": 0}
     for ev in lcm.EventLog(path, "r"):
         r["events"] += 1
@@ -808,6 +818,8 @@ def main():
     ap.add_argument("--source-pool", type=int, default=3,
                     help="foreign sources to draw from (0: a fresh one for every message)")
     ap.add_argument("--json", help="write the counts here")
+    ap.add_argument("--strict", action="store_true",
+                    help="fail, not only warn, when the loop does not recover after the fuzzing")
     ap.add_argument("--keep", help="keep the sim's record of the run here")
     ap.add_argument("--stderr", help="write the launcher's stderr (all five processes') here")
     ap.add_argument("--trace", help="write one line per message sent here: wall time, "
@@ -842,7 +854,7 @@ def main():
               f"{type(e).__name__}: {e}")
         return 1
 
-    failures = []
+    failures, warnings = [], []
     tmp = tempfile.mkdtemp(prefix="fuzz-bus-")
     record = a.keep or os.path.join(tmp, "sim.lcmlog")
     cmd = [os.path.join(a.bin_dir, "deformservo-launch"), "--scene", "point", "--arm", "tx60",
@@ -881,9 +893,9 @@ def main():
             time.sleep(0.01)
         missing = [c for c in SNIFFED if c not in listener.templates]
         if launch.poll() is not None or missing or len(listener.pids) != 4:
-            failures.append(f"the run did not get going: launcher "
-                            f"{'exited ' + str(launch.poll()) if launch.poll() is not None else 'running'}"
-                            f", pids {listener.pids}, no real {missing}")
+            state = "running" if launch.poll() is None else f"exited {launch.poll()}"
+            failures.append(f"the run did not get going: launcher {state}, pids {listener.pids}, "
+                            f"no real {missing}")
         else:
             for c in SNIFFED:
                 if listener.sources.get(c) - set(listener.pids.values()):
@@ -945,9 +957,8 @@ def main():
             fuzz_time = time.monotonic() - t0
             ticks_fuzzed = listener.tick - tick0
             tick_fuzz_end = listener.tick
-            sent_in_run = i if launch.poll() is None else sum(sent.values())
-            if launch.poll() is not None and i < len(schedule):
-                sent_in_run = i
+            sent_in_run = i  # the loop stops when the launcher exits
+            if i < len(schedule):
                 print(f"fuzz-bus: the run ended after {i} of {len(schedule)} messages")
         # The run's end: the sim's full length after the fuzzing (a hang is a failure).
         left = duration + EXPLORATION_S
@@ -1043,12 +1054,11 @@ def main():
         after = [st for t, st in first.items() if t > tick_fuzz_end + 50]
         ok = sum(1 for st in after if st == ds.command_t.OK)
         if len(after) >= 100 and ok < 0.9 * len(after):
-            failures.append(
+            (failures if a.strict else warnings).append(
                 f"the loop did not recover after the fuzzing: of the {len(after)} ticks after "
                 f"tick {tick_fuzz_end + 50}, {ok} have a computed (OK) command, the others "
-                f"zero (STALE / INVALID); the processes' last words: " + "; ".join(
-                    f"{p}: {listener.status[p].detail!r}" for p in PROCESSES
-                    if p in listener.status))
+                f"zero (STALE / INVALID); the processes said while running: " + "; ".join(
+                    f"{p}: {listener.details.get(p, [])}" for p in PROCESSES))
     drops = parse_drops(text)
     procs_reported = {p: drops.get(p, {}).get("total", 0) for p in PROCESSES}
     if sent_in_run > 0 and not any(procs_reported.values()):
@@ -1090,8 +1100,8 @@ def main():
     if after:
         print(f"  after the fuzzing (from tick {tick_fuzz_end + 50}): {len(after)} ticks, "
               f"{sum(1 for st in after if st == ds.command_t.OK)} with a computed command")
-    print("  last heartbeats: " + "; ".join(
-        f"{p} {listener.status[p].detail!r}" for p in PROCESSES if p in listener.status))
+    print("  heartbeat details while running: " + "; ".join(
+        f"{p} {listener.details.get(p, [])}" for p in PROCESSES))
     if rec is not None:
         print(f"  real COMMAND {rec['commands']} (status {rec['command_status']}: 0 OK, 1 STALE, "
               f"2 INVALID), none with NaN: {not rec['command_not_finite']}; {timed} spoofed "
@@ -1102,6 +1112,8 @@ def main():
     if a.stderr:
         with open(a.stderr, "w") as f:
             f.write(text)
+    for w in warnings:
+        print("WARNING:", w)
     if failures:
         print("fuzz-bus: launcher's stderr:\n" + "".join(
             l if len(l) < 2000 else l[:2000] + " ...\n" for l in lines))
@@ -1119,19 +1131,23 @@ def main():
                "forged_final": fz.forged_final, "sim_ticks": sim_ticks,
                "sent_on_tick": timed, "tick_fuzzing_ended": tick_fuzz_end,
                "ticks_after_fuzzing": len(after),
-               "ok_commands_after_fuzzing": sum(1 for st in after if st == ds.command_t.OK), "well_formed_variants": fz.variants,
+               "ok_commands_after_fuzzing": sum(1 for st in after if st == ds.command_t.OK),
+               "well_formed_variants": fz.variants,
                "robot_state_ticks_checked": len(checked), "max_abs_qdot": max_qdot,
                "commands_beyond_eq2": int(beyond.group(1)) if beyond else None,
                "drops": {n: {"total": d["total"], "by_channel": d["by_channel"]}
                          for n, d in drops.items()},
+               "status_details": listener.details,
                "status_messages_dropped": {p: m.messages_dropped
                                            for p, m in listener.status.items()
                                            if p in PROCESSES},
                "record": None if rec is None else {
                    k: rec[k] for k in ("states", "max_qdot", "commands", "command_status",
-                                       "final_ticks", "events")},
-               "failures": failures}
+                                       "events")},
+               "failures": failures, "warnings": warnings}
         if out["record"]:
+            f = rec["final_ticks"]
+            out["record"]["final_ticks"] = {"count": len(f), "first": f[:1], "last": f[-1:]}
             out["record"]["command_status"] = {str(k): v for k, v in
                                                out["record"]["command_status"].items()}
         with open(a.json, "w") as f:

@@ -103,6 +103,9 @@ int main(int argc, char** argv) {
     std::map<std::string, ProcessStatus> seen;
     std::map<std::string, apps::Clock::time_point> heard;  // last heartbeat of each process
     std::set<std::string> stalled;
+    // STATUS of the processes this launcher started only (their pids): what it reports about
+    // them is theirs, not a forger's.
+    std::map<std::int64_t, std::string> child_pids;
     Subscriber<ProcessStatus> status(
         bus, std::string(channels::kStatus),
         [&](const ProcessStatus& s) {
@@ -112,7 +115,14 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "deformservo-launch: %s is back (heartbeat again)\n",
                          s.process.c_str());
         },
-        {}, Subscriber<ProcessStatus>::Sources::kAny);
+        [&](const ProcessStatus& s, std::string* why) {
+          const auto it = child_pids.find(s.header.source);
+          if (it != child_pids.end() && it->second == s.process) return true;
+          *why = describe("STATUS not from a process this launcher started (pid ", s.header.source,
+                          ")");
+          return false;
+        },
+        Subscriber<ProcessStatus>::Sources::kAny);
 
     std::vector<Child> children;
     if (!cfg.log_path.empty()) {
@@ -133,6 +143,7 @@ int main(int argc, char** argv) {
       children.push_back({name, runner::spawnChild(bin + "/deformservo-" + name, flags)});
     command_pid = children.back().pid;
     children.push_back({"sim", runner::spawnChild(bin + "/deformservo-sim", sim_flags)});
+    for (const Child& c : children) child_pids.emplace(c.pid, c.name);
     std::fprintf(stderr, "deformservo-launch: started");
     for (const Child& c : children) std::fprintf(stderr, " %s (%d)", c.name.c_str(), c.pid);
     std::fprintf(stderr, " on %s, run id %lld\n", cfg.lcm_url.c_str(),

@@ -29,12 +29,18 @@ void Bus::countDropped(std::string_view channel, std::int64_t source, DropKind k
                        const std::string& reason) {
   ++dropped_;
   last_drop_ = std::string(channel) + ": " + reason;
-  for (DropCount& d : drops_) {
-    if (d.channel == channel && d.source == source && d.kind == kind) {
-      ++d.count;
-      d.last_reason = reason;
-      return;
+  // Bounded: a flood from ever new sources is counted under "?" beyond the first entries.
+  constexpr std::size_t kMaxEntries = 32;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (DropCount& d : drops_) {
+      if (d.channel == channel && d.source == source && d.kind == kind) {
+        ++d.count;
+        d.last_reason = reason;
+        return;
+      }
     }
+    if (drops_.size() < kMaxEntries || source == -1) break;
+    source = -1;
   }
   drops_.push_back({std::string(channel), source, kind, 1, reason});
 }

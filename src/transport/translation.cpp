@@ -17,6 +17,11 @@ bool finite(const Eigen::DenseBase<Derived>& m) {
   return m.allFinite();
 }
 
+template <typename Derived>
+bool within(const Eigen::MatrixBase<Derived>& m, double limit) {
+  return m.size() == 0 || m.cwiseAbs().maxCoeff() <= limit;
+}
+
 bool finiteAll(const std::vector<double>& v) {
   for (double x : v) {
     if (!std::isfinite(x)) return false;
@@ -175,6 +180,12 @@ bool validate(const RobotState& v, std::string* error) {
     return fail(error, "RobotState.ee_orientation must be a unit quaternion, norm = " +
                            std::to_string(v.ee_orientation.norm()));
   }
+  const double m = wire_limits::kMaxArmValue;
+  if (!within(v.q, m) || !within(v.qdot, m) || !within(v.x, m) || !within(v.xdot, m) ||
+      !within(v.ee_position, m)) {
+    return fail(error, "RobotState: a value beyond " + std::to_string(m) +
+                           " (rad, rad/s, m or m/s): no arm's");
+  }
   return true;
 }
 
@@ -231,6 +242,10 @@ bool validate(const FeaturePoints& v, std::string* error) {
   }
   if (!flags01(v.valid)) return fail(error, "FeaturePoints.valid: flags must be 0 or 1");
   if (!finite(v.s)) return fail(error, "FeaturePoints.s: not finite");
+  if (!within(v.s, wire_limits::kMaxPixel)) {
+    return fail(
+        error, "FeaturePoints.s: a pixel beyond " + std::to_string(wire_limits::kMaxPixel) + " px");
+  }
   return true;
 }
 

@@ -352,6 +352,25 @@ TEST(WireCheckDefects, AMessageWithNoJointsAfterOneWithSixDecodes) {
   }
 }
 
+// Finite but absurd values are no arm's or camera's: x = 1e19 m once disabled the estimator
+// for good (its parameters overflowed), so it is refused on receipt, as NaN is.
+TEST(WireCheckDefects, AbsurdFiniteValuesAreRefused) {
+  std::string error;
+  RobotState s = sampleRobotState();
+  EXPECT_TRUE(validate(s, &error)) << error;
+  s.x(0) = 1e19;
+  EXPECT_FALSE(validate(s, &error));
+  EXPECT_NE(error.find("no arm's"), std::string::npos) << error;
+  EXPECT_EQ(decodeAs<RobotState>(encodeValue(sampleRobotState())), DecodeResult::kOk);
+  s = sampleRobotState();
+  s.qdot(2) = -2e3;
+  EXPECT_FALSE(validate(s, &error));
+  FeaturePoints p = sampleFeaturePoints();
+  p.s(3) = 1e7;
+  EXPECT_FALSE(validate(p, &error));
+  EXPECT_NE(error.find("pixel beyond"), std::string::npos) << error;
+}
+
 // ---- the Subscriber: runs, publishers, fit
 
 Bytes commandFrom(std::int64_t run, std::int64_t source, int joints = 6) {

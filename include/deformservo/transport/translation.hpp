@@ -121,6 +121,10 @@ inline constexpr std::int32_t kMaxImageSide = 16384;      ///< px, width or heig
 inline constexpr std::int32_t kMaxImageBytes = 64 << 20;  ///< bytes of one image
 inline constexpr std::int32_t kMaxString = 4096;          ///< bytes of one string
 inline constexpr std::size_t kMaxMessage = kMaxImageBytes + 4096;  ///< bytes of one message
+/// Largest |value| of an arm state (q rad, qdot rad/s, x and ee_position m, xdot m/s) and of a
+/// pixel (px): finite values beyond are no arm's or camera's, and overflow an estimator.
+inline constexpr double kMaxArmValue = 1e3;
+inline constexpr double kMaxPixel = 1e6;
 }  // namespace wire_limits
 
 namespace detail {
