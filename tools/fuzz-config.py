@@ -10,10 +10,11 @@ OUT/cases/cNNNNN/ (the experiment's `scene` rewritten to the copy), and applies 
 mutations to either file: a deleted key, a key duplicated with another value (text level), a
 second YAML document, a value of another type, extreme numbers, lists of the wrong length,
 unknown keys, very long strings and path components, non-UTF-8 bytes, an empty or truncated
-file, YAML features (aliases, tags, deep nesting, CRLF, a BOM, tabs), bad override entries in
-`scene_set` and `compare.members[].set`, and physically meaningless values (a Young's modulus
-of 1 Pa or 1e300, a density of 1e9, gravity of 1e6, damping of 1e308, camera fx of 1e20 or
-1e-300, a 100000 px wide image, a 200^3 mesh, 1000 substeps, ...).
+file, YAML features (aliases, tags, deep nesting, CRLF, a BOM, tabs, NUL), bad override
+entries in `scene_set` and `compare.members[].set`, a given y* target (often with a small_val
+the start already meets) and physically meaningless values (a Young's modulus of 1 Pa or
+1e300, a density of 1e9, gravity of 1e6, damping of 1e308, camera fx of 1e20 or 1e-300, a
+100000 px wide image, a 200^3 mesh, 1000 substeps, ...).
 
 Every case is checked (`deformservo check FILE`, 30 s) and classified:
   exit 2 naming the file (either file's path or base name) .......... refused clearly
@@ -31,8 +32,9 @@ settings (`--set duration=0.5 --set outputs.video=false --set outputs.plots=fals
   converged with |dy(0)| = 0, a non-finite |dy(0)| or 0 servo ticks . DEFECT (summary.json)
 Each DEFECT but a timeout is run again at the end (a binary rebuilt meanwhile can make one
 vanish: marked "not reproduced"), and such a case with several mutations is retried with each
-mutation alone to find the one that causes it. Defect cases are kept under OUT/cases/ (with --keep-all every
-case is); the run outputs of a defect under OUT/cases/cNNNNN/run-out/.
+mutation alone to find the one that causes it. Defect cases are kept under OUT/cases/ (with
+--keep-all every case is), a defect's run outputs in OUT/cases/cNNNNN/run-out/; --json also
+lists every case with its mutations and the last line each stage printed.
 
 Exit status: 0 when no DEFECT was found, 1 when one was, 2 for bad arguments.
 """
@@ -414,6 +416,23 @@ def m_deep(ctx, rng, t):
     return f"{t}: {dotted(path)} = {n} nested {'lists' if kind == '[' else 'maps'}"
 
 
+def m_y_star(ctx, rng, t):
+    """The target as a given y* (no guard reads it on the plant), often with a small_val that
+    the start already meets: a run that 'converges' at its first tick."""
+    exp = ctx.tree["exp"]
+    feats = exp.get("features") if isinstance(exp.get("features"), list) else []
+    h = sum(2 if isinstance(f, dict) and f.get("type") == "point" else 1 for f in feats) or 1
+    values = [rng.choice([0.0, 0.3, -0.3, 100.0]) for _ in range(h)]
+    exp["target"] = {"y_star": values}
+    what = f"exp: target = {{y_star: {values}}}"
+    if rng.random() < 0.6:
+        sv = rng.choice(["1e6", "1000", "10"])
+        exp["small_val"] = ctx.raw_value(sv)
+        what += f", small_val = {sv}"
+    ctx.dirty["exp"] = True
+    return what
+
+
 KEY_LINE = re.compile(r"^( *)(- )?([A-Za-z_][A-Za-z0-9_]*):(?: (.*))?$")
 
 
@@ -532,7 +551,7 @@ MUTATIONS = {  # name: (function, weight)
     "delete": (m_delete, 10), "type": (m_type, 10), "extreme": (m_extreme, 12),
     "list_length": (m_list_length, 8), "unknown_key": (m_unknown, 8), "long": (m_long, 6),
     "physical": (m_physical, 30), "override": (m_override, 4), "alias": (m_alias, 2),
-    "tag": (m_tag, 2), "deep": (m_deep, 1),
+    "tag": (m_tag, 2), "deep": (m_deep, 1), "y_star": (m_y_star, 4),
     "duplicate_key": (text_op(1, dup_key), 10), "second_doc": (text_op(1, second_doc), 6),
     "encoding": (text_op(1, encoding), 3), "non_utf8": (text_op(2, non_utf8), 6),
     "truncate": (text_op(3, truncate), 6), "empty": (text_op(3, empty), 3),
@@ -799,7 +818,8 @@ def signature(cls, r, case):
     if r["rc"] is not None and r["rc"] < 0:
         return f"{cls}: {signal.Signals(-r['rc']).name if -r['rc'] in signal.valid_signals() else r['rc']}"
     lines = [ln for ln in (r["stderr"] or r["stdout"]).splitlines() if ln.strip()]
-    msg = lines[-1] if lines else f"(no output, exit {r['rc']})"
+    own = [ln for ln in lines if ln.startswith("deformservo:")]  # not "Run with --help ..."
+    msg = (own or lines)[-1] if lines else f"(no output, exit {r['rc']})"
     for n in (case["exp"], case["scene"], Path(case["exp"]).name, Path(case["scene"]).name):
         msg = msg.replace(n, "FILE")
     msg = re.sub(r"(.)\1{20,}", r"\1...", msg)

@@ -195,6 +195,13 @@ int run(const Options& o) {
     for (const MemberSpec& m : spec.members) requireComponentLaw(loadMember(spec, m));
   }
   if (o.command == "check") {
+    // Everything the run decides before its first tick: the plant at rest, the markers in
+    // the image, the arm's start, the target and how much it changes the features.
+    if (spec.isComparison()) {
+      for (const MemberSpec& m : spec.members) computeTarget(loadMember(spec, m));
+    } else {
+      computeTarget(spec);
+    }
     std::printf(
         "%s: experiment %s, %s plant on scene %s, %zu feature(s) (h = %d), law %s, "
         "estimator %s%s\n",

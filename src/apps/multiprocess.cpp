@@ -87,7 +87,11 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   std::optional<RunUrlLease> lease;
   const std::string url = o.lcm_url.empty() ? lease.emplace().url() : o.lcm_url;
   const std::int64_t run_id = newRunId();
-  std::vector<std::string> args = {"--mode",
+  // A 10 s command timeout: a tick slowed by a loaded machine must not meet the stale-input
+  // watchdog (lockstep runs are the embedded one whatever the load).
+  std::vector<std::string> args = {"--command-timeout-ms",
+                                   "10000",
+                                   "--mode",
                                    "lockstep",
                                    "--lcm-url",
                                    url,

@@ -37,6 +37,8 @@ SimulationSpec readSimulation(const MapReader& r) {
 ObjectSpec readObject(const MapReader& r) {
   ObjectSpec o;
   o.centre = r.required<Vec3>("centre");
+  // Scenes are a table top before the robot: beyond 10 m nothing is in reach or in view.
+  r.check(o.centre.cwiseAbs().maxCoeff() <= 10.0, "centre", "expected within 10 m of the origin");
   o.size = r.required<Vec3>("size");
   r.check((o.size.array() > 0.0).all(), "size", "expected three lengths > 0 (m)");
   o.nodes = r.required<std::array<int, 3>>("nodes");
@@ -68,6 +70,7 @@ EffectorSpec readEffector(const MapReader& r) {
   e.type = r.choice("type", {"gripper", "rod"}) == "gripper" ? EffectorType::kGripper
                                                              : EffectorType::kRod;
   e.anchor = r.required<Vec3>("anchor");
+  r.check(e.anchor.cwiseAbs().maxCoeff() <= 10.0, "anchor", "expected within 10 m of the origin");
   e.region = readRegion(r);
   e.rod_radius = r.number("rod_radius", e.rod_radius, 0.0, 1.0, true);
   e.rod_axis = r.optional<Vec3>("rod_axis", e.rod_axis);
@@ -97,7 +100,7 @@ void readCamera(const MapReader& r, CameraRigSpec* camera, bool partial) {
   c.up = r.optional<Vec3>("up", c.up);
   c.distortion = r.optional<std::vector<double>>("distortion", c.distortion);
   c.noise = r.number("noise", c.noise, 0.0, kInf);
-  c.frame_rate = r.number("frame_rate", c.frame_rate, 0.0, 1e4, true);
+  c.frame_rate = r.number("frame_rate", c.frame_rate, 1.0, 1e4);  // Hz
   c.seed = r.optional<std::uint64_t>("seed", c.seed);
   r.check(c.eye.allFinite() && c.target.allFinite() && (c.target - c.eye).norm() > 1e-6, "target",
           "expected a target distinct from eye");

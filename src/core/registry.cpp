@@ -88,7 +88,11 @@ const EstimatorEntry& findEstimator(const std::string& name) {
 std::string EstimatorEntry::gammaError(const std::vector<double>& gamma) const {
   bool size_ok = false;
   for (std::size_t n : gamma_sizes) size_ok = size_ok || n == gamma.size();
-  return size_ok ? check_gamma(gamma) : "expected " + gamma_help;
+  if (!size_ok) return "expected " + gamma_help;
+  // Beyond 1e6 an adaptation gain overflows the estimate within a few ticks.
+  for (double g : gamma)
+    if (!(std::abs(g) <= 1e6)) return "expected gains of at most 1e6, got " + std::to_string(g);
+  return check_gamma(gamma);
 }
 
 std::unique_ptr<PointJacobianEstimator> makeEstimator(const std::string& name, int k,

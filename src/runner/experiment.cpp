@@ -20,8 +20,9 @@ using config::MapReader;
 namespace {
 
 /// Letters, digits, '_', '-' and '.': a name that is also a directory name.
+// A name that is one path component: a file system takes at most 255 bytes.
 bool isPlainName(const std::string& s) {
-  if (s.empty() || s == "." || s == "..") return false;
+  if (s.empty() || s == "." || s == ".." || s.size() > 200) return false;
   return std::all_of(s.begin(), s.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-' || c == '.';
   });
@@ -270,7 +271,8 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   e.overrides = source.overrides;
   e.name = r.required<std::string>("name");
   r.check(isPlainName(e.name), "name",
-          "expected letters, digits, '_', '-' or '.' (it names the output directory)");
+          "expected at most 200 letters, digits, '_', '-' or '.' (it names the output "
+          "directory)");
   e.description = r.optional<std::string>("description", "");
 
   // Scene first: the features are checked against its markers.
@@ -278,8 +280,10 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   std::filesystem::path sp(scene);
   if (sp.is_relative()) sp = std::filesystem::path(base_dir) / sp;
   e.scene_file = sp.lexically_normal().string();
-  r.check(std::filesystem::is_regular_file(e.scene_file), "scene",
-          "no such scene file: " + e.scene_file + " (paths are relative to the experiment file)");
+  std::error_code ec;  // an overlong path is an answer too, not an exception
+  r.check(std::filesystem::is_regular_file(e.scene_file, ec), "scene",
+          "no such scene file: " + e.scene_file + " (paths are relative to the experiment file" +
+              (ec ? "; " + ec.message() : std::string()) + ")");
   // scene_set: "a.b=VALUE" overrides of the scene file (material, mesh, ...), validated by the
   // scene's own reader; errors name the override.
   if (r.has("scene_set")) e.scene_overrides = readStringList(r, "scene_set");
@@ -424,7 +428,8 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     for (const MapReader& m : ms) {
       MemberSpec member;
       member.name = m.required<std::string>("name");
-      m.check(isPlainName(member.name), "name", "expected letters, digits, '_', '-' or '.'");
+      m.check(isPlainName(member.name), "name",
+              "expected at most 200 letters, digits, '_', '-' or '.' (it names a directory)");
       for (const MemberSpec& other : e.members) {
         m.check(other.name != member.name, "name", "duplicate member name '" + member.name + "'");
       }

@@ -60,21 +60,7 @@ class ExperimentPlant final : public ServoPlant {
     holdStill(*world_, e.hold, e.period);
     x_ = world_->x();
     if (e.robot.arm == ArmKind::kTx60) {
-      const ArmKinematics kin = armKinematics(e);
-      const ResolverConfig rc = resolverConfig(e);
-      Pose target = Pose::Identity();
-      target.linear() = Eigen::AngleAxisd(kPi, Vec3::UnitX()).matrix();
-      target.translation() = x_ + e.robot.base_offset;
-      JointVector seed;
-      seed << 0.2, 0.3, 1.6, 0.0, 1.2, 0.0;
-      const IkResult ik = solveInverseKinematics(kin, target, seed);
-      if (!ik.converged) {
-        throw config::ConfigError(e.file, 0, "robot.base_offset",
-                                  describe("the TX-60 cannot reach the start position ",
-                                           (x_ + e.robot.base_offset).transpose(),
-                                           " m (base frame), IK error ", ik.position_error, " m"));
-      }
-      arm_.emplace(kin, ik.q, rc);
+      arm_.emplace(armKinematics(e), startJoints(e, x_), resolverConfig(e));
       x_ = arm_->arm().x() - e.robot.base_offset;  // the arm's x, within IK's tolerance
     }
     markers_.resize(static_cast<std::size_t>(k));
@@ -222,14 +208,43 @@ class ExperimentPlant final : public ServoPlant {
   PointJacobian Js_oracle_;
 };
 
+/// A target the features do not tell from the start "converges" at tick 0 and says nothing:
+/// the object did not deform (too stiff, too damped, too light) or the motion does not show in
+/// them. (A feed-forward run has no convergence to judge: its y* is only for the record.)
+void requireTargetChange(const ExperimentSpec& e, const FeatureStack& f, const VecX& y0,
+                         const VecX& y_star, const char* key) {
+  VecX dy(y_star.size());
+  f.error(y0, y_star, dy);
+  if (e.controller.law != LawKind::kFeedForward && dy.allFinite() && dy.norm() < e.small_val) {
+    throw config::ConfigError(
+        e.file, 0, key,
+        describe("the target changes the features by ", dy.norm(), ", less than small_val (",
+                 e.small_val, "): the run would end at its first tick. The object did not ",
+                 "deform (check the scene's material: young_modulus, damping, density), the ",
+                 "motion does not show in the features, or y* is the start"));
+  }
+}
+
 }  // namespace
+
+JointVector startJoints(const ExperimentSpec& e, const Vec3& x) {
+  Pose target = Pose::Identity();
+  target.linear() = Eigen::AngleAxisd(kPi, Vec3::UnitX()).matrix();
+  target.translation() = x + e.robot.base_offset;
+  JointVector seed;
+  seed << 0.2, 0.3, 1.6, 0.0, 1.2, 0.0;
+  const IkResult ik = solveInverseKinematics(armKinematics(e), target, seed);
+  if (!ik.converged) {
+    throw config::ConfigError(e.file, 0, "robot.base_offset",
+                              describe("the TX-60 cannot reach the start position ",
+                                       (x + e.robot.base_offset).transpose(),
+                                       " m (base frame), IK error ", ik.position_error, " m"));
+  }
+  return ik.q;
+}
 
 VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
   const FeatureStack f = e.featureStack();
-  if (e.target.y_star) {
-    if (target_pixels) target_pixels->resize(0);
-    return *e.target.y_star;
-  }
   const Rig rig = makeRig(e);
   std::unique_ptr<World> w = makeWorld(e);
   std::vector<Vec3> r;
@@ -245,6 +260,14 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
           describe("marker ", i, " is not in the camera's image at the start"));
     }
   }
+  if (e.robot.arm == ArmKind::kTx60) startJoints(e, w->x());  // throws when out of reach
+  // A given y* is checked against the start as a computed one is.
+  const bool given = e.target.y_star.has_value();
+  if (given) {
+    if (target_pixels) target_pixels->resize(0);
+    requireTargetChange(e, f, y0, *e.target.y_star, "target.y_star");
+    return *e.target.y_star;
+  }
   moveToTarget(*w, e);
   DS_REQUIRE(w->healthy(), e.file, "the plant became unstable while its target was computed");
   w->markers(r);
@@ -253,19 +276,8 @@ VecX computeTarget(const ExperimentSpec& e, VecX* target_pixels) {
              "a marker leaves the image at the target: choose a smaller displacement");
   if (target_pixels) *target_pixels = s;
   const VecX y_star = f.value(s);
-  // A target the features do not tell from the start "converges" at tick 0 and says nothing:
-  // the object did not deform (too stiff, too damped) or the motion does not show in them.
-  VecX dy(y_star.size());
-  f.error(y0, y_star, dy);
-  // (A feed-forward run has no convergence to judge: its y* is only for the record.)
-  if (e.controller.law != LawKind::kFeedForward && dy.allFinite() && dy.norm() < e.small_val) {
-    throw config::ConfigError(
-        e.file, 0, e.target.scene_target ? "target.scene_target" : "target.displacement",
-        describe("the target changes the features by ", dy.norm(), ", less than small_val (",
-                 e.small_val, "): the run would end at its first tick. The object did not ",
-                 "deform (check the scene's material: young_modulus, damping) or the motion ",
-                 "does not show in the features"));
-  }
+  requireTargetChange(e, f, y0, y_star,
+                      e.target.scene_target ? "target.scene_target" : "target.displacement");
   return y_star;
 }
 

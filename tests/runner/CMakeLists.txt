@@ -144,3 +144,27 @@ add_test(NAME runner_cli_earlier_outputs_refused
           --stderr "--force" --files ${CMAKE_CURRENT_BINARY_DIR}/earlier_out error.png --
           run ${PROJECT_SOURCE_DIR}/config/point_adaptive.yaml
           --out ${CMAKE_CURRENT_BINARY_DIR}/earlier_out --quiet)
+
+# `check` refuses what the run would refuse before its first tick (each used to pass check and
+# fail in the run, or exit 1 without naming the key): a given y* that is the start, an arm
+# that cannot reach the start, an overlong scene path, a gain that overflows the estimate.
+set(_min "name: min\nscene: ${PROJECT_SOURCE_DIR}/scenes/beam.yaml\nduration: 0.5\nfeatures:\n  - {type: angle, markers: [0, 2], reference: vertical}\ncontroller:\n  law: dynamic\n")
+string(REPEAT "s" 300 _long)
+set(_checks
+  "y_star|small_val: 10\nestimator: {type: perspective}\ntarget: {y_star: [0.3]}|target.y_star: the target changes the features by"
+  "tx60|small_val: 0.005\nestimator: {type: perspective}\ntarget: {displacement: [0, 0.06, 0.02]}\nrobot: {arm: tx60, base_offset: [10, 0, 0]}|robot.base_offset: the TX-60 cannot reach the start"
+  "gamma|small_val: 0.005\ntarget: {displacement: [0, 0.06, 0.02]}\nestimator: {type: perspective, gamma: [1e300, 1e300]}|estimator.gamma: expected gains of at most 1e6"
+  "long_scene|small_val: 0.005\nestimator: {type: perspective}\ntarget: {displacement: [0, 0.06, 0.02]}\nscene: ${_long}.yaml|scene: no such scene file")
+foreach(_c IN LISTS _checks)
+  string(REPLACE "|" ";" _parts "${_c}")
+  list(GET _parts 0 _name)
+  list(GET _parts 1 _extra)
+  list(GET _parts 2 _want)
+  set(_text "${_min}${_extra}\n")
+  if(_name STREQUAL "long_scene")
+    string(REPLACE "scene: ${PROJECT_SOURCE_DIR}/scenes/beam.yaml\n" "" _text "${_text}")
+  endif()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/check_${_name}.yaml "${_text}")
+  add_test(NAME runner_cli_check_refuses_${_name}
+    COMMAND ${_cli} 2 --stderr "${_want}" -- check ${CMAKE_CURRENT_BINARY_DIR}/check_${_name}.yaml)
+endforeach()

@@ -74,5 +74,8 @@ std::vector<RunOutcome> runComparison(const ExperimentSpec& spec, const RunOptio
 /// moved by the displacement. target_pixels: the copy's marker pixels (2k, px), empty when y*
 /// was given.
 VecX computeTarget(const ExperimentSpec& spec, VecX* target_pixels = nullptr);
+/// The TX-60's joints that put its tool at x (m, scene frame) pointing down, as a run starts;
+/// throws config::ConfigError at robot.base_offset when the arm cannot reach it.
+JointVector startJoints(const ExperimentSpec& spec, const Vec3& x);
 
 }  // namespace deformservo::runner
