@@ -1,3 +1,6 @@
+#include <stdexcept>
+#include <utility>
+
 #include <deformservo/core/check.hpp>
 #include <deformservo/features/feature.hpp>
 
@@ -15,6 +18,10 @@ PointFeature::PointFeature(int marker) : markers_{marker} {
 
 std::string PointFeature::name() const { return describe("point(", markers_[0], ")"); }
 
+std::string PointFeature::coordinateName(int r) const {
+  return describe(r == 0 ? "u(" : "v(", markers_[0], ")");
+}
+
 void PointFeature::evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
                             LocalJacobian* jac) const {
   y = s.segment<2>(2 * markers_[0]);
@@ -28,6 +35,10 @@ LineAngleFeature::LineAngleFeature(int a, int b, AngleReference ref) : markers_{
 
 std::string LineAngleFeature::name() const {
   return describe("angle(", markers_[0], ",", markers_[1], ",", referenceName(ref_), ")");
+}
+
+std::string LineAngleFeature::coordinateName(int) const {
+  return describe("theta(", markers_[0], ",", markers_[1], ")");
 }
 
 void LineAngleFeature::evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
@@ -48,6 +59,10 @@ CurvatureFeature::CurvatureFeature(int m1, int m2, int m3, CurvatureSign sign)
 std::string CurvatureFeature::name() const {
   return describe(sign_ == CurvatureSign::kSigned ? "signed_curvature(" : "curvature(", markers_[0],
                   ",", markers_[1], ",", markers_[2], ")");
+}
+
+std::string CurvatureFeature::coordinateName(int) const {
+  return describe("kappa(", markers_[0], ",", markers_[1], ",", markers_[2], ")");
 }
 
 void CurvatureFeature::evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
@@ -191,6 +206,29 @@ void FeatureStack::flow(const Eigen::Ref<const VecX>& s, const Eigen::Ref<const 
       ydot(rows_[j] + q) = d;
     }
   }
+}
+
+namespace {
+/// Feature j and its local row holding row r of y (a linear search: not for the control tick).
+std::pair<const Feature*, int> featureOfRow(const std::vector<std::unique_ptr<Feature>>& features,
+                                            const std::vector<int>& rows, int r) {
+  for (std::size_t j = features.size(); j-- > 0;) {
+    if (r >= rows[j] && r < rows[j] + features[j]->dimension()) {
+      return {features[j].get(), r - rows[j]};
+    }
+  }
+  throw std::out_of_range(describe("FeatureStack: row ", r, " is outside y"));
+}
+}  // namespace
+
+std::string FeatureStack::coordinateName(int r) const {
+  const auto [f, q] = featureOfRow(features_, rows_, r);
+  return f->coordinateName(q);
+}
+
+const char* FeatureStack::unit(int r) const {
+  const auto [f, q] = featureOfRow(features_, rows_, r);
+  return f->unit(q);
 }
 
 }  // namespace deformservo

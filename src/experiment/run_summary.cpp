@@ -19,6 +19,14 @@ void RunSummaryConfig::validate() const {
              describe("must be positive and finite, got ", dt));
   DS_REQUIRE(threshold > 0 && std::isfinite(threshold), "RunSummaryConfig.threshold",
              describe("must be positive and finite, got ", threshold));
+  const auto named = [this](std::size_t n) { return n == 0 || n == static_cast<std::size_t>(h); };
+  DS_REQUIRE(named(feature_names.size()) && feature_units.size() == feature_names.size(),
+             "RunSummaryConfig.feature_names",
+             describe("needs h = ", h, " names and units or none, got ", feature_names.size(),
+                      " names and ", feature_units.size(), " units"));
+  DS_REQUIRE(velocity_limits.size() == 0 || velocity_limits.size() == kDof,
+             "RunSummaryConfig.velocity_limits",
+             describe("needs ", kDof, " limits or none, got ", velocity_limits.size()));
 }
 
 RunSummaryAccumulator::RunSummaryAccumulator(RunSummaryConfig config) : config_(std::move(config)) {
@@ -106,6 +114,9 @@ RunSummary RunSummaryAccumulator::summary(double wall_time_s) const {
   r.estimator = config_.estimator;
   r.threshold = config_.threshold;
   r.dt = config_.dt;
+  r.feature_names = config_.feature_names;
+  r.feature_units = config_.feature_units;
+  r.velocity_limits = config_.velocity_limits;
   r.converged = have_error_ && below_;
   if (r.converged) r.settle_time_s = below_since_;
   r.initial_error = initial_error_;
@@ -158,6 +169,11 @@ void writeSummaryJson(const RunSummary& s, std::ostream& out) {
   j["estimator"] = s.estimator;
   j["threshold"] = number(s.threshold);
   j["dt"] = number(s.dt);
+  j["features"] = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < s.feature_names.size() && i < s.feature_units.size(); ++i) {
+    j["features"].push_back({{"name", s.feature_names[i]}, {"unit", s.feature_units[i]}});
+  }
+  j["velocity_limits"] = numbers(s.velocity_limits);
   j["converged"] = s.converged;
   j["settle_time_s"] = number(s.settle_time_s);
   j["initial_error"] = numbers(s.initial_error);

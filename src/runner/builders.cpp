@@ -166,6 +166,22 @@ void RunImages::writeVideo(const VecX& s, const MarkerMask& valid, const VideoCa
   if (video_) video_->write(image_, s, &valid, target_pixels_, caption);
 }
 
+RunSummaryConfig summaryConfig(const ExperimentSpec& e, const FeatureStack& features) {
+  RunSummaryConfig sc;
+  sc.experiment = e.name;
+  sc.controller = toString(e.controller.law);
+  sc.estimator = e.estimator.type;
+  sc.h = features.dimension();
+  sc.dt = e.period;
+  sc.threshold = e.small_val;
+  for (int r = 0; r < sc.h; ++r) {
+    sc.feature_names.push_back(features.coordinateName(r));
+    sc.feature_units.emplace_back(features.unit(r));
+  }
+  sc.velocity_limits = e.robot.velocity_limits;
+  return sc;
+}
+
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
   const ControllerSpec& c = e.controller;
   FlowServoConfig cfg =

@@ -13,6 +13,7 @@
 
 #include <deformservo/estimation/registry.hpp>
 #include <deformservo/experiment/run_summary.hpp>
+#include <deformservo/features/feature.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/servo/analytic_servo_plant.hpp>
 #include <deformservo/servo/paper_setups.hpp>
@@ -233,7 +234,7 @@ TEST(SummaryJson, RoundTripsNumbersAndWritesNullForNone) {
   const auto j = nlohmann::ordered_json::parse(text);
   std::vector<std::string> keys;
   for (const auto& item : j.items()) keys.push_back(item.key());
-  ASSERT_EQ(keys.size(), 23u) << text;
+  ASSERT_EQ(keys.size(), 25u) << text;
   EXPECT_EQ(keys.front(), "experiment");
   EXPECT_EQ(keys.back(), "rank_deficient_ticks");
   EXPECT_EQ(j["experiment"], s.experiment);
@@ -247,6 +248,39 @@ TEST(SummaryJson, RoundTripsNumbersAndWritesNullForNone) {
   EXPECT_TRUE(j["settle_time_s"].is_null()) << "an empty optional is null";
   EXPECT_EQ(j["ticks"].get<long>(), 1234567890123L);
   EXPECT_TRUE(j["flow_rms_per_feature"].is_array() && j["flow_rms_per_feature"].empty());
+  EXPECT_TRUE(j["features"].is_array() && j["features"].empty()) << "none known";
+  EXPECT_TRUE(j["velocity_limits"].is_array() && j["velocity_limits"].empty());
+}
+
+TEST(SummaryJson, NamesEachFeatureWithItsUnitAndGivesTheLimits) {
+  FeatureStack f(3);
+  f.emplace<CurvatureFeature>(0, 1, 2, CurvatureSign::kUnsigned);
+  f.emplace<LineAngleFeature>(1, 2, AngleReference::kVertical);
+  f.emplace<PointFeature>(2);
+  RunSummaryConfig c = testing::syntheticConfig();
+  c.h = f.dimension();
+  for (int r = 0; r < c.h; ++r) {
+    c.feature_names.push_back(f.coordinateName(r));
+    c.feature_units.emplace_back(f.unit(r));
+  }
+  c.velocity_limits = Vec3(0.05, 0.04, 0.03);
+  const RunSummaryAccumulator acc(c);
+  std::ostringstream os;
+  writeSummaryJson(acc.summary(0.0), os);
+  const auto j = nlohmann::ordered_json::parse(os.str());
+  ASSERT_EQ(j["features"].size(), 4u) << os.str();
+  const char* names[] = {"kappa(0,1,2)", "theta(1,2)", "u(2)", "v(2)"};
+  const char* units[] = {"", "rad", "px", "px"};
+  for (int r = 0; r < 4; ++r) {
+    EXPECT_EQ(j["features"][r]["name"], names[r]);
+    EXPECT_EQ(j["features"][r]["unit"], units[r]);
+  }
+  ASSERT_EQ(j["velocity_limits"].size(), 3u);
+  EXPECT_EQ(j["velocity_limits"][2].get<double>(), 0.03);
+  EXPECT_THROW(f.coordinateName(4), std::out_of_range);
+
+  c.feature_units.pop_back();  // a name without its unit
+  EXPECT_THROW(RunSummaryAccumulator{c}, std::invalid_argument);
 }
 
 }  // namespace

@@ -20,6 +20,10 @@ struct RunSummaryConfig {
   int h = 0;                ///< number of deformation features (size of y, dy, ydot, m)
   double dt = 0.004;        ///< s, control period
   double threshold = 1e-3;  ///< small_val: ||dy|| below it counts as converged (feature units)
+  /// Per row of y: its name and unit (FeatureStack::coordinateName / unit); h each, or empty.
+  std::vector<std::string> feature_names, feature_units;
+  /// c_i of eq 2 on v (m/s, 3), or empty when the run has none.
+  VecX velocity_limits;
   void validate() const;
 };
 
@@ -27,8 +31,10 @@ struct RunSummaryConfig {
 /// quantities are in the features' units (px, rad or dimensionless), rates per second.
 struct RunSummary {
   std::string experiment, controller, estimator;
-  double threshold = 0.0;  ///< small_val used
-  double dt = 0.0;         ///< s
+  double threshold = 0.0;                                 ///< small_val used
+  double dt = 0.0;                                        ///< s
+  std::vector<std::string> feature_names, feature_units;  ///< as RunSummaryConfig
+  VecX velocity_limits;                                   ///< m/s, as RunSummaryConfig
   /// Final ||dy|| below the threshold (a run that dips below and rises again has not).
   bool converged = false;
   /// s since the start of the servo phase: first time ||dy|| stays below the threshold until

@@ -27,6 +27,11 @@ class Feature {
   virtual bool isAngle(int r) const = 0;
   /// Short name for logs and plots, e.g. "angle(1,2,vertical)".
   virtual std::string name() const = 0;
+  /// Name of coordinate r of y_j for legends and summary.json: "u(3)", "v(3)" (a marker's
+  /// pixel), "theta(1,2)" (a line angle), "kappa(0,1,2)" (a curvature).
+  virtual std::string coordinateName(int r) const = 0;
+  /// Unit of coordinate r: "px", "rad", or "" (dimensionless).
+  virtual const char* unit(int r) const = 0;
   /// y_j and dy_j/ds from the stacked pixels s (2k, px). jac may be null.
   virtual void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
                         LocalJacobian* jac) const = 0;
@@ -41,6 +46,8 @@ class PointFeature final : public Feature {
   const std::vector<int>& markers() const override { return markers_; }
   bool isAngle(int) const override { return false; }
   std::string name() const override;
+  std::string coordinateName(int r) const override;
+  const char* unit(int) const override { return "px"; }
   void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y, LocalJacobian* jac) const override;
   std::unique_ptr<Feature> clone() const override { return std::make_unique<PointFeature>(*this); }
 
@@ -56,6 +63,8 @@ class LineAngleFeature final : public Feature {
   const std::vector<int>& markers() const override { return markers_; }
   bool isAngle(int) const override { return true; }
   std::string name() const override;
+  std::string coordinateName(int r) const override;
+  const char* unit(int) const override { return "rad"; }
   AngleReference reference() const { return ref_; }
   void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y, LocalJacobian* jac) const override;
   std::unique_ptr<Feature> clone() const override {
@@ -75,6 +84,8 @@ class CurvatureFeature final : public Feature {
   const std::vector<int>& markers() const override { return markers_; }
   bool isAngle(int) const override { return false; }
   std::string name() const override;
+  std::string coordinateName(int r) const override;
+  const char* unit(int) const override { return ""; }
   CurvatureSign sign() const { return sign_; }
   void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y, LocalJacobian* jac) const override;
   std::unique_ptr<Feature> clone() const override {
@@ -114,6 +125,9 @@ class FeatureStack {
   /// First row of feature j in y.
   int row(int j) const { return rows_[j]; }
   bool isAngle(int r) const { return angle_[r] != 0; }
+  /// Name and unit of row r of y (Feature::coordinateName, Feature::unit).
+  std::string coordinateName(int r) const;
+  const char* unit(int r) const;
 
   /// y(s) (h), s is 2k pixels. Throws std::invalid_argument on a size mismatch.
   void value(const Eigen::Ref<const VecX>& s, Eigen::Ref<VecX> y) const;

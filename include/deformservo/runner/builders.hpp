@@ -44,6 +44,10 @@ void projectMarkers(const Rig& rig, const std::vector<Vec3>& r, VecX& s);
 /// timing, exploration and eq 2 limits.
 FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& features);
 
+/// What summary.json says of the run before its first tick: names, law, estimator, h, dt,
+/// small_val, the features' names and units and the eq 2 limits. One for every runner.
+RunSummaryConfig summaryConfig(const ExperimentSpec& e, const FeatureStack& features);
+
 /// The configurations of AdaptiveServoLoop (law adaptive) and FeedForwardLoop (feedforward):
 /// the paper's, with the experiment's gains, samples, path, timing and eq 2 limits.
 AdaptiveServoConfig adaptiveConfig(const ExperimentSpec& e);
