@@ -7,15 +7,14 @@
 
 Each RUN is a run directory (trace.csv or run.lcmlog, optional summary.json), a trace.csv or
 an LCM log, optionally prefixed by LABEL= . Without a label, summary.json's controller (or
-estimator, with --by estimator) names the run, else the directory.
+estimator, with --by estimator) names the run, else the directory. Times, feature names and
+units, and the eq 2 limits follow tools/plot_run.py; names and units are the runs' common ones.
 
 usage: python3 tools/plot_compare.py [--out DIR] [--by controller|estimator] [--title T]
                                      [--phase servo|init|all] RUN [RUN ...]
 """
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 
@@ -28,16 +27,29 @@ np = pr.np
 
 def load(spec, by, phase, lcmtypes):
     label, _, path = spec.rpartition("=") if "=" in spec else ("", "", spec)
-    p = Path(path)
-    run_dir = p if p.is_dir() else p.parent
-    summary = {}
-    if (run_dir / "summary.json").exists():
-        summary = json.loads((run_dir / "summary.json").read_text())
-    label = label or summary.get(by) or run_dir.name
+    summary = pr.read_summary(path)
+    label = label or summary.get(by) or pr.locate(path).parent.name
     return label, pr.read_run(path, lcmtypes).select(phase), summary
 
 
-def plot_error_norms(runs, out, title):
+def common_features(runs):
+    """The runs' feature names and units: those of the first run that has them, when every
+    run has the same h and no run names its features otherwise; else y0..y{h-1}."""
+    hs = {run.h for _, run, _ in runs}
+    h = max(hs)
+    if len(hs) > 1:
+        print(f"plot_compare: the runs have different numbers of features {sorted(hs)}; "
+              f"using y0..y{h - 1}", file=sys.stderr)
+        return pr.generic_features(h)
+    known = [fs for fs in (pr.features_of(s, run.h) for _, run, s in runs) if pr.named(fs)]
+    if any(fs != known[0] for fs in known):
+        print(f"plot_compare: the runs name their features differently; using y0..y{h - 1}",
+              file=sys.stderr)
+        return pr.generic_features(h)
+    return known[0] if known else pr.generic_features(h)
+
+
+def plot_error_norms(runs, title, features):
     fig, ax = plt.subplots(figsize=pr.SIZE)
     thresholds = set()
     for label, run, summary in runs:
@@ -47,53 +59,52 @@ def plot_error_norms(runs, out, title):
             thresholds.add(summary["threshold"])
     for th in sorted(thresholds):
         ax.axhline(th, color="r", ls="--", lw=0.8, label=f"threshold {th:g}")
-    ax.set(xlabel="time (s)", ylabel=r"$\|\Delta y\|$", title=f"{title}: error norm")
-    ax.legend()
-    ax.grid(alpha=0.3, which="both")
-    return pr.save(fig, out, "error_norm_compare.png")
+    pr.mark_servo_start(ax, [run for _, run, _ in runs])
+    ax.set(xlabel=pr.TIME_LABEL, ylabel=pr.norm_label(features))
+    pr.finish(ax, f"{title}: error norm", grid_which="both")
+    return fig
 
 
-def plot_velocities(runs, out, title):
+def plot_velocities(runs, title):
     fig, axes = plt.subplots(len(runs), 1, figsize=(pr.SIZE[0], max(pr.SIZE[1], 2.5 * len(runs))),
                              sharex=True, squeeze=False)
-    for row, (label, run, _) in enumerate(runs):
+    for row, (label, run, summary) in enumerate(runs):
         ax = axes[row, 0]
-        for i, name in enumerate("xyz"):
-            ax.plot(run.t, run.v[:, i], label=f"$v_{name}$")
+        pr.draw_velocity(ax, run, pr.velocity_limits(summary))
         ax.set_ylabel(f"{label}\n(m/s)")
         ax.legend(fontsize="small", loc="upper right")
         ax.grid(alpha=0.3)
     axes[0, 0].set_title(f"{title}: velocity inputs")
-    axes[-1, 0].set_xlabel("time (s)")
+    axes[-1, 0].set_xlabel(pr.TIME_LABEL)
     fig.tight_layout()
-    return pr.save(fig, out, "velocity_compare.png")
+    return fig
 
 
-def plot_flows(runs, out, title):
-    h = max(run.h for _, run, _ in runs)
+def plot_flows(runs, title, features):
+    h = len(features)
     fig, axes = plt.subplots(len(runs), h, figsize=(4 * h + 2, max(pr.SIZE[1], 2.5 * len(runs))),
                              sharex=True, squeeze=False)
     for row, (label, run, _) in enumerate(runs):
-        for j in range(h):
+        for j, f in enumerate(features):
             ax = axes[row, j]
             if j >= run.h:
                 ax.axis("off")
                 continue
-            ax.plot(run.t, run.ydot[:, j], label=r"measured $\dot y_{%d}$" % (j + 1))
-            ax.plot(run.t, run.m[:, j], "--", label=r"$m_{%d}$" % (j + 1))
+            pr.draw_flow(ax, run, j, f)
             rms = np.sqrt(np.nanmean((run.m[:, j] - run.ydot[:, j]) ** 2))
-            ax.set_title(f"{label}: feature {j + 1} (RMS {rms:.3g})", fontsize="small")
+            ax.set_title(f"{label}: {pr.tex(f)} (RMS {rms:.3g} {pr.rate_text(f.unit)})",
+                         fontsize="small")
             ax.legend(fontsize="x-small", loc="upper right")
             ax.grid(alpha=0.3)
-        axes[row, 0].set_ylabel("flow (units/s)")
     for j in range(h):
-        axes[-1, j].set_xlabel("time (s)")
+        axes[-1, j].set_xlabel(pr.TIME_LABEL)
     fig.suptitle(f"{title}: measured flow against m(t)")
     fig.tight_layout()
-    return pr.save(fig, out, "flow_compare.png")
+    return fig
 
 
-def main(argv=None):
+def make_figures(argv=None):
+    """What main() draws for ARGV, unsaved: ({file name: Figure}, output directory)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", metavar="RUN")
     ap.add_argument("--out", default=".", help="output directory (default: .)")
@@ -107,9 +118,14 @@ def main(argv=None):
     if len(set(labels)) < len(labels):  # e.g. an estimator comparison labelled by controller
         runs = [(f"{label} ({Path(spec.rpartition('=')[2]).resolve().name})", run, summary)
                 for spec, (label, run, summary) in zip(a.runs, runs)]
-    os.makedirs(a.out, exist_ok=True)
-    for p in (plot_error_norms(runs, a.out, a.title), plot_velocities(runs, a.out, a.title),
-              plot_flows(runs, a.out, a.title)):
+    features = common_features(runs)
+    return {"error_norm_compare.png": plot_error_norms(runs, a.title, features),
+            "velocity_compare.png": plot_velocities(runs, a.title),
+            "flow_compare.png": plot_flows(runs, a.title, features)}, a.out
+
+
+def main(argv=None):
+    for p in pr.save_all(*make_figures(argv)):
         print(p)
 
 
