@@ -12,7 +12,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
-find_package(OpenCV REQUIRED COMPONENTS core imgproc video videoio calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs imgproc video videoio calib3d)
 
 # Bullet's Debian config gives include and library dirs relative to BULLET_ROOT_DIR.
 find_package(Bullet REQUIRED CONFIG)

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <deformservo/system/components.hpp>
+#include <deformservo/system/image_log.hpp>
 
 #include "process.hpp"
 
@@ -54,10 +55,17 @@ int main(int argc, char** argv) {
                                                 return fromCommand(d.header.source, why);
                                               });
     std::unique_ptr<LogWriter> log;
+    ImageLogFilter images(cfg.log_images);  // the frames thinned and compressed for the record
+    std::vector<std::uint8_t> image_bytes;
     if (!record.empty()) {
       log = std::make_unique<LogWriter>(record);
       bus.subscribe(".*", [&](const ReceivedMessage& m) {
-        if (m.channel != "LCM_SELF_TEST") log->write(m.recv_utime, m.channel, m.data, m.size);
+        if (m.channel == "LCM_SELF_TEST") return;
+        if (m.channel != channels::kCameraImage) {
+          log->write(m.recv_utime, m.channel, m.data, m.size);
+        } else if (images.forLog(m.data, m.size, image_bytes)) {
+          log->write(m.recv_utime, m.channel, image_bytes.data(), image_bytes.size());
+        }
       });
     }
     proc.bus().setQueueCapacity(1000);  // one handle() may come after a whole tick's messages

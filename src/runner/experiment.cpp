@@ -11,6 +11,7 @@
 #include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/runner/experiment.hpp>
+#include <deformservo/transport/translation.hpp>
 
 namespace deformservo::runner {
 
@@ -417,6 +418,9 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     e.outputs.video = o->optional<bool>("video", true);
     e.outputs.video_fps = o->number("video_fps", 30.0, 0.0, 250.0, true);
     e.outputs.oracle_period = o->number("oracle_period", 1.0, 0.0, 3600.0);
+    parseImageLog(o->choice("log_images", "jpeg", {"jpeg", "png", "raw", "none"}),
+                  &e.outputs.log_images);
+    e.outputs.log_images.every = o->integer("log_image_every", 1, 1, 1000000);
     o->check(!e.outputs.plots || e.outputs.trace, "plots", "the plots are drawn from trace.csv");
     o->finish();
   }

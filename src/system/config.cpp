@@ -6,6 +6,7 @@
 #include <deformservo/core/check.hpp>
 #include <deformservo/estimation/registry.hpp>
 #include <deformservo/system/config.hpp>
+#include <deformservo/transport/translation.hpp>
 
 namespace deformservo {
 
@@ -57,6 +58,8 @@ void SystemConfig::validate() const {
              describe("expected >= 1, got ", hold_ticks));
   DS_REQUIRE(command_timeout_ms >= 1, "SystemConfig.command_timeout_ms",
              describe("expected >= 1 ms, got ", command_timeout_ms));
+  DS_REQUIRE(log_images.every >= 1, "SystemConfig.log_images.every",
+             describe("expected >= 1 (one frame in every N), got ", log_images.every));
 }
 
 void addSystemFlags(CLI::App& app, SystemConfig* c) {
@@ -102,6 +105,11 @@ void addSystemFlags(CLI::App& app, SystemConfig* c) {
       ->check(member({"0", "1"}));
   app.add_option("--lcm-url", c->lcm_url, "LCM URL (default: udpm on 239.255.76.67:7667)");
   app.add_option("--log", c->log_path, "LCM log of every channel");
+  app.add_option_function<std::string>(
+         "--log-images", [c](const std::string& v) { parseImageLog(v, &c->log_images); },
+         "camera frames in the log: jpeg, png (lossless), raw or none")
+      ->check(member({"jpeg", "png", "raw", "none"}));
+  app.add_option("--log-image-every", c->log_images.every, "log one camera frame in every N");
   app.add_option("--run-id", c->run_id,
                  "the run's id in every header (default: the launcher picks one; 0 by hand)");
 }
@@ -148,7 +156,11 @@ std::vector<std::string> toFlags(const SystemConfig& c) {
                                 "--command-timeout-ms",
                                 std::to_string(c.command_timeout_ms),
                                 "--stop-on-convergence",
-                                c.stop_on_convergence ? "1" : "0"};
+                                c.stop_on_convergence ? "1" : "0",
+                                "--log-images",
+                                imageLogName(c.log_images),
+                                "--log-image-every",
+                                std::to_string(c.log_images.every)};
   if (!c.lcm_url.empty()) {
     f.push_back("--lcm-url");
     f.push_back(c.lcm_url);

@@ -2,6 +2,7 @@
 #include <optional>
 
 #include <deformservo/system/embedded.hpp>
+#include <deformservo/system/image_log.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
 
@@ -11,8 +12,9 @@ namespace {
 
 /// Publishers of every channel on a recording bus.
 struct Recorder {
-  Recorder(const std::string& path, const std::int64_t* utime)
-      : memq("memq://"),
+  Recorder(const std::string& path, const std::int64_t* utime, const ImageLogPolicy& policy)
+      : images(policy),
+        memq("memq://"),
         log(path),
         bus(memq, log, [utime]() { return *utime; }),
         tick(bus, std::string(channels::kTick)),
@@ -30,7 +32,10 @@ struct Recorder {
     auto check = [&](bool ok) {
       if (!ok) throw std::runtime_error("embedded runner: " + error);
     };
-    if (sim.image() != nullptr) check(image.publish(*sim.image(), &error));
+    if (sim.image() != nullptr) {
+      if (const CameraImage* kept = images.forLog(*sim.image()))
+        check(image.publish(*kept, &error));
+    }
     check(truth.publish(sim.truth(), &error));
     check(state.publish(sim.state(), &error));
     check(tick.publish(t, &error));
@@ -40,6 +45,7 @@ struct Recorder {
     if (d != nullptr) check(deformation.publish(*d, &error));
   }
 
+  ImageLogFilter images;  // the frames thinned and compressed for the log
   LcmBus memq;
   LogWriter log;
   RecordingBus bus;
@@ -78,7 +84,8 @@ EmbeddedResult runEmbedded(const SystemConfig& config, const EmbeddedObserver& o
 
   std::int64_t utime = 0;
   std::unique_ptr<Recorder> rec;
-  if (!config.log_path.empty()) rec = std::make_unique<Recorder>(config.log_path, &utime);
+  if (!config.log_path.empty())
+    rec = std::make_unique<Recorder>(config.log_path, &utime, config.log_images);
 
   const long max_ticks = runTicks(config);
   EmbeddedResult result;

@@ -139,6 +139,7 @@ SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
   c.camera_fps = runner::makeRig(e).frame_rate;
   c.pixel_noise = e.tracker.noise;
   c.seed = e.seed;
+  c.log_images = e.outputs.log_images;
   c.stop_on_convergence = true;  // as runSingle: Algorithm 1 step 10 always stops
   return c;
 }

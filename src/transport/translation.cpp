@@ -618,4 +618,30 @@ bool fromMessage(const status_t& in, ProcessStatus* out, std::string* error) {
   return validate(*out, error);
 }
 
+const char* imageLogName(const ImageLogPolicy& p) {
+  if (!p.keep) return "none";
+  switch (p.encoding) {
+    case ImageEncoding::kPng:
+      return "png";
+    case ImageEncoding::kJpeg:
+      return "jpeg";
+    default:
+      return "raw";
+  }
+}
+
+bool parseImageLog(const std::string& name, ImageLogPolicy* p) {
+  if (name == "none") {
+    p->keep = false;
+    return true;
+  }
+  const ImageEncoding e = name == "jpeg"  ? ImageEncoding::kJpeg
+                          : name == "png" ? ImageEncoding::kPng
+                                          : ImageEncoding::kGray8;
+  if (e == ImageEncoding::kGray8 && name != "raw") return false;
+  p->keep = true;
+  p->encoding = e;
+  return true;
+}
+
 }  // namespace deformservo

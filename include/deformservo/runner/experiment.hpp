@@ -19,6 +19,7 @@
 #include <deformservo/robot/arm.hpp>
 #include <deformservo/servo/loops.hpp>
 #include <deformservo/tracking/factory.hpp>
+#include <deformservo/transport/messages.hpp>
 
 namespace deformservo::runner {
 
@@ -106,6 +107,8 @@ struct OutputSpec {
   /// s between two oracle Jacobians for jacobian_rel_error (Bullet: finite differences on a
   /// copy of the state, costly); 0 = none. The analytic plant's oracle is exact and cheap.
   double oracle_period = 1.0;
+  /// The camera frames in run.lcmlog (log_images: jpeg | png | raw | none, log_image_every).
+  ImageLogPolicy log_images;
 };
 
 /// One member of a comparison: a name and overrides of the base experiment.

@@ -40,6 +40,9 @@ struct SystemConfig {
   bool stop_on_convergence = true;
   std::string lcm_url;   ///< empty = defaultUdpmUrl()
   std::string log_path;  ///< LCM log of every channel; empty = none
+  /// The camera frames in the sim's record and the embedded log (--log-images,
+  /// --log-image-every); lcm-logger, a separate program, logs the wire as it is.
+  ImageLogPolicy log_images;
   /// header.run_id of the run's messages (BusIdentity); 0: the launcher picks one at random.
   std::int64_t run_id = 0;
   /// Throws std::invalid_argument naming the field and what was expected.
@@ -51,7 +54,8 @@ struct SystemConfig {
 /// tx60|ideal|kinematic, --mode lockstep|realtime, --period, --duration, --camera-fps,
 /// --pixel-noise,
 /// --seed, --stale-ticks, --hold-ticks, --command-timeout-ms, --stop-on-convergence 0|1,
-/// --lcm-url, --log, --run-id). Call config->validate() after parsing.
+/// --lcm-url, --log, --log-images jpeg|png|raw|none, --log-image-every, --run-id). Call
+/// config->validate() after parsing.
 void addSystemFlags(CLI::App& app, SystemConfig* config);
 /// The system flags alone: parses args into *config and validates it. Throws
 /// std::invalid_argument naming the flag on an unknown flag, a missing or malformed value.

@@ -40,6 +40,15 @@ struct RobotState {
 /// Pixel encoding of a CameraImage (camera_image_t constants).
 enum class ImageEncoding : std::int8_t { kGray8 = 0, kPng = 1, kJpeg = 2 };
 
+/// What a log keeps of the camera frames. The wire carries GRAY8, the tracker's exact pixels;
+/// a log need not: 640 x 480 raw frames at 30 Hz are 9 MB/s. Named "jpeg" (the default), "png"
+/// (lossless), "raw" (GRAY8 as sent) or "none" (imageLogName, parseImageLog in translation.hpp).
+struct ImageLogPolicy {
+  bool keep = true;                               ///< false ("none"): no CAMERA_IMAGE logged
+  ImageEncoding encoding = ImageEncoding::kJpeg;  ///< kGray8: as sent
+  int every = 1;                                  ///< one frame in `every` is logged (>= 1)
+};
+
 /// One camera frame (CAMERA_IMAGE).
 struct CameraImage {
   Header header;

@@ -110,6 +110,11 @@ enum class DecodeResult {
 };
 const char* toString(DecodeResult r);
 
+/// "jpeg", "png", "raw" or "none" for a policy's keep and encoding.
+const char* imageLogName(const ImageLogPolicy& p);
+/// Sets p->keep and p->encoding from such a name; false for another name.
+bool parseImageLog(const std::string& name, ImageLogPolicy* p);
+
 /// The most a message may announce, checked before anything is allocated for it (the run's
 /// own sizes, e.g. its k markers, are checked by the components that use the message).
 namespace wire_limits {
