@@ -1,6 +1,8 @@
 // deformservo: runs servo experiments.
 //   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess
-//                   [--lcm-url URL]] [--quiet] [--force]
+//                   [--lcm-url URL]] [--mode lockstep|realtime] [--quiet] [--force]
+//   deformservo report RUN.lcmlog [--experiment EXPERIMENT.yaml] [--set KEY=VALUE]... [--out DIR]
+//                      [--force] [--quiet]
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
 //   deformservo sweep SWEEP.yaml ...   (tools/sweep.py)
 //   deformservo mesh-study EXPERIMENT.yaml [--levels 1,2,4] [--tolerance 0.05] [--json FILE]
@@ -52,6 +54,8 @@ struct Options {
   std::vector<std::string> overrides;
   bool multiprocess = false;
   std::string lcm_url;
+  std::string mode = "lockstep";  ///< run: realtime runs the processes on the wall clock
+  std::string experiment;         ///< report: the run's experiment (default: beside the log)
   bool quiet = false;
   bool force = false;  ///< run: replace an earlier run's outputs in --out
   MeshStudyOptions study;
@@ -92,6 +96,23 @@ int sweep(const std::vector<std::string>& rest) {
 
 /// The default experiment when `run` names none; the checks CLI11 cannot express.
 void finish(Options& o) {
+  if (o.command == "report") {
+    const fs::path dir = fs::path(o.file).parent_path();
+    if (o.experiment.empty()) {
+      o.experiment = (dir / "experiment.yaml").string();
+      if (!fs::exists(o.experiment)) {
+        throw UsageError(o.file +
+                         ": no experiment.yaml beside the log; name the run's "
+                         "experiment with --experiment");
+      }
+    }
+    if (o.out.empty()) o.out = dir.empty() ? "." : dir.string();
+    return;
+  }
+  if (o.mode == "realtime") o.multiprocess = true;  // real time is the processes' mode
+  if (!o.lcm_url.empty() && !o.multiprocess) {
+    throw UsageError("--lcm-url requires --multiprocess (or --mode realtime)");
+  }
   if (o.file.empty()) o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
 }
 
@@ -156,12 +177,12 @@ void printTable(const std::vector<RunOutcome>& outs) {
               "J rel err", "max |v|", "wall s");
   for (const RunOutcome& o : outs) {
     const RunSummary& s = o.summary;
-    std::printf("%-34s %-11s %-11s %-9s %9s %10.4g %10.4g %9s %9s %9.4f %8.2f\n",
+    std::printf("%-34s %-11s %-11s %-9s %9s %10.4g %10.4g %9s %9s %9.4f %8s\n",
                 s.experiment.c_str(), s.controller.c_str(), s.estimator.c_str(),
                 s.controller == "feedforward" ? "n/a" : (s.converged ? "yes" : "NO"),
                 fmt(s.settle_time_s, true).c_str(), s.initial_error_norm, s.final_error_norm,
                 fmt(s.flow_rms).c_str(), fmt(s.jacobian_rel_error).c_str(), s.max_ee_speed,
-                s.wall_time_s);
+                fmt(s.wall_time_s, true).c_str());  // unknown (-) in a report
   }
 }
 
@@ -187,89 +208,40 @@ int meshStudy(const Options& o) {
   return 0;
 }
 
-int run(const Options& o) {
-  if (o.command == "mesh-study") return meshStudy(o);
-  const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
-  if (o.multiprocess) {
-    requireComponentLaw(spec);
-    for (const MemberSpec& m : spec.members) requireComponentLaw(loadMember(spec, m));
-  }
-  if (o.command == "check") {
-    // Everything the run decides before its first tick: the plant at rest, the markers in
-    // the image, the arm's start, the target and how much it changes the features.
-    if (spec.isComparison()) {
-      for (const MemberSpec& m : spec.members) computeTarget(loadMember(spec, m));
-    } else {
-      computeTarget(spec);
-    }
-    std::printf(
-        "%s: experiment %s, %s plant on scene %s, %zu feature(s) (h = %d), law %s, "
-        "estimator %s%s\n",
-        o.file.c_str(), spec.name.c_str(), toString(spec.plant), spec.scene_file.c_str(),
-        spec.features.size(), spec.featureDimension(), toString(spec.controller.law),
-        spec.estimator.type.c_str(),
-        spec.isComparison()
-            ? (", comparison of " + std::to_string(spec.members.size()) + " members").c_str()
-            : "");
-    return 0;
-  }
+/// The run options every command shares: the directory and the plotting tools.
+RunOptions runOptions(const Options& o, const std::string& dir) {
   RunOptions ro;
-  ro.out_dir = o.out.empty() ? "results/" + spec.name : o.out;
-  try {  // decided before the run: one behaviour for every unwritable destination
-    // The default directory is ours: an earlier run's outputs there are replaced. A directory
-    // the user named is reused only with --force.
-    const std::vector<std::string> removed =
-        checkOutputDirectory(ro.out_dir, spec, o.force || o.out.empty());
+  ro.out_dir = dir;
+  ro.python = toolsPython();
+  ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);
+  ro.lcm_url = o.lcm_url;
+  return ro;
+}
+
+/// Decided before anything runs, one behaviour for every unwritable destination
+/// (checkOutputDirectory); `keep`: the inputs of a report, never removed.
+void prepareOutput(const Options& o, const ExperimentSpec& spec, const std::string& dir,
+                   const std::vector<std::string>& keep, bool replace) {
+  try {
+    const std::vector<std::string> removed = checkOutputDirectory(dir, spec, replace, keep);
     if (!removed.empty() && !o.quiet) {
       std::printf("deformservo: replacing the %zu output files of an earlier run in %s/\n",
-                  removed.size(), ro.out_dir.c_str());
+                  removed.size(), dir.c_str());
     }
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--out: ") + e.what());
   }
-  ro.python = toolsPython();
-  ro.tools_dir = dataDir("tools", DEFORMSERVO_SOURCE_TOOLS_DIR);
-  ro.lcm_url = o.lcm_url;
-  ProgressPrinter printer(o.quiet);
-  ro.progress = [&](const Progress& p) { printer(p); };
-  if (!o.quiet) {
-    // A comparison's members differ in law or estimator: name what they compare.
-    const std::string methods = spec.isComparison()
-                                    ? "comparison of " + std::to_string(spec.members.size()) +
-                                          " members by " + spec.compare_by
-                                    : std::string("law ") + toString(spec.controller.law) +
-                                          ", estimator " + spec.estimator.type;
-    std::printf("deformservo: %s (%s)\n  %s plant, scene %s, %s, %s\n", spec.name.c_str(),
-                o.file.c_str(), toString(spec.plant), spec.scene.name.c_str(), methods.c_str(),
-                o.multiprocess ? "four processes over LCM udpm" : "embedded");
-    std::fflush(stdout);
-  }
-  std::vector<RunOutcome> outs;
-  std::vector<std::string> files;
-  if (o.multiprocess && spec.isComparison()) {
-    const std::string bin = executableDir();
-    outs = runComparison(spec, ro, &files, [&](const ExperimentSpec& m, const RunOptions& mo) {
-      return runMemberMultiprocess(m, mo, bin);
-    });
-  } else if (o.multiprocess) {
-    outs.push_back(runMultiprocess(spec, ro, executableDir()));
-  } else if (spec.isComparison()) {
-    outs = runComparison(spec, ro, &files);
-  } else {
-    outs.push_back(runSingle(spec, ro));
-  }
-  if (!spec.isComparison()) {
-    // The run alone, reproducible with `deformservo run DIR/experiment.yaml`.
-    writeExperimentFile(o.file, o.overrides, spec.name, ro.out_dir + "/experiment.yaml");
-    outs.front().files.push_back("experiment.yaml");
-  }
-  printer.finish();
+}
+
+/// The table, the files, the notes and the verdict of the runs; the exit status.
+int conclude(const Options& o, const std::string& dir, const std::vector<RunOutcome>& outs,
+             const std::vector<std::string>& files) {
   if (!o.quiet) {
     printTable(outs);
-    std::printf("\nresults in %s/:", ro.out_dir.c_str());
+    std::printf("\nresults in %s/:", dir.c_str());
     for (const std::string& f : files) std::printf(" %s", f.c_str());
     for (const RunOutcome& r : outs) {
-      const std::string rel = r.dir == ro.out_dir ? "" : r.dir.substr(ro.out_dir.size() + 1) + "/";
+      const std::string rel = r.dir == dir ? "" : r.dir.substr(dir.size() + 1) + "/";
       std::printf("\n  %s{", rel.c_str());
       for (std::size_t i = 0; i < r.files.size(); ++i) {
         std::printf("%s%s", i ? ", " : "", r.files[i].c_str());
@@ -295,6 +267,100 @@ int run(const Options& o) {
   return ok ? 0 : kExitFailed;
 }
 
+int report(const Options& o);
+
+int run(const Options& o) {
+  if (o.command == "mesh-study") return meshStudy(o);
+  if (o.command == "report") return report(o);
+  const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
+  if (o.multiprocess) {
+    requireComponentLaw(spec);
+    for (const MemberSpec& m : spec.members) requireComponentLaw(loadMember(spec, m));
+  }
+  if (o.command == "check") {
+    // Everything the run decides before its first tick: the plant at rest, the markers in
+    // the image, the arm's start, the target and how much it changes the features.
+    if (spec.isComparison()) {
+      for (const MemberSpec& m : spec.members) computeTarget(loadMember(spec, m));
+    } else {
+      computeTarget(spec);
+    }
+    std::printf(
+        "%s: experiment %s, %s plant on scene %s, %zu feature(s) (h = %d), law %s, "
+        "estimator %s%s\n",
+        o.file.c_str(), spec.name.c_str(), toString(spec.plant), spec.scene_file.c_str(),
+        spec.features.size(), spec.featureDimension(), toString(spec.controller.law),
+        spec.estimator.type.c_str(),
+        spec.isComparison()
+            ? (", comparison of " + std::to_string(spec.members.size()) + " members").c_str()
+            : "");
+    return 0;
+  }
+  RunOptions ro = runOptions(o, o.out.empty() ? "results/" + spec.name : o.out);
+  // The default directory is ours: an earlier run's outputs there are replaced. A directory
+  // the user named is reused only with --force.
+  prepareOutput(o, spec, ro.out_dir, {}, o.force || o.out.empty());
+  ro.realtime = o.mode == "realtime";
+  ProgressPrinter printer(o.quiet);
+  ro.progress = [&](const Progress& p) { printer(p); };
+  if (!o.quiet) {
+    // A comparison's members differ in law or estimator: name what they compare.
+    const std::string methods = spec.isComparison()
+                                    ? "comparison of " + std::to_string(spec.members.size()) +
+                                          " members by " + spec.compare_by
+                                    : std::string("law ") + toString(spec.controller.law) +
+                                          ", estimator " + spec.estimator.type;
+    std::printf("deformservo: %s (%s)\n  %s plant, scene %s, %s, %s\n", spec.name.c_str(),
+                o.file.c_str(), toString(spec.plant), spec.scene.name.c_str(), methods.c_str(),
+                !o.multiprocess ? "embedded"
+                : ro.realtime   ? "four processes over LCM udpm, real time"
+                                : "four processes over LCM udpm, lockstep");
+    std::fflush(stdout);
+  }
+  std::vector<RunOutcome> outs;
+  std::vector<std::string> files;
+  if (o.multiprocess && spec.isComparison()) {
+    const std::string bin = executableDir();
+    outs = runComparison(spec, ro, &files, [&](const ExperimentSpec& m, const RunOptions& mo) {
+      return runMemberMultiprocess(m, mo, bin);
+    });
+  } else if (o.multiprocess) {
+    outs.push_back(runMultiprocess(spec, ro, executableDir()));
+  } else if (spec.isComparison()) {
+    outs = runComparison(spec, ro, &files);
+  } else {
+    outs.push_back(runSingle(spec, ro));
+  }
+  if (!spec.isComparison()) {
+    // The run alone, reproducible with `deformservo run DIR/experiment.yaml`.
+    writeExperimentFile(o.file, o.overrides, spec.name, ro.out_dir + "/experiment.yaml");
+    outs.front().files.push_back("experiment.yaml");
+  }
+  printer.finish();
+  return conclude(o, ro.out_dir, outs, files);
+}
+
+/// `deformservo report`: a run's outputs from its LCM log, as the run would have written them.
+int report(const Options& o) {
+  const ExperimentSpec spec = loadExperiment(o.experiment, o.overrides);
+  if (spec.isComparison()) {
+    throw UsageError(o.experiment +
+                     ": is a comparison, and a log holds one run: give the "
+                     "member's experiment.yaml (in the member's directory)");
+  }
+  requireComponentLaw(spec);
+  prepareOutput(o, spec, o.out, {o.file, o.experiment}, o.force);
+  const RunOptions ro = runOptions(o, o.out);
+  std::vector<RunOutcome> outs{reportFromLog(o.file, spec, ro)};
+  const fs::path copy = fs::path(o.out) / "experiment.yaml";
+  std::error_code ec;
+  if (!fs::equivalent(copy, o.experiment, ec)) {
+    writeExperimentFile(o.experiment, o.overrides, spec.name, copy.string());
+    outs.front().files.push_back("experiment.yaml");
+  }
+  return conclude(o, o.out, outs, {});
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -309,18 +375,34 @@ int main(int argc, char** argv) {
       ->add_option("--set", o.overrides,
                    "KEY=VALUE: overrides a key by its dotted path, e.g. controller.Ky=5")
       ->allow_extra_args(false);
-  CLI::Option* mp = run_cmd->add_flag(
+  run_cmd->add_flag(
       "--multiprocess", o.multiprocess,
       "runs the four LCM processes (udpm, lockstep) instead of one process (a comparison "
       "runs its members one after the other)");
-  run_cmd
-      ->add_option("--lcm-url", o.lcm_url,
-                   "the processes' LCM URL (default: a udpm port of the run's own)")
-      ->needs(mp);
+  run_cmd->add_option("--lcm-url", o.lcm_url,
+                      "the processes' LCM URL (default: a udpm port of the run's own)");
   run_cmd->add_flag("--quiet", o.quiet, "no progress, table or file list");
   run_cmd->add_flag("--force", o.force,
                     "replace the outputs of an earlier run in --out (the default directory "
                     "results/<experiment> is always replaced)");
+  run_cmd
+      ->add_option("--mode", o.mode,
+                   "lockstep (the sim waits for each command) or realtime (the processes on "
+                   "the wall clock; implies --multiprocess)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  CLI::App* report_cmd = app.add_subcommand(
+      "report",
+      "writes a run's summary.json, trace.csv, plots and video from its LCM log (embedded, "
+      "multi-process or real-time)");
+  report_cmd->add_option("log", o.file, "RUN.lcmlog")->required()->check(CLI::ExistingFile);
+  report_cmd->add_option("--experiment", o.experiment,
+                         "the run's EXPERIMENT.yaml (default: experiment.yaml beside the log)");
+  report_cmd->add_option("--set", o.overrides, "KEY=VALUE: overrides a key by its dotted path")
+      ->allow_extra_args(false);
+  report_cmd->add_option("--out", o.out, "the output directory (default: the log's)");
+  report_cmd->add_flag("--force", o.force, "replace the outputs of an earlier run in --out");
+  report_cmd->add_flag("--quiet", o.quiet, "no table or file list");
   CLI::App* check_cmd =
       app.add_subcommand("check", "validates an experiment file and prints what it would run");
   check_cmd->add_option("experiment", o.file, "EXPERIMENT.yaml")->required();
@@ -360,9 +442,12 @@ int main(int argc, char** argv) {
   sweep_cmd->prefix_command();
   if (const std::optional<int> code = apps::parseCommandLine(app, argc, argv)) return *code;
   if (sweep_cmd->parsed()) return sweep(sweep_cmd->remaining());
-  o.command = run_cmd->parsed() ? "run" : (study_cmd->parsed() ? "mesh-study" : "check");
-  finish(o);
+  o.command = run_cmd->parsed()      ? "run"
+              : report_cmd->parsed() ? "report"
+              : study_cmd->parsed()  ? "mesh-study"
+                                     : "check";
   try {
+    finish(o);
     return run(o);
   } catch (const config::ConfigError& e) {
     std::fprintf(stderr, "deformservo: %s\n", e.what());

@@ -82,17 +82,19 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   }
 
   // Lockstep: every tick waits for its command, so the run is the embedded one, whatever the
-  // load of the machine; the sim records the log (complete in lockstep).
+  // load of the machine; the sim records the log (complete in lockstep; in real time a tick
+  // may lack a message, which the outputs count).
   // A URL of the run's own unless one is given: concurrent runs must not hear each other.
   std::optional<RunUrlLease> lease;
   const std::string url = o.lcm_url.empty() ? lease.emplace().url() : o.lcm_url;
   const std::int64_t run_id = newRunId();
-  // A 10 s command timeout: a tick slowed by a loaded machine must not meet the stale-input
-  // watchdog (lockstep runs are the embedded one whatever the load).
+  // Lockstep: a 10 s command timeout, so that a tick slowed by a loaded machine does not meet
+  // the stale-input watchdog (lockstep runs are the embedded one whatever the load). Real time
+  // does not wait for commands: a late one is what it measures.
   std::vector<std::string> args = {"--command-timeout-ms",
                                    "10000",
                                    "--mode",
-                                   "lockstep",
+                                   o.realtime ? "realtime" : "lockstep",
                                    "--lcm-url",
                                    url,
                                    "--run-id",
@@ -164,7 +166,8 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   const RunChannels channels = readRunChannels(log);
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  RunOutcome out = outputsFromChannels(spec, channels, o, wall);
+  RunOutcome out = outputsFromChannels(
+      spec, channels, o, wall, o.realtime ? LogCompleteness::kGaps : LogCompleteness::kEveryTick);
   if (spec.outputs.log) {
     out.files.push_back("run.lcmlog");
   } else {

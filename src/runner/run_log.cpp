@@ -89,6 +89,29 @@ void RunLog::add(long tick, double t, double dt, const TickRecord& r, const Poin
   put(utime, channels::kDeformation, deformation_, &deformation_msg_);
 }
 
+void RunLog::addOracle(long tick, double t, const PointJacobian& Js) {
+  const std::int64_t utime = std::llround(t * 1e6);
+  oracle_.header = Header{utime, tick};
+  oracle_.tick = tick;
+  oracle_.capture_utime = utime;
+  oracle_.estimator = "oracle";
+  oracle_.point = Js;
+  oracle_.deformation.resize(0, kDof);
+  put(utime, channels::kOracle, oracle_, &jacobian_msg_);
+}
+
+void RunLog::addFinal(long tick, double t, const VecX& dy) {
+  const std::int64_t utime = std::llround(t * 1e6);
+  deformation_.header = Header{utime, tick};
+  deformation_.tick = tick;
+  deformation_.dy = dy;
+  deformation_.y = deformation_.y_desired + dy;
+  deformation_.m.setZero();
+  deformation_.ydot.setZero();
+  deformation_.phase = RunPhase::kFinal;
+  put(utime, channels::kDeformation, deformation_, &deformation_msg_);
+}
+
 void RunLog::close() { log_.flush(); }
 
 }  // namespace deformservo::runner

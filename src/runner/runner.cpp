@@ -303,7 +303,8 @@ const std::vector<std::string>& runOutputNames() {
 
 namespace {
 
-void checkOneOutputDirectory(const std::string& dir, std::vector<std::string>& earlier) {
+void checkOneOutputDirectory(const std::string& dir, const std::vector<std::string>& keep,
+                             std::vector<std::string>& earlier) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir)) {
@@ -314,6 +315,10 @@ void checkOneOutputDirectory(const std::string& dir, std::vector<std::string>& e
     const fs::path p = fs::path(dir) / name;
     const fs::file_status st = fs::symlink_status(p, ec);
     if (ec || st.type() == fs::file_type::not_found) continue;
+    if (std::any_of(keep.begin(), keep.end(),
+                    [&](const std::string& k) { return fs::equivalent(k, p, ec); })) {
+      continue;
+    }
     if (st.type() == fs::file_type::symlink) {
       throw std::invalid_argument(
           describe(p.string(), ": is a symlink; a run does not write through one"));
@@ -338,10 +343,11 @@ void checkOneOutputDirectory(const std::string& dir, std::vector<std::string>& e
 }  // namespace
 
 std::vector<std::string> checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec,
-                                              bool replace) {
+                                              bool replace, const std::vector<std::string>& keep) {
   std::vector<std::string> earlier;
-  checkOneOutputDirectory(dir, earlier);
-  for (const MemberSpec& m : spec.members) checkOneOutputDirectory(dir + "/" + m.name, earlier);
+  checkOneOutputDirectory(dir, keep, earlier);
+  for (const MemberSpec& m : spec.members)
+    checkOneOutputDirectory(dir + "/" + m.name, keep, earlier);
   if (!earlier.empty() && !replace) {
     std::string names;
     for (const std::string& f : earlier)
@@ -410,14 +416,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   const std::string video_path = e.outputs.video ? o.out_dir + "/video.avi" : std::string();
   ExperimentPlant plant(e, makeWorld(e), makeRig(e), target_pixels, video_path);
 
-  RunSummaryConfig sc;
-  sc.experiment = e.name;
-  sc.controller = toString(e.controller.law);
-  sc.estimator = e.estimator.type;
-  sc.h = h;
-  sc.dt = dt;
-  sc.threshold = e.small_val;
-  RunSummaryAccumulator acc(sc);
+  RunSummaryAccumulator acc(summaryConfig(e, features));
   std::optional<TraceWriter> trace;
   if (e.outputs.trace) trace.emplace(o.out_dir + "/trace.csv", k, h);
   std::optional<RunLog> log;
@@ -442,6 +441,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
     if (const PointJacobian* Js_oracle = plant.takeOracle()) {
       features.evaluate(r.s, *Js_oracle, y_tmp, J_oracle);
       extras.J_oracle = &J_oracle;
+      if (log) log->addOracle(tick, static_cast<double>(tick) * dt, *Js_oracle);
     }
     if (r.phase == ServoPhase::kServo && !std::isfinite(servo_start))
       servo_start = plant.time() - dt;
@@ -486,7 +486,11 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   acc.addFinalMeasurement(res);
   plant.closeVideo();
   if (trace) trace->close();
-  if (log) log->close();
+  if (log) {
+    if (res.final_error.size() == h)
+      log->addFinal(tick, static_cast<double>(tick) * dt, res.final_error);
+    log->close();
+  }
   report("done", plant.time(), res.final_error_norm, tick);
 
   out.summary = acc.summary(wallSeconds());

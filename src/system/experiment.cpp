@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -37,8 +38,8 @@ std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) 
 /// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last, over the
 /// object and the tool of a copy of the plant driven through the logged x (the plant is a
 /// function of its x sequence, so it is the sim's). Returns the frames written.
-long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
-                const std::string& path) {
+long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last, const std::string& path,
+                bool gaps) {
   VecX target_pixels;
   runner::computeTarget(e, &target_pixels);
   runner::RunImages images(e, runner::makeRig(e), target_pixels, path);
@@ -48,22 +49,28 @@ long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
   std::vector<Vec3> markers;
   std::vector<Facet> facets;
   double t = 0.0;  // summed as runSingle's plant sums its time
+  Vec3 x = x0;
+  const LoggedTick* seen = nullptr;  // kGaps: the last tick with points and truth
   for (long i = 0; i <= last; ++i, t += e.period) {
     const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(i)];
-    if (!lt.have_state) {
+    if (!lt.have_state && !gaps) {
       throw std::runtime_error(
           describe(e.name, ": the run's log has no ROBOT_STATE for tick ", i, " (the video)"));
     }
-    object->step(lt.state.x, Pose::Identity(), i == 0 ? 0.0 : e.period, r);
+    if (lt.have_state) x = lt.state.x;
+    object->step(x, Pose::Identity(), i == 0 ? 0.0 : e.period, r);
+    if (lt.have_truth && lt.have_points) seen = &lt;
     const runner::RunImages::Due due = images.due(t + 1e-9);
     if (!due.any()) continue;
-    if (!lt.have_truth) {
+    if (!lt.have_truth && !gaps) {
       throw std::runtime_error(
           describe(e.name, ": the run's log has no MARKERS_TRUTH for tick ", i, " (the video)"));
     }
-    markers.resize(static_cast<std::size_t>(lt.truth.r.cols()));
-    for (Eigen::Index j = 0; j < lt.truth.r.cols(); ++j)
-      markers[static_cast<std::size_t>(j)] = lt.truth.r.col(j);
+    if (seen == nullptr) continue;
+    const LoggedTick& shown = *seen;  // this tick's, or (kGaps) the last one's
+    markers.resize(static_cast<std::size_t>(shown.truth.r.cols()));
+    for (Eigen::Index j = 0; j < shown.truth.r.cols(); ++j)
+      markers[static_cast<std::size_t>(j)] = shown.truth.r.col(j);
     if (images.needsImage(due)) object->facets(facets);
     images.render(due, markers, &facets);
     if (due.video) {
@@ -77,7 +84,7 @@ long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last,
         caption.phase = servo ? "servo" : "init";
         if (servo) caption.error_norm = before->deformation.dy.norm();
       }
-      images.writeVideo(lt.points.s, lt.points.valid, caption);
+      images.writeVideo(shown.points.s, shown.points.valid, caption);
     }
   }
   images.closeVideo();
@@ -282,6 +289,9 @@ RunChannels readRunChannels(const std::string& path) {
     if (out.ticks.size() <= n) out.ticks.resize(n + 1);
     return &out.ticks[n];
   };
+  Subscriber<Tick> ticks(bus, std::string(channels::kTick), [&](const Tick& m) {
+    if (m.mode == TimingMode::kRealtime) out.realtime = true;
+  });
   Subscriber<RobotState> states(bus, std::string(channels::kRobotState), [&](const RobotState& m) {
     LoggedTick* s = slot(m.tick);
     if (s && !s->have_state) s->state = m, s->have_state = true;
@@ -331,7 +341,9 @@ RunChannels readRunChannels(const std::string& path) {
 }
 
 runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannels& ch,
-                                       const runner::RunOptions& o, double wall_time_s) {
+                                       const runner::RunOptions& o, double wall_time_s,
+                                       LogCompleteness completeness) {
+  const bool gaps = completeness == LogCompleteness::kGaps;
   requireComponentLaw(e);
   DS_REQUIRE(!o.out_dir.empty(), "outputsFromChannels", "needs an output directory");
   fs::create_directories(o.out_dir);
@@ -346,14 +358,7 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   long init_ticks = -1;  // the first tick whose DEFORMATION is not INIT
   const bool adaptive = e.controller.law == LawKind::kAdaptive;
 
-  RunSummaryConfig sc;
-  sc.experiment = e.name;
-  sc.controller = toString(e.controller.law);
-  sc.estimator = e.estimator.type;
-  sc.h = h;
-  sc.dt = dt;
-  sc.threshold = e.small_val;
-  RunSummaryAccumulator acc(sc);
+  RunSummaryAccumulator acc(runner::summaryConfig(e, features));
   std::optional<TraceWriter> trace;
   if (e.outputs.trace) trace.emplace(o.out_dir + "/trace.csv", k, h);
   const DampedPseudoInverse pinv(e.controller.pinv);
@@ -363,19 +368,39 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   VecX y_oracle(h);
   bool invalid_commands = false;
   long final_tick = 0;
+  long skipped = 0;
+  const LoggedTick* last_deformation = nullptr;  // kGaps: the end of a log without a FINAL
+  long last_deformation_tick = 0;
   for (long t = 0;; ++t) {
     const auto n = static_cast<std::size_t>(t);
     if (n >= ch.ticks.size()) {
+      if (gaps && last_deformation != nullptr) {
+        const DeformationState& d = last_deformation->deformation;
+        const long from = d.phase != RunPhase::kInit && init_ticks >= 0 ? init_ticks : 0;
+        acc.addFinalMeasurement(static_cast<double>(last_deformation_tick - from) * dt, d.dy);
+        final_tick = last_deformation_tick;
+        out.notes.push_back(describe("the log has no FINAL: its last DEFORMATION (tick ",
+                                     final_tick, ") is taken as the final measurement"));
+        break;
+      }
       throw std::runtime_error(describe(e.name, ": the run's log ends at tick ", t,
                                         " before the run did (", max_ticks, " ticks at most)"));
     }
     const LoggedTick& lt = ch.ticks[n];
-    const char* missing = !lt.have_state         ? "ROBOT_STATE"
-                          : !lt.have_points      ? "FEATURE_POINTS"
-                          : !lt.have_jacobian    ? "JACOBIAN"
-                          : !lt.have_deformation ? "DEFORMATION"
-                                                 : nullptr;
+    if (lt.have_deformation) last_deformation = &lt, last_deformation_tick = t;
+    const bool final_phase = lt.have_deformation && lt.deformation.phase == RunPhase::kFinal;
+    const char* missing = !lt.have_deformation ? "DEFORMATION"
+                          : final_phase        ? nullptr
+                          : !lt.have_state     ? "ROBOT_STATE"
+                          : !lt.have_points    ? "FEATURE_POINTS"
+                          : !lt.have_jacobian  ? "JACOBIAN"
+                          : !lt.have_command   ? "COMMAND"
+                                               : nullptr;
     if (missing != nullptr) {
+      if (gaps) {
+        ++skipped;
+        continue;
+      }
       throw std::runtime_error(
           describe(e.name, ": the run's log has no ", missing, " for tick ", t));
     }
@@ -383,12 +408,11 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     const bool servo = d.phase != RunPhase::kInit;
     if (servo && init_ticks < 0) init_ticks = t;
     const double t_phase = static_cast<double>(servo ? t - init_ticks : t) * dt;
-    if (d.phase == RunPhase::kFinal || (servo && t - init_ticks == max_servo)) {
+    if (final_phase || (servo && t - init_ticks == max_servo)) {
       acc.addFinalMeasurement(t_phase, d.dy);  // Algorithm 1 step 10: no command follows
       final_tick = t;
       break;
     }
-    DS_REQUIRE(lt.have_command, e.name, describe("the run's log has no COMMAND for tick ", t));
     if (lt.command.status == CommandStatus::kInvalidInput) invalid_commands = true;
     const Command& c = lt.command;
     const bool saturated =
@@ -416,8 +440,17 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   saveSummaryJson(out.summary, o.out_dir + "/summary.json");
   out.files.push_back("summary.json");
   if (trace) out.files.push_back("trace.csv");
-  if (e.outputs.video) {
-    if (writeVideo(e, ch, final_tick, o.out_dir + "/video.avi") == 0)
+  if (skipped > 0) {
+    out.notes.push_back(describe(skipped,
+                                 " ticks of the log lack one of their messages: left out"
+                                 " of the summary and the trace"));
+  }
+  const bool truth = std::any_of(ch.ticks.begin(), ch.ticks.end(),
+                                 [](const LoggedTick& lt) { return lt.have_truth; });
+  if (e.outputs.video && !truth) {
+    out.notes.push_back("the log has no MARKERS_TRUTH: no video");
+  } else if (e.outputs.video) {
+    if (writeVideo(e, ch, final_tick, o.out_dir + "/video.avi", gaps) == 0)
       out.notes.push_back("the video has no frame");
     out.files.push_back("video.avi");
   }
@@ -430,6 +463,14 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
   out.ok =
       (e.controller.law == LawKind::kFeedForward || out.summary.converged) && !invalid_commands;
   return out;
+}
+
+runner::RunOutcome reportFromLog(const std::string& log, const ExperimentSpec& spec,
+                                 const runner::RunOptions& o) {
+  const RunChannels channels = readRunChannels(log);
+  return outputsFromChannels(
+      spec, channels, o, std::numeric_limits<double>::quiet_NaN(),
+      channels.realtime ? LogCompleteness::kGaps : LogCompleteness::kEveryTick);
 }
 
 }  // namespace deformservo

@@ -43,7 +43,10 @@ set(_xmp_cases
   "end-to-end-adaptive|end-to-end|point_adaptive.yaml|duration=1"
   "same-trajectory-feedforward|same-trajectory|point_estimators_comparison.yaml|no-compare|duration=1|controller.exploration.period=0.5|estimator.type=affine"
   "comparison|comparison|point_laws_comparison.yaml|duration=2|plant=analytic|target.displacement=[0,0.03,0.02]"
-  "concurrent|concurrent|beam_curvature_angle_analytic.yaml|duration=3")
+  "concurrent|concurrent|beam_curvature_angle_analytic.yaml|duration=3"
+  "report|report|beam_curvature_angle_analytic.yaml|duration=30"
+  "realtime|realtime|beam_curvature_angle_analytic.yaml|duration=30"
+  "log-size|log-size|default.yaml|duration=1|controller.exploration.period=0.5")
 set(_port 7841)
 foreach(_case IN LISTS _xmp_cases)
   string(REPLACE "|" ";" _args "${_case}")

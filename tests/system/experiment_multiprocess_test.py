@@ -17,6 +17,19 @@ runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same fi
       two deformservo run FILE --multiprocess at once, without --lcm-url: a URL each, and
       both traces as runSingle's
 
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT report FILE [KEY=VALUE...]
+      deformservo report on the logs of an embedded and of a multi-process run: each run's
+      summary.json (but the wall time) and trace.csv byte for byte, the multi-process run's
+      video frames; exit 2 for outputs in the way, no experiment or a comparison; and
+      deformservo-replay --experiment over the log, the run's estimator and broyden side by side
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT realtime FILE [KEY=VALUE...]
+      deformservo run FILE --mode realtime: the outputs of a run and the embedded run's verdict;
+      deformservo report on its log gives its summary
+  experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT log-size FILE [KEY=VALUE...]
+      deformservo run FILE --multiprocess with outputs.log_images jpeg, png, none and jpeg with
+      log_image_every 3: every frame at the camera's rate, encoded as said, and the log well
+      under 5 MB per second of run (100 MB for 20 s)
+
 Exit status 77 (ctest: skipped) when this machine has no multicast route.
 """
 
@@ -243,6 +256,203 @@ def comparison(bin_dir, config, port, overrides):
         print(f"comparison: members {members} as the embedded run's")
 
 
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def read_bytes(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def same_summary(a, b, what):
+    """Every field of two summary.json but the wall time (a report does not know it)."""
+    for key in a:
+        if key != "wall_time_s" and a[key] != b.get(key):
+            fail(f"{what}: summary.json {key}: {a[key]!r} against {b.get(key)!r}")
+
+
+def run_report(bin_dir, args, want_rc, what):
+    r = subprocess.run([f"{bin_dir}/deformservo", "report", *args], timeout=600,
+                       capture_output=True, text=True)
+    print(r.stdout, r.stderr)
+    if r.returncode != want_rc:
+        fail(f"{what}: deformservo report {' '.join(args)} exited with {r.returncode}, "
+             f"expected {want_rc}")
+    return r
+
+
+def report(bin_dir, config, port, overrides):
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        emb, mp = os.path.join(d, "embedded"), os.path.join(d, "multiprocess")
+        rc = run_embedded(bin_dir, config, overrides, emb)
+        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, *sets(overrides),
+                            "--multiprocess", "--lcm-url", url(port), "--out", mp, "--quiet"],
+                           timeout=600)
+        if r.returncode != rc:
+            fail(f"deformservo run --multiprocess exited with {r.returncode}, embedded {rc}")
+        for run_dir in (emb, mp):
+            out = run_dir + "-report"
+            rr = run_report(bin_dir, [os.path.join(run_dir, "run.lcmlog"), "--out", out,
+                                      "--quiet"], rc, run_dir)
+            rs = read_json(os.path.join(out, "summary.json"))
+            same_summary(read_json(os.path.join(run_dir, "summary.json")), rs, out)
+            if rs["wall_time_s"] is not None:
+                fail(f"{out}: a report's wall time is {rs['wall_time_s']}, expected null")
+            if read_bytes(os.path.join(out, "trace.csv")) != read_bytes(
+                    os.path.join(run_dir, "trace.csv")):
+                fail(f"{out}/trace.csv is not the run's")
+            if run_dir == mp:  # the processes log MARKERS_TRUTH: the video is the run's
+                fm, fr = (avi_frames(os.path.join(x, "video.avi")) for x in (mp, out))
+                if fm != fr or fm < 2:
+                    fail(f"video.avi: the run's {fm} frames, the report's {fr}")
+            elif "no MARKERS_TRUTH: no video" not in rr.stderr:
+                fail("a report from an embedded run's log does not say why it has no video")
+            if not os.path.isfile(os.path.join(out, "experiment.yaml")):
+                fail(f"{out}: no experiment.yaml")
+        # Into the run's own directory: refused without --force, then the log is left intact.
+        log = os.path.join(mp, "run.lcmlog")
+        before = read_bytes(log)
+        r = run_report(bin_dir, [log], 2, "outputs in the way")
+        if "--force" not in r.stderr:
+            fail("the refusal does not name --force")
+        run_report(bin_dir, [log, "--force", "--quiet"], rc, "--force")
+        if read_bytes(log) != before or not os.path.isfile(os.path.join(mp, "experiment.yaml")):
+            fail("report --force in the run's directory changed its log or its experiment")
+        same_summary(read_json(os.path.join(emb, "summary.json")),
+                     read_json(os.path.join(mp, "summary.json")), "the report in place")
+        # No experiment beside the log, and a comparison: bad input.
+        lone = os.path.join(d, "lone")
+        os.makedirs(lone)
+        with open(os.path.join(lone, "run.lcmlog"), "wb") as f:
+            f.write(before)
+        r = run_report(bin_dir, [os.path.join(lone, "run.lcmlog")], 2, "no experiment")
+        if "--experiment" not in r.stderr:
+            fail("the refusal does not name --experiment")
+        comparison_file = os.path.join(os.path.dirname(config), "point_laws_comparison.yaml")
+        r = run_report(bin_dir, [log, "--experiment", comparison_file, "--out",
+                                 os.path.join(d, "c")], 2, "a comparison")
+        print("report: the logs of an embedded and a multi-process run give their outputs")
+        replay(bin_dir, config, overrides, mp, d)
+
+
+def replay(bin_dir, config, overrides, run_dir, d):
+    """deformservo-replay --experiment over a run's log: the run's estimator gives the run's
+    flow RMS and Jacobian error, another estimator its own, side by side; a replay with
+    other filters than the run's warns that it differs from the logged J-hat."""
+    s = read_json(os.path.join(run_dir, "summary.json"))
+    table = os.path.join(d, "replay.json")
+    cmd = [f"{bin_dir}/deformservo-replay", "--in", os.path.join(run_dir, "run.lcmlog"),
+           "--experiment", config, *sets(overrides)]
+    r = subprocess.run([*cmd, "--estimators", f"{s['estimator']},broyden", "--json", table],
+                       timeout=600, capture_output=True, text=True)
+    print(r.stdout, r.stderr)
+    if r.returncode != 0 or "warning" in r.stderr:
+        fail(f"deformservo-replay exited with {r.returncode}: {r.stderr}")
+    rows = read_json(table)
+    if [row["estimator"] for row in rows] != [s["estimator"], "broyden"]:
+        fail(f"replay rows {rows}")
+    own, other = rows
+    if own["online_max_difference"] is None or own["online_max_difference"] > 1e-9:
+        fail(f"the run's estimator replayed differs from its J-hat by {own['online_max_difference']}")
+    for key in ("flow_rms", "jacobian_rel_error"):
+        if not math.isclose(own[key], s[key], rel_tol=1e-9):
+            fail(f"replay {key} {own[key]!r}, the run's summary {s[key]!r}")
+    if other["online_max_difference"] is not None or other["jacobian_rel_error"] is None:
+        fail(f"broyden's row {other}")
+    r = subprocess.run([*cmd, "--set", "controller.flow_gamma=5"], timeout=600,
+                       capture_output=True, text=True)
+    if r.returncode != 0 or "warning" not in r.stderr or "differs from the log's J-hat" not in \
+            r.stderr:
+        fail(f"a replay with another flow filter does not warn: {r.stderr}")
+    print(f"replay: {own['estimator']} gives the run's flow RMS {own['flow_rms']:.4g} and J "
+          f"error {own['jacobian_rel_error']:.4g}; broyden {other['flow_rms']:.4g}, "
+          f"{other['jacobian_rel_error']:.4g}")
+
+
+def realtime(bin_dir, config, port, overrides):
+    lcm_or_skip(port)
+    with tempfile.TemporaryDirectory() as d:
+        emb, rt = os.path.join(d, "embedded"), os.path.join(d, "realtime")
+        rc = run_embedded(bin_dir, config, overrides, emb)
+        r = subprocess.run([f"{bin_dir}/deformservo", "run", config, *sets(overrides),
+                            "--mode", "realtime", "--lcm-url", url(port), "--out", rt],
+                           timeout=600, capture_output=True, text=True)
+        print(r.stdout, r.stderr)
+        if r.returncode != rc:
+            fail(f"deformservo run --mode realtime exited with {r.returncode}, embedded {rc}")
+        if "real time" not in r.stdout:
+            fail("the run does not say it runs in real time")
+        for f in ["summary.json", "trace.csv", "run.lcmlog", "experiment.yaml"]:
+            if not os.path.isfile(os.path.join(rt, f)):
+                fail(f"no {f} in {rt}")
+        s, e = read_json(os.path.join(rt, "summary.json")), read_json(os.path.join(emb,
+                                                                                   "summary.json"))
+        if s["converged"] != e["converged"] or s["init_ticks"] != e["init_ticks"]:
+            fail(f"real time: converged {s['converged']}, {s['init_ticks']} init ticks; "
+                 f"embedded {e['converged']}, {e['init_ticks']}")
+        # The wall clock changes a tick here and there, not the run.
+        if abs(s["ticks"] - e["ticks"]) > 0.05 * e["ticks"] + 10:
+            fail(f"real time: {s['ticks']} servo ticks, embedded {e['ticks']}")
+        if len(read_trace(os.path.join(rt, "trace.csv"))) > s["ticks"] + s["init_ticks"]:
+            fail("trace.csv has more rows than the run has ticks")
+        out = os.path.join(d, "report")
+        run_report(bin_dir, [os.path.join(rt, "run.lcmlog"), "--out", out, "--quiet"], rc,
+                   "real time")
+        same_summary(s, read_json(os.path.join(out, "summary.json")), "report of a real-time log")
+        print(f"real time: {s['ticks']} servo ticks (embedded {e['ticks']}), converged "
+              f"{s['converged']}, {s['deadline_misses']} deadline misses; the report agrees")
+
+
+def camera_frames(path):
+    """(encoding, bytes) of every CAMERA_IMAGE in a log."""
+    return [(m.encoding, bytes(m.data)) for m in
+            (ds.camera_image_t.decode(ev.data) for ev in lcm.EventLog(path, "r")
+             if ev.channel == "CAMERA_IMAGE")]
+
+
+def log_size(bin_dir, config, port, overrides):
+    lcm_or_skip(port)
+    with open(os.path.join(os.path.dirname(config), "..", "scenes", "foam.yaml")) as f:
+        fps = float(next(line for line in f if "frame_rate:" in line).split(":")[1].split("#")[0])
+    signatures = {1: b"\x89PNG", 2: b"\xff\xd8"}
+    with tempfile.TemporaryDirectory() as d:
+        counts = {}
+        for policy, every in (("jpeg", 1), ("png", 1), ("none", 1), ("jpeg", 3)):
+            out = os.path.join(d, f"{policy}-{every}")
+            r = subprocess.run([f"{bin_dir}/deformservo", "run", config, *sets(overrides),
+                                "--set", f"outputs.log_images={policy}", "--set",
+                                f"outputs.log_image_every={every}", "--multiprocess",
+                                "--lcm-url", url(port), "--out", out, "--quiet"], timeout=600)
+            if r.returncode not in (0, 1):
+                fail(f"{policy}/{every}: the run exited with {r.returncode}")
+            log = os.path.join(out, "run.lcmlog")
+            sim_time = read_json(os.path.join(out, "summary.json"))["sim_time_s"]
+            frames = camera_frames(log)
+            counts[(policy, every)] = len(frames)
+            size = os.path.getsize(log)
+            print(f"log_images {policy}, every {every}: {len(frames)} frames, "
+                  f"{size / 1e6:.2f} MB for {sim_time:.2f} s of run "
+                  f"({size / 1e6 / sim_time:.2f} MB/s)")
+            for enc, data in frames:
+                want = {"jpeg": 2, "png": 1}[policy]
+                if enc != want or not data.startswith(signatures[want]):
+                    fail(f"{policy}: a frame with encoding {enc} and bytes {data[:4]!r}")
+            if policy == "jpeg" and every == 1:
+                if abs(len(frames) - sim_time * fps) > 2:
+                    fail(f"{len(frames)} frames in {sim_time} s: not the camera's {fps} Hz")
+                if size / sim_time > 2.5e6:
+                    fail(f"the log takes {size / sim_time / 1e6:.2f} MB per second of run")
+        if counts[("none", 1)] != 0:
+            fail(f"log_images none logged {counts[('none', 1)]} frames")
+        n = counts[("jpeg", 1)]
+        if counts[("png", 1)] != n or counts[("jpeg", 3)] != (n + 2) // 3:
+            fail(f"frames logged: {counts}")
+        print("log size: frames at the camera's rate, compressed as outputs.log_images says")
+
+
 def without_compare(config, d):
     """A copy of a comparison file without its compare section (the base run), in d; the
     scene's path made absolute."""
@@ -264,7 +474,8 @@ def without_compare(config, d):
 def main():
     bin_dir, config_dir, port, what = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     config = os.path.join(config_dir, sys.argv[5])
-    overrides = QUICK + (WITH_PLANT_OUTPUTS if what == "end-to-end" else []) + sys.argv[6:]
+    overrides = QUICK + (WITH_PLANT_OUTPUTS if what in ("end-to-end", "report") else []) + \
+        sys.argv[6:]
     if "no-compare" in overrides:  # one member of a comparison: its overrides on the base
         overrides.remove("no-compare")
         tmp = tempfile.TemporaryDirectory()
@@ -277,6 +488,12 @@ def main():
         comparison(bin_dir, config, port, overrides)
     elif what == "concurrent":
         concurrent(bin_dir, config, port, overrides)
+    elif what == "report":
+        report(bin_dir, config, port, overrides)
+    elif what == "realtime":
+        realtime(bin_dir, config, port, overrides)
+    elif what == "log-size":
+        log_size(bin_dir, config, port, overrides)
     else:
         fail(f"unknown test {what}")
 

@@ -115,6 +115,11 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   long followed = 0;
   for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
     const LoggedTick& l = ch.ticks[t];
+    // runSingle's log ends with its final measurement: a FINAL DEFORMATION alone.
+    if (t + 1 == ch.ticks.size() && !l.have_state && l.have_deformation &&
+        l.deformation.phase == RunPhase::kFinal) {
+      break;
+    }
     ASSERT_TRUE(l.have_state) << "tick " << t;
     const RobotState& st = l.state;
     worst_tool = std::max(worst_tool, (st.ee_position - spec.robot.base_offset - st.x).norm());
@@ -174,7 +179,8 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
     double worst_path = 0;
     for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
       const LoggedTick& l = ch.ticks[t];
-      if (!l.have_deformation || l.deformation.phase == RunPhase::kInit) continue;
+      // runSingle's final measurement (a FINAL DEFORMATION alone) has no x.
+      if (!l.have_state || !l.have_deformation || l.deformation.phase == RunPhase::kInit) continue;
       if (start < 0) start = static_cast<long>(t);
       const double ts = static_cast<double>(static_cast<long>(t) - start) * dt;
       const Vec3& x0 = ch.ticks[static_cast<std::size_t>(start)].state.x;
@@ -226,13 +232,19 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   EmbeddedResult result;
   const Recorded rec = runComponents(spec, &result);
   expectPhysicalRobot(spec, rec.channels, file + " (the components)");
-  // runSingle logs every commanded tick; the components also answer its final measurement.
-  const long ticks_single = static_cast<long>(logged.ticks.size());
+  // runSingle logs every commanded tick, then its final measurement (a FINAL DEFORMATION
+  // alone, with the summary's final error); the components answer that tick too.
+  ASSERT_FALSE(logged.ticks.empty());
+  const LoggedTick& last = logged.ticks.back();
+  ASSERT_TRUE(last.have_deformation && !last.have_command);
+  EXPECT_EQ(last.deformation.phase, RunPhase::kFinal);
+  EXPECT_NEAR(last.deformation.dy.norm(), single.summary.final_error_norm, 1e-12);
+  const long ticks_single = static_cast<long>(logged.ticks.size()) - 1;
   const long ticks_components = static_cast<long>(rec.x.size()) - 1;
   ASSERT_EQ(single.summary.ticks + single.summary.init_ticks, ticks_single);
   EXPECT_LE(std::abs(ticks_components - ticks_single), tol.ticks);
   double dx = 0, dv = 0, ddy = 0, dflow = 0;
-  for (std::size_t t = 0; t < std::min(logged.ticks.size(), rec.x.size()); ++t) {
+  for (std::size_t t = 0; t < std::min<std::size_t>(ticks_single, rec.x.size()); ++t) {
     const LoggedTick& l = logged.ticks[t];
     ASSERT_TRUE(l.have_state && l.have_command && l.have_deformation) << "tick " << t;
     dx = std::max(dx, (l.state.x - rec.x[t]).cwiseAbs().maxCoeff());
@@ -246,8 +258,8 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   std::printf(
       "[  STATS   ] %s: %zu ticks, max |dx| %.3g m, |dv| %.3g m/s, |ddy| %.3g, |dm, dydot| "
       "%.3g; runSingle |dy| %.6g, components %.6g\n",
-      file.c_str(), logged.ticks.size(), dx, dv, ddy, dflow, single.summary.final_error_norm,
-      result.final_error_norm);
+      file.c_str(), static_cast<std::size_t>(ticks_single), dx, dv, ddy, dflow,
+      single.summary.final_error_norm, result.final_error_norm);
   EXPECT_LE(dx, tol.x);
   EXPECT_LE(dv, tol.v);
   EXPECT_LE(ddy, tol.dy);
@@ -712,6 +724,85 @@ TEST(ExperimentComponents, ReadRunChannelsKeepsFirstMessagesAndSimMisses) {
     EXPECT_EQ(lt.command.status, CommandStatus::kOk);
     EXPECT_EQ(lt.command.v, Vec3::Constant(0.01 * (t + 1)));
   }
+}
+
+// The run's own estimator replayed over its channels is its estimate, tick for tick, and is
+// judged as summary.json judges it: the same flow RMS and Jacobian error. Other estimators get
+// the same data and their own numbers.
+TEST(ExperimentReplay, TheRunsEstimatorReplayedIsTheRunsAndOthersAreJudgedAlike) {
+  std::vector<std::string> o = shortRun("10");
+  o.back() = "outputs.oracle_period=0.5";
+  const runner::ExperimentSpec spec =
+      runner::loadExperiment(configFile("foam_three_angles_analytic.yaml"), o);
+  EmbeddedResult result;
+  const Recorded rec = runComponents(spec, &result);
+  runner::RunOptions ro;
+  ro.out_dir = tempDir("components");
+  const runner::RunOutcome run = outputsFromChannels(spec, rec.channels, ro, 0.0);
+  ASSERT_TRUE(run.summary.flow_rms && run.summary.jacobian_rel_error);
+
+  long estimates = 0;
+  const std::vector<EstimatorReplay> r =
+      replayExperiment(rec.channels, spec, {spec.estimator.type, "broyden", "affine"},
+                       [&](const JacobianEstimate&) { ++estimates; });
+  ASSERT_EQ(r.size(), 3u);
+  const EstimatorReplay& own = r[0];
+  EXPECT_EQ(own.estimator, spec.estimator.type);
+  EXPECT_EQ(estimates, 3 * own.updates);
+  EXPECT_EQ(own.updates, static_cast<long>(rec.channels.ticks.size()) - 1) << "up to FINAL";
+  ASSERT_TRUE(own.online_max_difference.has_value());
+  EXPECT_LE(*own.online_max_difference, 1e-12);
+  ASSERT_TRUE(own.flow_rms && own.jacobian_rel_error);
+  EXPECT_NEAR(*own.flow_rms, *run.summary.flow_rms, 1e-9 * *run.summary.flow_rms);
+  EXPECT_NEAR(*own.jacobian_rel_error, *run.summary.jacobian_rel_error,
+              1e-9 * *run.summary.jacobian_rel_error);
+  for (std::size_t i = 1; i < r.size(); ++i) {
+    SCOPED_TRACE(r[i].estimator);
+    EXPECT_FALSE(r[i].online_max_difference.has_value()) << "the run logged another's J-hat";
+    ASSERT_TRUE(r[i].flow_rms && r[i].jacobian_rel_error);
+    EXPECT_NE(*r[i].jacobian_rel_error, *own.jacobian_rel_error);
+    EXPECT_GT(*r[i].flow_rms, 0.0);
+  }
+  std::printf(
+      "[  STATS   ] replay: J rel error %s %.4g, broyden %.4g, affine %.4g; flow rms "
+      "%.4g, %.4g, %.4g\n",
+      own.estimator.c_str(), *own.jacobian_rel_error, *r[1].jacobian_rel_error,
+      *r[2].jacobian_rel_error, *own.flow_rms, *r[1].flow_rms, *r[2].flow_rms);
+  EXPECT_THROW(replayExperiment(rec.channels, spec, {"kalman"}), std::invalid_argument);
+}
+
+// A real-time log may lack a message of a tick: kGaps leaves such ticks out and says how
+// many; a lockstep reading refuses them. A log that stops before its FINAL ends at its last
+// DEFORMATION.
+TEST(ExperimentReport, GapsOfARealTimeLogAreLeftOutAndCounted) {
+  const runner::ExperimentSpec spec =
+      runner::loadExperiment(configFile("foam_three_angles_analytic.yaml"), shortRun("3"));
+  EmbeddedResult result;
+  Recorded rec = runComponents(spec, &result);
+  const long n = static_cast<long>(rec.channels.ticks.size());
+  ASSERT_GT(n, 100);
+  RunChannels gaps = rec.channels;
+  gaps.ticks[static_cast<std::size_t>(n - 20)].have_command = false;
+  gaps.ticks[static_cast<std::size_t>(n - 10)].have_points = false;
+  runner::RunOptions ro;
+  ro.out_dir = tempDir("gaps");
+  EXPECT_THROW(outputsFromChannels(spec, gaps, ro, 0.0), std::runtime_error);
+  const runner::RunOutcome full = outputsFromChannels(spec, rec.channels, ro, 0.0);
+  const runner::RunOutcome left = outputsFromChannels(spec, gaps, ro, 0.0, LogCompleteness::kGaps);
+  EXPECT_EQ(left.summary.ticks, full.summary.ticks - 2);
+  EXPECT_EQ(left.summary.final_error_norm, full.summary.final_error_norm);
+  const auto noted = [](const runner::RunOutcome& r, const std::string& what) {
+    return std::any_of(r.notes.begin(), r.notes.end(),
+                       [&](const std::string& s) { return s.find(what) != std::string::npos; });
+  };
+  EXPECT_TRUE(noted(left, "2 ticks of the log lack one of their messages"));
+
+  RunChannels cut = rec.channels;
+  cut.ticks.resize(static_cast<std::size_t>(n - 5));  // no FINAL
+  EXPECT_THROW(outputsFromChannels(spec, cut, ro, 0.0), std::runtime_error);
+  const runner::RunOutcome ended = outputsFromChannels(spec, cut, ro, 0.0, LogCompleteness::kGaps);
+  EXPECT_TRUE(noted(ended, "the log has no FINAL"));
+  EXPECT_EQ(ended.summary.final_error_norm, cut.ticks.back().deformation.dy.norm());
 }
 
 }  // namespace

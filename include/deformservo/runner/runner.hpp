@@ -32,6 +32,9 @@ struct RunOptions {
   std::string tools_dir;
   /// --multiprocess: the processes' LCM URL (empty: the default udpm URL).
   std::string lcm_url;
+  /// --multiprocess: the sim keeps the control period on the wall clock (TimingMode::kRealtime)
+  /// instead of waiting for each command (lockstep).
+  bool realtime = false;
 };
 
 /// What one run (or member) produced.
@@ -57,9 +60,10 @@ const std::vector<std::string>& runOutputNames();
 /// earlier run there (any of runOutputNames) are removed when `replace`, else refused, so
 /// that no run's files are mixed with another's. Throws std::invalid_argument naming the path
 /// and the reason. A comparison checks its members' directories too. Returns the files
-/// removed (paths).
+/// removed (paths). Files in `keep` (a report's log and experiment) are neither.
 std::vector<std::string> checkOutputDirectory(const std::string& dir, const ExperimentSpec& spec,
-                                              bool replace);
+                                              bool replace,
+                                              const std::vector<std::string>& keep = {});
 
 /// How one member of a comparison is run (runSingle by default).
 using MemberRunner = std::function<RunOutcome(const ExperimentSpec&, const RunOptions&)>;

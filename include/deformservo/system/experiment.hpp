@@ -13,7 +13,9 @@
 // otherwise the same; with the TX-60 the estimator's x-dot differs (runSingle: the previous
 // command, section 4.4; the components: ROBOT_STATE's measured x-dot).
 
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -100,10 +102,12 @@ struct RunChannels {
   std::vector<LoggedTick> ticks;  ///< index = tick
   long deadline_misses = 0;       ///< the sim's last STATUS (0 without one)
   long dropped = 0;               ///< events that did not decode
+  bool realtime = false;          ///< a TICK said TimingMode::kRealtime
 };
 
-/// Reads ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION, MARKERS_TRUTH, ORACLE and
-/// the sim's STATUS of a log. Throws std::runtime_error naming the path when it cannot be read.
+/// Reads TICK, ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION, MARKERS_TRUTH,
+/// ORACLE and the sim's STATUS of a log. Throws std::runtime_error naming the path when it cannot
+/// be read.
 RunChannels readRunChannels(const std::string& path);
 
 /// Turns the channels of a run of `spec` into the outputs of an embedded run in options.out_dir:
@@ -114,10 +118,47 @@ RunChannels readRunChannels(const std::string& path);
 /// deformation Jacobian at the tick's FEATURE_POINTS, as runSingle does. video.avi
 /// (outputs.video): rendered from MARKERS_TRUTH and FEATURE_POINTS at runSingle's frame
 /// times with its renderer and overlays (runner::RunImages), the same frames as runSingle's.
-/// Throws std::runtime_error when the channels miss a tick of the run (MARKERS_TRUTH for the
-/// video) or an output cannot be written.
+/// A FINAL DEFORMATION is the final measurement whatever else its tick carries.
+/// kEveryTick (lockstep logs): throws std::runtime_error when the channels miss a tick of the
+/// run (MARKERS_TRUTH for the video). kGaps (real-time logs, where lcm-logger or a late process
+/// can miss messages): a tick without all of its messages is left out and counted in a note,
+/// the video holds the last frame's markers, and a log without a FINAL ends at its last
+/// DEFORMATION. Either way a log without MARKERS_TRUTH gives no video, with a note. Throws
+/// std::runtime_error when an output cannot be written.
+enum class LogCompleteness { kEveryTick, kGaps };
 runner::RunOutcome outputsFromChannels(const runner::ExperimentSpec& spec,
                                        const RunChannels& channels,
-                                       const runner::RunOptions& options, double wall_time_s);
+                                       const runner::RunOptions& options, double wall_time_s,
+                                       LogCompleteness completeness = LogCompleteness::kEveryTick);
+
+/// One estimator replayed over the channels of a run (replayExperiment).
+struct EstimatorReplay {
+  std::string estimator;
+  long updates = 0;  ///< ticks with ROBOT_STATE and FEATURE_POINTS
+  /// As summary.json's: mean ||J-hat - J_oracle||_F / ||J_oracle||_F over the ORACLE ticks of
+  /// the servo phase; and sqrt(mean ||m - ydot||^2), m = J-hat x-dot of this estimator against
+  /// the run's measured flow, over the servo ticks, with its roughness. Empty without a sample.
+  std::optional<double> jacobian_rel_error, flow_rms, flow_roughness;
+  /// For the estimator the run used (the log's JACOBIAN names it): the largest and the mean
+  /// ||Js-hat - Js-hat logged||_F / ||Js-hat logged||_F over the ticks; empty for another one.
+  std::optional<double> online_max_difference, online_mean_difference;
+};
+
+/// Runs each of `estimators` (registry names; the experiment's gamma for its own estimator,
+/// the registry's default for another) over the channels of a run of `spec`, with the
+/// experiment's features, period and flow filter, in tick order up to the run's final
+/// measurement, as the estimate process would have; `out` receives every estimate. A tick
+/// without ROBOT_STATE and FEATURE_POINTS is skipped. Throws std::invalid_argument for an
+/// unknown estimator or the adaptive law (whose J is not an estimate of the Jacobian).
+std::vector<EstimatorReplay> replayExperiment(
+    const RunChannels& channels, const runner::ExperimentSpec& spec,
+    const std::vector<std::string>& estimators,
+    const std::function<void(const JacobianEstimate&)>& out = {});
+
+/// `deformservo report`: the outputs of a run of `spec` from its LCM log (any kind: an embedded
+/// run's, the processes' in lockstep or real time), read with kGaps when its TICKs say real
+/// time. wall_time_s is unknown (null). Throws as readRunChannels and outputsFromChannels.
+runner::RunOutcome reportFromLog(const std::string& log, const runner::ExperimentSpec& spec,
+                                 const runner::RunOptions& options);
 
 }  // namespace deformservo
