@@ -33,7 +33,7 @@ between a tick's inputs leaves that tick without a command, and the lockstep sim
 run's --duration (servoing after the 6 s exploration) is chosen so that the run outlasts the
 fuzzing, unless given; if the run ends first the fuzzing stops there (counted and printed).
 
-Checks, after the run: the launcher exits 0 or 3 and says no "FAILED:" and no "did not stop";
+Checks, after the run: the launcher exits 0 or 1 and says no "FAILED:" and no "did not stop";
 no process's last heartbeat says FAILED; the sim ran the run's full length (the command's
 own phases give it: no forged FINAL ended it); every real ROBOT_STATE (the sim's own record
 of the run, --sim-log, and those this listener heard) has finite q, qdot and x and
@@ -123,7 +123,7 @@ WELL_FORMED = {
     "STATUS": ["as-process", "other-name", "bad-state"],
     "ORACLE": ["k=1", "rows+2", "valid", "zero", "huge", "not-finite", "long-name"],
 }
-EXIT_NOT_CONVERGED = 3
+EXIT_NOT_CONVERGED = 1  # a failed run; without a "FAILED:" line, one that did not converge
 
 
 def url(port):
@@ -988,7 +988,7 @@ def main():
     # ------------------------------------------------------------------------- the checks
     text = "".join(lines)
     if code not in (0, EXIT_NOT_CONVERGED):
-        failures.append(f"the launcher exited with {code} (expected 0 or 3)")
+        failures.append(f"the launcher exited with {code} (expected 0 or 1)")
     # The launcher's own words on a process that died, or that did not stop when told to (a
     # forged STATUS's process name is printed too, but never at the start of a line here).
     for line in lines:

@@ -25,7 +25,7 @@ Every case that passes (or a random sample of --max-runs of them) is then run wi
 settings (`--set duration=0.5 --set outputs.video=false --set outputs.plots=false`, a fresh
 --out, a wall timeout of --run-seconds) after `check FILE` with those same settings passed:
   exit 0 ............................................................. converged
-  exit 3, or exit 1 with the run's own "FAILED: |dy| = ..." line .... finished, not converged
+  exit 1 with the run's own "FAILED: |dy| = ..." line ............... finished, not converged
   exit 1 naming the file or a key ................................... failed, named
   exit 2 (check passed) ............................................. DEFECT
   exit 1 naming neither, a signal, a timeout, any other exit ........ DEFECT
@@ -796,7 +796,7 @@ def classify_run(r, case, keys, out_dir):
         return (D_RUN_MEANINGLESS, why) if why else (RUN_CONVERGED, None)
     if rc == 2:
         return D_RUN_REFUSED, None
-    if rc == 3 or (rc == 1 and FAILED_LINE.search(text) and "run failed:" not in text):
+    if rc == 1 and FAILED_LINE.search(text) and "run failed:" not in text:
         why = meaningless(out_dir)
         if why:
             return D_RUN_MEANINGLESS, why

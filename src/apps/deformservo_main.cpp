@@ -28,6 +28,7 @@
 #include <deformservo/runner/mesh_study.hpp>
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/system/experiment.hpp>
+#include <deformservo/transport/bus.hpp>
 
 #include "command_line.hpp"
 #include "multiprocess.hpp"
@@ -112,6 +113,9 @@ void finish(Options& o) {
   if (o.mode == "realtime") o.multiprocess = true;  // real time is the processes' mode
   if (!o.lcm_url.empty() && !o.multiprocess) {
     throw UsageError("--lcm-url requires --multiprocess (or --mode realtime)");
+  }
+  if (const std::string why = lcmUrlError(o.lcm_url, true); !o.lcm_url.empty() && !why.empty()) {
+    throw UsageError("--lcm-url: " + why);
   }
   if (o.file.empty()) o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
 }

@@ -1,6 +1,6 @@
 // deformservo-embedded: the four components in one process, lockstep, deterministic.
 //   deformservo-embedded [system flags]     (--log PATH records every channel)
-// Prints the outcome; exit status 0 when ||dy|| < small_val was reached, 3 otherwise.
+// Prints the outcome; exit status 0 when ||dy|| < small_val was reached, 1 otherwise.
 
 #include <cstdio>
 
@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   using namespace deformservo;
   apps::ProcessCommandLine cli("deformservo-embedded",
                                "The four components in one process, lockstep, deterministic. "
-                               "Exit status 0 when ||dy|| < small_val was reached, 3 otherwise.",
+                               "Exit status 0 when ||dy|| < small_val was reached, 1 otherwise.",
                                false);
   return cli.run(argc, argv, [&](const apps::ProcessArgs& args) {
     const SystemConfig& cfg = args.config;
@@ -27,6 +27,6 @@ int main(int argc, char** argv) {
                   cfg.log_path.c_str());
     }
     std::printf("\n");
-    return r.converged ? 0 : 3;
+    return r.converged ? 0 : apps::kExitFailed;
   });
 }

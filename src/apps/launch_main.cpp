@@ -6,9 +6,10 @@
 // --experiment and its --set flags are checked here and handed to every process.
 // --log PATH: lcm-logger records the run; --sim-log PATH: the sim records it (deformservo-sim
 // --record: complete in lockstep even when lcm-logger falls behind on a loaded machine).
-// Exit status: 0 when the sim finished its run converged (the command's last ||dy|| below
-// small_val; a feed-forward run: finished), 3 when it finished without converging (as
-// deformservo-embedded), 1 when a process failed, 2 on bad flags, 130 on Ctrl-C / SIGTERM.
+// Exit status, as every program's: 0 when the sim finished its run converged (the command's
+// last ||dy|| below small_val; a feed-forward run: finished), 1 when the run failed (it
+// finished without converging, or a process failed: the messages say which), 2 on bad flags
+// or a URL that joins no processes, 130 on Ctrl-C / SIGTERM.
 
 #include <cerrno>
 #include <climits>
@@ -28,7 +29,6 @@ namespace {
 using namespace deformservo;
 
 /// As deformservo-embedded: the run ended normally but ||dy|| is not below small_val.
-constexpr int kExitNotConverged = 3;
 /// No heartbeat for this long: the process is named as stalled.
 constexpr std::chrono::milliseconds kStallAfter{1000};
 
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
     SystemConfig cfg = args.config;
     // A run of its own unless told: concurrent runs must not hear each other.
     std::optional<RunUrlLease> lease;
-    if (cfg.lcm_url.empty()) cfg.lcm_url = lease.emplace().url();
+    cfg.lcm_url = cfg.lcm_url.empty() ? lease.emplace().url() : apps::processUrl(cfg.lcm_url);
     // The run's id in every header: the processes drop any other run's messages.
     if (cfg.run_id == 0) cfg.run_id = newRunId();
     apps::installSignalHandlers();
@@ -173,7 +173,7 @@ int main(int argc, char** argv) {
                        seen.count("sim") ? seen["sim"].detail.c_str() : "",
                        !judge ? "feed-forward," : (converged ? "converged," : "NOT converged,"),
                        err, judge ? describe(" (small_val ", small_val, ")").c_str() : "");
-          if (!converged) code = kExitNotConverged;
+          if (!converged) code = apps::kExitFailed;  // a failed run, as in every program
         } else {
           std::fprintf(stderr, "deformservo-launch: FAILED: %s %s\n", c.name.c_str(),
                        runner::describeExit(c.status).c_str());

@@ -155,19 +155,27 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
     throw Interrupted(describe("stopped by ", strsignal(g_signal), ": ", launcher, " ",
                                describeExit(status), " after stopping the processes"));
   }
-  // 3: the run ended without converging; the outputs say so.
-  if (!WIFEXITED(status) || (WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 3)) {
-    throw std::runtime_error(WIFEXITED(status)
-                                 ? describe(launcher, " exited with status ", WEXITSTATUS(status),
-                                            " (its messages above say which process failed)")
-                                 : describe(launcher, " was killed by signal ", WTERMSIG(status)));
+  // 1 is a failed run: it ended without converging (the outputs say so) or a process failed
+  // (then the log is cut short, and the launcher's messages above say which).
+  const auto failed = [&](const std::string& why) {
+    return std::runtime_error(WIFEXITED(status)
+                                  ? describe(launcher, " exited with status ", WEXITSTATUS(status),
+                                             " (its messages above say which process failed)", why)
+                                  : describe(launcher, " was killed by signal ", WTERMSIG(status)));
+  };
+  if (!WIFEXITED(status) || (WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 1)) {
+    throw failed("");
   }
-
-  const RunChannels channels = readRunChannels(log);
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  RunOutcome out = outputsFromChannels(
-      spec, channels, o, wall, o.realtime ? LogCompleteness::kGaps : LogCompleteness::kEveryTick);
+  RunOutcome out;
+  try {
+    out = outputsFromChannels(spec, readRunChannels(log), o, wall,
+                              o.realtime ? LogCompleteness::kGaps : LogCompleteness::kEveryTick);
+  } catch (const std::runtime_error& e) {
+    if (WEXITSTATUS(status) == 0) throw;
+    throw failed(describe("; ", e.what()));
+  }
   if (spec.outputs.log) {
     out.files.push_back("run.lcmlog");
   } else {

@@ -41,12 +41,22 @@ inline void installSignalHandlers() {
 
 using Clock = std::chrono::steady_clock;
 
+/// The URL a process of a run takes: the given one, which must join processes, else the
+/// default udpm one.
+inline std::string processUrl(const std::string& url) {
+  if (url.empty()) return defaultUdpmUrl();
+  const std::string why = lcmUrlError(url, true);
+  if (!why.empty()) throw std::invalid_argument("--lcm-url: " + why);
+  return url;
+}
+
 /// One process: its config, bus and heartbeat.
 class Process {
  public:
+  /// Throws std::invalid_argument for a URL that joins no processes (lcmUrlError).
   Process(std::string name, const SystemConfig& config)
       : name_(std::move(name)),
-        bus_(config.lcm_url.empty() ? defaultUdpmUrl() : config.lcm_url),
+        bus_(processUrl(config.lcm_url)),
         status_pub_(bus_, std::string(channels::kStatus)),
         peers_sub_(
             bus_, std::string(channels::kStatus),

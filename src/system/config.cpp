@@ -6,6 +6,7 @@
 #include <deformservo/core/check.hpp>
 #include <deformservo/estimation/registry.hpp>
 #include <deformservo/system/config.hpp>
+#include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/translation.hpp>
 
 namespace deformservo {
@@ -58,6 +59,8 @@ void SystemConfig::validate() const {
              describe("expected >= 1, got ", hold_ticks));
   DS_REQUIRE(command_timeout_ms >= 1, "SystemConfig.command_timeout_ms",
              describe("expected >= 1 ms, got ", command_timeout_ms));
+  DS_REQUIRE(lcm_url.empty() || lcmUrlError(lcm_url, false).empty(), "SystemConfig.lcm_url",
+             lcmUrlError(lcm_url, false));
   DS_REQUIRE(log_images.every >= 1, "SystemConfig.log_images.every",
              describe("expected >= 1 (one frame in every N), got ", log_images.every));
 }

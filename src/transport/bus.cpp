@@ -64,6 +64,22 @@ std::string Bus::dropSummary() const {
   return out;
 }
 
+std::string lcmUrlError(const std::string& url, bool across_processes) {
+  const std::size_t sep = url.find("://");
+  const std::string provider = sep == std::string::npos ? std::string() : url.substr(0, sep);
+  if (provider != "udpm" && provider != "tcpq" && provider != "memq" && provider != "file") {
+    return "'" + url + "' is no LCM URL: expected udpm://GROUP:PORT[?options] (or tcpq://, " +
+           "memq://, file://)";
+  }
+  if (across_processes && (provider == "memq" || provider == "file")) {
+    return "'" + url + "' joins no processes (" +
+           (provider == "memq" ? "memq:// is the bus of one process"
+                               : "file:// reads or writes a log") +
+           "): the processes need udpm://GROUP:PORT (deformservo-embedded runs them in one)";
+  }
+  return {};
+}
+
 std::string defaultUdpmUrl() {
   // 4 MiB: the largest receive buffer an unprivileged process gets here (net.core.rmem_max);
   // see bench/RESULTS.md, "Transport".
@@ -122,11 +138,25 @@ struct LcmBus::Impl {
   int queue_capacity = 0;  // 0: LCM's default
 };
 
-LcmBus::LcmBus(const std::string& url) : impl_(std::make_unique<Impl>(url)), url_(url) {
+namespace {
+/// The URL, refused before LCM sees it when it has no such provider (LCM would print its own
+/// error and fail).
+const std::string& knownLcmUrl(const std::string& url) {
+  const std::string why = lcmUrlError(url, false);
+  if (!why.empty()) throw std::invalid_argument("LCM could not start: " + why);
+  return url;
+}
+}  // namespace
+
+LcmBus::LcmBus(const std::string& url)
+    : impl_(std::make_unique<Impl>(knownLcmUrl(url))), url_(url) {
   if (!impl_->lcm.good()) {
-    throw std::runtime_error("LCM could not start on '" + url +
-                             "' (for udpm without a multicast route: "
-                             "ip route add 224.0.0.0/4 dev lo)");
+    // A URL LCM cannot start on is bad input (exit 2).
+    throw std::invalid_argument("LCM could not start on '" + url + "'" +
+                                (url.rfind("udpm://", 0) == 0
+                                     ? " (udpm needs a multicast route: ip route add "
+                                       "224.0.0.0/4 dev lo)"
+                                     : ""));
   }
 }
 

@@ -74,7 +74,7 @@ foreach(_prog deformservo deformservo-sim deformservo-track deformservo-estimate
   if(_prog STREQUAL "deformservo")
     set(_args run --bogus 1)
   elseif(_prog STREQUAL "deformservo-replay")
-    set(_args --in run.lcmlog --bogus 1)
+    set(_args --in ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt --bogus 1)
   endif()
   add_test(NAME cli_${_prog}_bad_flag
     COMMAND ${_p} 2 --stderr "${_prog}: " --stderr "--bogus" -- ${_args})
@@ -85,6 +85,32 @@ add_test(NAME cli_deformservo_sweep_help
   COMMAND ${_cli} 0 --stdout "usage: deformservo sweep" -- sweep --help)
 add_test(NAME cli_deformservo_lcm_url_needs_multiprocess
   COMMAND ${_cli} 2 --stderr "--lcm-url requires --multiprocess" -- run --lcm-url memq://)
+# One meaning of exit codes: a URL that LCM has no provider for, or one that joins no processes,
+# is bad input (exit 2, at once, naming the cause), for the launcher, a process and the runner.
+set(_launch ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
+    $<TARGET_FILE:deformservo-launch>)
+add_test(NAME cli_launch_unknown_lcm_provider
+  COMMAND ${_launch} 2 --stderr "'bogus://x' is no LCM URL" --stderr "udpm://" --
+          --scene point --lcm-url bogus://x)
+add_test(NAME cli_launch_memq_joins_no_processes
+  COMMAND ${_launch} 2 --stderr "joins no processes" --stderr "memq:// is the bus of one process"
+          -- --scene point --lcm-url memq://)
+add_test(NAME cli_sim_file_url_joins_no_processes
+  COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
+          $<TARGET_FILE:deformservo-sim> 2 --stderr "file:// reads or writes a log" --
+          --scene point --lcm-url file:///tmp/x.lcmlog)
+add_test(NAME cli_deformservo_run_memq_joins_no_processes
+  COMMAND ${_cli} 2 --stderr "--lcm-url: 'memq://' joins no processes" --
+          run --multiprocess --lcm-url memq://)
+set_tests_properties(cli_launch_unknown_lcm_provider cli_launch_memq_joins_no_processes
+  cli_sim_file_url_joins_no_processes cli_deformservo_run_memq_joins_no_processes
+  PROPERTIES TIMEOUT 20)
+# A run that does not converge is a failed run, exit 1, for deformservo-embedded as for
+# deformservo run (and deformservo-launch: tests/system/multiprocess_test.py, realtime).
+add_test(NAME cli_embedded_not_converged_is_1
+  COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
+          $<TARGET_FILE:deformservo-embedded> 1 --stdout "converged 0" --
+          --scene point --duration 0.2)
 # The mesh study: one level of the beam (no change to judge: exit 0), and its input errors.
 add_test(NAME runner_cli_mesh_study
   COMMAND ${_cli} 0 --stdout "| 1 | 3 x 3 x 11 = 99 | 200 |" --files ${_out}/mesh_study study.json --

@@ -63,7 +63,7 @@ endforeach()
 
 # The bus fuzzer (tools/fuzz-bus.py) against a four-process run, lockstep and realtime: 300
 # malformed and forged messages on each of the ten channels; the run must end normally (exit
-# 0 or 3), eq 2 hold in every ROBOT_STATE and the drops be reported. One port per test (exit
+# 0 or 1 without a FAILED: line), eq 2 hold in every ROBOT_STATE and the drops be reported. One port per test (exit
 # 77 = no multicast route); a fixed seed, so that a failure's messages can be sent again.
 set(_fuzz ${PROJECT_SOURCE_DIR}/tools/fuzz-bus.py)
 set(_port 7831)

@@ -101,8 +101,8 @@ def same_trajectory(bin_dir, config, port, overrides):
         r = subprocess.run([f"{bin_dir}/deformservo-launch", "--mode", "lockstep", "--lcm-url",
                             url(port), "--sim-log", mp, "--experiment", config,
                             *sets(overrides)], timeout=600)
-        # The launcher's verdict is the embedded run's: 0 converged (or feed-forward), 3 not.
-        if r.returncode != (0 if rc == 0 else 3):
+        # The launcher's verdict is the embedded run's: 0 converged (or feed-forward), 1 not.
+        if r.returncode != rc:
             fail(f"launcher exited with {r.returncode}, the embedded run with {rc}")
         a, b = per_tick(os.path.join(emb, "run.lcmlog")), per_tick(mp)
         # runSingle senses once more after its last command and logs nothing there; the

@@ -425,8 +425,8 @@ def realtime(bin_dir, port):
                             "realtime", "--duration", "1", "--lcm-url", url(port),
                             "--sim-log", log], stderr=subprocess.PIPE, text=True, timeout=120)
         wall = time.time() - t0
-        # A second of servoing does not reach the target: the launcher says so, exit 3.
-        if r.returncode != 3 or "deadline misses" not in r.stderr or "NOT converged" not in r.stderr:
+        # A second of servoing does not reach the target: the launcher says so, exit 1.
+        if r.returncode != 1 or "deadline misses" not in r.stderr or "NOT converged" not in r.stderr:
             fail(f"launcher exit {r.returncode}: {r.stderr}")
         states = read_log(log)["ROBOT_STATE"]
         ticks = len(states)
@@ -613,7 +613,7 @@ def stall(bin_dir, port):
     finally:
         if run.poll() is None:
             run.kill()
-    if code not in (0, 3):
+    if code not in (0, 1) or "FAILED:" in rest:  # 1 without FAILED: not converged
         fail(f"launcher exit {code} after a stall: {rest}")
     if "estimate has sent no heartbeat" not in rest or "estimate is back" not in rest:
         fail(f"the launcher did not name the stalled process: {rest}")
@@ -667,7 +667,7 @@ def forged(bin_dir, port):
             t.join()
             if run.poll() is None:
                 run.kill()
-        if code not in (0, 3):
+        if code not in (0, 1) or "FAILED:" in rest:  # 1 without FAILED: not converged
             fail(f"launcher exit {code}: {rest}")
         logged = read_log(log)
         states = [m for m in logged["ROBOT_STATE"] if m.header.run_id == run_id]

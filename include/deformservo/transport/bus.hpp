@@ -101,6 +101,11 @@ class Bus {
 /// camera images (bench/RESULTS.md, "Transport").
 std::string defaultUdpmUrl();
 
+/// Why `url` cannot carry a run (empty: it can): a provider LCM does not have (udpm, tcpq,
+/// memq, file), or, when the run is several processes, a bus that joins none (memq:// lives in
+/// one process, file:// is a log).
+std::string lcmUrlError(const std::string& url, bool across_processes);
+
 /// A udpm URL of a run's own, so that concurrent runs on one machine do not hear each other
 /// (as ROS_DOMAIN_ID): defaultUdpmUrl's group on the first port of 17667..18666 that no other
 /// live run holds, held by an advisory lock (/tmp/deformservo-lcm-PORT.lock) for the lease's
@@ -123,7 +128,8 @@ class RunUrlLease {
 /// A bus on one LCM instance: "udpm://...", "memq://", or anything LCM's URL accepts.
 class LcmBus final : public Bus {
  public:
-  /// Throws std::runtime_error naming the URL when LCM cannot start on it.
+  /// Throws std::invalid_argument naming the URL when LCM has no such provider
+  /// (lcmUrlError) or cannot start on it (udpm: no multicast route).
   explicit LcmBus(const std::string& url);
   ~LcmBus() override;
   LcmBus(const LcmBus&) = delete;
