@@ -16,6 +16,9 @@
   multiprocess_test.py BIN_DIR PORT kill-NAME-MODE   NAME (track, estimate, command) killed in
                                                      MODE (lockstep, realtime): the arm held
                                                      within 2 ticks of the last OK command
+  multiprocess_test.py BIN_DIR PORT stop-NAME-MODE   NAME stopped (SIGSTOP) for 1 s in MODE: the
+                                                     arm held within 2 ticks of the last OK
+                                                     command, then the run resumes (SIGCONT)
   multiprocess_test.py BIN_DIR PORT stall            SIGSTOP of a process: the launcher names it
   multiprocess_test.py BIN_DIR PORT forged           other runs' and a foreign publisher's
                                                      commands and FINAL: dropped, counted
@@ -185,6 +188,9 @@ class Processes:
     def kill(self, name):
         self.procs[name].send_signal(signal.SIGKILL)
         self.procs[name].wait()
+
+    def signal(self, name, sig):
+        self.procs[name].send_signal(sig)
 
     def stop(self):
         for p in self.procs.values():
@@ -596,6 +602,54 @@ def kill_any(bin_dir, port, name, mode):
         p.stop()
 
 
+def stop_any(bin_dir, port, name, mode):
+    """SIGSTOP of one process for a second, then SIGCONT: while it is stopped the others hold
+    the arm (every state from tick (last OK command) + hold + 1 until the first OK command after
+    it has the same x), and then the run resumes (OK commands again, x moving again)."""
+    lc = lcm_or_skip(port)
+    hold = 2
+    p = Processes(bin_dir, port, ["--mode", mode, "--hold-ticks", str(hold),
+                                  "--stale-ticks", "2", "--command-timeout-ms", "50"])
+    try:
+        states, ok = [], []  # ROBOT_STATE messages, ticks of OK commands
+        lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
+
+        def on_command(c, d):
+            m = TYPES[c].decode(d)
+            if m.status == ds.command_t.OK:
+                ok.append(m.tick)
+        lc.subscribe("COMMAND", on_command)
+        if not wait_for(lc, lambda: len(ok) >= 300, 120.0):
+            fail(f"only {len(ok)} commands in 120 s before the stop")
+        p.signal(name, signal.SIGSTOP)
+        wait_for(lc, lambda: False, 1.0)
+        a = max(ok)  # the last OK command before the stop (and of ticks in flight at it)
+        resumed_at = states[-1].tick  # the sim goes on ticking meanwhile
+        p.signal(name, signal.SIGCONT)
+
+        # After SIGCONT the stopped process works off its backlog: commands for ticks the sim
+        # has passed, which it must not apply. The run resumes with commands of new ticks.
+        def fresh():
+            return [t for t in ok if t >= resumed_at]
+        if not wait_for(lc, lambda: len(fresh()) >= 100, 60.0):
+            fail(f"{name} stopped and continued ({mode}): {len(fresh())} OK commands of new "
+                 "ticks in 60 s after SIGCONT (the run must resume)")
+        b = min(fresh())
+        if b - a < 100:
+            fail(f"{name} stopped ({mode}) for 1 s: OK commands from tick {a} to {b}")
+        held = [s for s in states if a + hold + 1 <= s.tick <= b]
+        if len(held) < 20 or any(tuple(s.x) != tuple(held[0].x) for s in held):
+            fail(f"{name} stopped ({mode}): x changed between tick {a} + {hold} + 1 and the "
+                 f"first OK command after, {b} ({len(held)} states)")
+        after = [tuple(s.x) for s in states if s.tick > b + 1]
+        if len(set(after)) < 2:
+            fail(f"{name} continued ({mode}): the arm did not move again")
+        print(f"stop {name} ({mode}): x held over {len(held)} ticks ({a} + {hold} + 1 .. {b}), "
+              f"then {len(fresh())} OK commands and the arm moving again")
+    finally:
+        p.stop()
+
+
 def stall(bin_dir, port):
     """SIGSTOP of one process for 1.5 s: the launcher names it, and again when it is back; the
     run then goes on to its end (lockstep: the sim holds the arm while it waits)."""
@@ -714,6 +768,9 @@ def main():
     elif what.startswith("kill-") and what.count("-") == 2:
         _, name, mode = what.split("-")
         kill_any(bin_dir, port, name, mode)
+    elif what.startswith("stop-") and what.count("-") == 2:
+        _, name, mode = what.split("-")
+        stop_any(bin_dir, port, name, mode)
     elif what == "stall":
         stall(bin_dir, port)
     elif what == "forged":
