@@ -4,15 +4,20 @@ number of events, the rate, the publishers (header.source), the gaps in header.s
 messages, counted per publisher: STATUS has one per process) and the events that do not
 decode. LCM's own LCM_SELF_TEST is left out.
 
-usage: PYTHONPATH=build/lcmtypes/python /opt/deformservo/venv/bin/python3 \\
-           tools/log-summary.py run.lcmlog
+usage: tools/log-summary.py run.lcmlog    (lcm and the types: tools/lcm_types.py)
 """
 
 import sys
 from collections import defaultdict
+from pathlib import Path
 
-import lcm
-import deformservo as ds
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import lcm_types  # noqa: E402
+
+try:
+    lcm, ds = lcm_types.import_lcm()
+except ImportError as e:
+    sys.exit(f"log-summary: {e}")
 
 TYPES = [getattr(ds, name) for name in dir(ds) if name.endswith("_t") and name != "header_t"]
 BY_FINGERPRINT = {t._get_packed_fingerprint(): t for t in TYPES}

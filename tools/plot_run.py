@@ -21,7 +21,6 @@ usage: python3 tools/plot_run.py RUN [--out DIR] [--title TEXT] [--threshold T]
 
 import argparse
 import csv
-import glob
 import json
 import math
 import os
@@ -31,6 +30,9 @@ from pathlib import Path
 from typing import NamedTuple
 
 import matplotlib
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import lcm_types  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -247,22 +249,10 @@ def servo_clock(t, phase):
 
 
 def import_lcm(lcmtypes):
-    """lcm and the generated types: from the path, else the build tree and the venv of
-    tools/install-deps.sh (Debian's python3 has matplotlib; the venv has lcm)."""
-    for d in [lcmtypes, REPO / "build" / "lcmtypes" / "python"]:
-        if d and Path(d).is_dir():
-            sys.path.append(str(d))
     try:
-        import lcm  # noqa: F401
-    except ImportError:
-        sys.path.extend(glob.glob("/opt/deformservo/venv/lib/python3*/site-packages"))
-    try:
-        import lcm
-        import deformservo as ds
+        return lcm_types.import_lcm(lcmtypes)
     except ImportError as e:
-        fail(f"reading an LCM log needs lcm and the generated types ({e}); run "
-             "tools/install-deps.sh and build, or pass --lcmtypes build/lcmtypes/python")
-    return lcm, ds
+        fail(str(e))
 
 
 def read_lcm(path, lcmtypes=None):

@@ -32,4 +32,6 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/config ${PROJECT_SOURCE_DIR}/scenes
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/plot_run.py ${PROJECT_SOURCE_DIR}/tools/plot_compare.py
                  ${PROJECT_SOURCE_DIR}/tools/sweep.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/deformservo/tools)
+install(FILES ${PROJECT_SOURCE_DIR}/tools/lcm_types.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/deformservo/tools)
 target_link_libraries(deformservo-replay PRIVATE nlohmann_json::nlohmann_json)

@@ -31,3 +31,10 @@ add_test(NAME transport_log_summary
           ${PROJECT_SOURCE_DIR}/tools/log-summary.py ${_faults})
 set_tests_properties(transport_log_summary PROPERTIES
   FIXTURES_REQUIRED faults_log LABELS test_transport)
+# As the README shows it: the script itself, the system's python3, no PYTHONPATH.
+add_test(NAME transport_log_summary_as_in_readme
+  COMMAND ${CMAKE_COMMAND} -E env --unset=PYTHONPATH ${PROJECT_SOURCE_DIR}/tools/log-summary.py
+          ${_faults})
+set_tests_properties(transport_log_summary_as_in_readme PROPERTIES
+  FIXTURES_REQUIRED faults_log LABELS test_transport
+  PASS_REGULAR_EXPRESSION "FEATURE_POINTS +feature_points_t +3" FAIL_REGULAR_EXPRESSION "log-summary: ")
