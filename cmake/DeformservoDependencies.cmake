@@ -6,7 +6,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # ViSP's config resets CMAKE_CXX_STANDARD and appends -fopenmp to the global flags; keep our
 # own settings and let only targets that link ViSP pick up OpenMP.
 set(_deformservo_saved_cxx_flags "${CMAKE_CXX_FLAGS}")
-find_package(VISP REQUIRED COMPONENTS visp_core visp_vs visp_visual_features visp_robot)
+find_package(VISP REQUIRED COMPONENTS visp_core visp_vs visp_visual_features visp_robot visp_gui)
 set(CMAKE_CXX_FLAGS "${_deformservo_saved_cxx_flags}")
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -1,5 +1,6 @@
 add_executable(deformservo deformservo_main.cpp multiprocess.cpp)
-target_link_libraries(deformservo PRIVATE deformservo::runner deformservo::system_experiment)
+target_link_libraries(deformservo PRIVATE deformservo::runner deformservo::system_experiment
+                      deformservo::view)
 # Where the experiment files and the plot tools are in the source tree (an installed copy
 # looks in ../share/deformservo first).
 target_compile_definitions(deformservo PRIVATE

@@ -1,6 +1,6 @@
 // deformservo: runs servo experiments.
 //   deformservo run [EXPERIMENT.yaml] [--out DIR] [--set KEY=VALUE]... [--multiprocess
-//                   [--lcm-url URL]] [--mode lockstep|realtime] [--quiet] [--force]
+//                   [--lcm-url URL]] [--mode lockstep|realtime] [--view] [--quiet] [--force]
 //   deformservo report RUN.lcmlog [--experiment EXPERIMENT.yaml] [--set KEY=VALUE]... [--out DIR]
 //                      [--force] [--quiet]
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
@@ -19,6 +19,7 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -29,6 +30,7 @@
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
+#include <deformservo/view/live_view.hpp>
 
 #include "command_line.hpp"
 #include "multiprocess.hpp"
@@ -58,7 +60,9 @@ struct Options {
   std::string mode = "lockstep";  ///< run: realtime runs the processes on the wall clock
   std::string experiment;         ///< report: the run's experiment (default: beside the log)
   bool quiet = false;
-  bool force = false;  ///< run: replace an earlier run's outputs in --out
+  bool force = false;           ///< run: replace an earlier run's outputs in --out
+  bool view = false;            ///< run: a live view (X display)
+  std::string view_screenshot;  ///< run --view: the windows as PNG files at the end
   MeshStudyOptions study;
   double tolerance = 0.05;
   std::string json;
@@ -111,6 +115,12 @@ void finish(Options& o) {
     return;
   }
   if (o.mode == "realtime") o.multiprocess = true;  // real time is the processes' mode
+  if (!o.view_screenshot.empty()) o.view = true;
+  if (o.view && !view::LiveView::available()) {
+    throw UsageError(
+        "--view needs an X display and $DISPLAY is not set (headless: xvfb-run "
+        "deformservo run ... --view)");
+  }
   if (!o.lcm_url.empty() && !o.multiprocess) {
     throw UsageError("--lcm-url requires --multiprocess (or --mode realtime)");
   }
@@ -307,6 +317,14 @@ int run(const Options& o) {
   ro.realtime = o.mode == "realtime";
   ProgressPrinter printer(o.quiet);
   ro.progress = [&](const Progress& p) { printer(p); };
+  // The view opens with the first tick, at the camera's size; a comparison's members share it.
+  std::unique_ptr<view::LiveView> live;
+  if (o.view) {
+    ro.live = [&](const runner::LiveTick& t) {
+      if (!live) live = std::make_unique<view::LiveView>(t.width, t.height, spec.name);
+      live->show(t);
+    };
+  }
   if (!o.quiet) {
     // A comparison's members differ in law or estimator: name what they compare.
     const std::string methods = spec.isComparison()
@@ -341,6 +359,7 @@ int run(const Options& o) {
     outs.front().files.push_back("experiment.yaml");
   }
   printer.finish();
+  if (live && !o.view_screenshot.empty()) live->screenshot(o.view_screenshot);
   return conclude(o, ro.out_dir, outs, files);
 }
 
@@ -389,6 +408,11 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--force", o.force,
                     "replace the outputs of an earlier run in --out (the default directory "
                     "results/<experiment> is always replaced)");
+  run_cmd->add_flag("--view", o.view,
+                    "a live view: the camera image with the tracked and target markers, and "
+                    "||dy|| as it goes (ViSP's X display; needs $DISPLAY)");
+  run_cmd->add_option("--view-screenshot", o.view_screenshot,
+                      "with the view: writes STEM.png and STEM_plot.png of its windows at the end");
   run_cmd
       ->add_option("--mode", o.mode,
                    "lockstep (the sim waits for each command) or realtime (the processes on "

@@ -115,11 +115,27 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   // lockstep sim waits for COMMAND only, so a listener does not change the run).
   std::optional<LcmBus> listen;
   std::optional<Subscriber<DeformationState>> deformation;
-  if (o.progress) {
+  // --view: the markers and frames of the run as the processes send them.
+  std::optional<Subscriber<FeaturePoints>> points;
+  std::optional<Subscriber<CameraImage>> image;
+  VecX target_pixels;
+  CameraIntrinsics camera;
+  if (o.live) {
+    computeTarget(spec, &target_pixels);
+    camera = makeRig(spec).pinhole.intrinsics();
+  }
+  if (o.progress || o.live) {
     listen.emplace(url);
     listen->setIdentity({run_id, static_cast<std::int64_t>(::getpid())});
     deformation.emplace(*listen, std::string(channels::kDeformation));
   }
+  if (o.live) {
+    points.emplace(*listen, std::string(channels::kFeaturePoints));
+    image.emplace(*listen, std::string(channels::kCameraImage));
+  }
+  cv::Mat frame;
+  std::int64_t shown_image = -1;
+  const long init_ticks = std::lround(explorationTime(spec) / spec.period);
   std::int64_t reported = -1;
   const double total = spec.duration + explorationTime(spec);
   // Ctrl-C or SIGTERM: the launcher is told to stop (it stops the four processes, the sim
@@ -136,9 +152,23 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
       usleep(100000);
       return;
     }
-    listen->handle(std::chrono::milliseconds(100));
+    listen->handle(std::chrono::milliseconds(o.live ? 20 : 100));
     const DeformationState* d = deformation->latest();
-    if (d == nullptr || d->tick - reported < std::lround(0.25 / spec.period)) return;
+    if (o.live && d != nullptr && points->latest() != nullptr) {
+      const CameraImage* im = image->latest();
+      if (im != nullptr && im->tick != shown_image && im->encoding == ImageEncoding::kGray8 &&
+          static_cast<std::size_t>(im->width) * static_cast<std::size_t>(im->height) ==
+              im->data.size()) {
+        cv::Mat(im->height, im->width, CV_8UC1, const_cast<std::uint8_t*>(im->data.data()))
+            .copyTo(frame);
+        shown_image = im->tick;
+      }
+      const bool servo = d->phase != RunPhase::kInit;
+      o.live({static_cast<double>(d->tick - init_ticks) * spec.period, servo,
+              servo ? d->dy.norm() : std::numeric_limits<double>::quiet_NaN(), &points->latest()->s,
+              &target_pixels, frame.empty() ? nullptr : &frame, camera.width, camera.height});
+    }
+    if (!o.progress || d == nullptr || d->tick - reported < std::lround(0.25 / spec.period)) return;
     reported = d->tick;
     const double t = static_cast<double>(d->tick) * spec.period;
     const double wall =

@@ -152,6 +152,9 @@ class ExperimentPlant final : public ServoPlant {
   /// The joint velocities of the last command (rad/s), or null without an arm.
   const JointVector* jointCommand() const { return arm_ ? &arm_->omega() : nullptr; }
   void closeVideo() { images_.closeVideo(); }
+  /// The last camera frame rendered (for the tracker or the video), or null.
+  const cv::Mat* lastImage() const { return images_.image().empty() ? nullptr : &images_.image(); }
+  const Rig& rig() const { return rig_; }
   /// The phase and ||dy|| of the last tick, for the next video frame's caption.
   void setCaption(const char* phase, double error_norm) {
     caption_.phase = phase;
@@ -449,6 +452,11 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
     if (trace) trace->add(r);
     const bool servo = r.phase == ServoPhase::kServo;
     plant.setCaption(servo ? "servo" : "init", servo ? r.dy.norm() : kNaN);
+    if (o.live) {
+      const CameraIntrinsics& K = plant.rig().pinhole.intrinsics();
+      o.live({servo ? r.t : r.t - init_time, servo, servo ? r.dy.norm() : kNaN, &r.s,
+              &target_pixels, plant.lastImage(), K.width, K.height});
+    }
     if (log) {
       const PointJacobian* Js = estimator ? &estimator->pointJacobian() : nullptr;
       if (!Js) {

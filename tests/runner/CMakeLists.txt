@@ -194,3 +194,18 @@ foreach(_c IN LISTS _checks)
   add_test(NAME runner_cli_check_refuses_${_name}
     COMMAND ${_cli} 2 --stderr "${_want}" -- check ${CMAKE_CURRENT_BINARY_DIR}/check_${_name}.yaml)
 endforeach()
+
+# The live view under Xvfb (tools/install-deps.sh installs it): screenshots of its windows,
+# embedded and on the processes (with KLT, so with camera frames on the bus).
+find_program(DEFORMSERVO_XVFB_RUN xvfb-run REQUIRED)
+set(_view ${DEFORMSERVO_XVFB_RUN} -a -s "-screen 0 1600x1000x24" ${DEFORMSERVO_PLOT_PYTHON}
+    ${CMAKE_CURRENT_SOURCE_DIR}/check_view.py $<TARGET_FILE:deformservo>)
+add_test(NAME runner_view_embedded
+  COMMAND ${_view} ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
+          ${_out}/view_embedded --set duration=5 --set outputs.plots=false)
+add_test(NAME runner_view_multiprocess
+  COMMAND ${_view} ${PROJECT_SOURCE_DIR}/config/default.yaml ${_out}/view_multiprocess
+          --camera-image --multiprocess --set duration=1 --set controller.exploration.period=0.5
+          --set outputs.plots=false --set outputs.video=false)
+set_tests_properties(runner_view_embedded runner_view_multiprocess PROPERTIES
+  TIMEOUT 300 RUN_SERIAL TRUE)

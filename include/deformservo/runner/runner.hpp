@@ -9,6 +9,7 @@
 
 #include <deformservo/experiment/run_summary.hpp>
 #include <deformservo/runner/experiment.hpp>
+#include <deformservo/runner/live.hpp>
 
 namespace deformservo::runner {
 
@@ -35,6 +36,8 @@ struct RunOptions {
   /// --multiprocess: the sim keeps the control period on the wall clock (TimingMode::kRealtime)
   /// instead of waiting for each command (lockstep).
   bool realtime = false;
+  /// Each tick for a live view (deformservo run --view), or empty.
+  LiveCallback live;
 };
 
 /// What one run (or member) produced.
