@@ -1,4 +1,4 @@
-add_executable(deformservo deformservo_main.cpp multiprocess.cpp)
+add_executable(deformservo deformservo_main.cpp multiprocess.cpp progress.cpp)
 target_link_libraries(deformservo PRIVATE deformservo::runner deformservo::system_experiment
                       deformservo::view)
 # Where the experiment files and the plot tools are in the source tree (an installed copy

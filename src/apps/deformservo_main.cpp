@@ -34,6 +34,7 @@
 
 #include "command_line.hpp"
 #include "multiprocess.hpp"
+#include "progress.hpp"
 
 namespace {
 
@@ -43,6 +44,7 @@ using namespace deformservo::runner;
 
 using apps::kExitBadInput;
 using apps::kExitFailed;
+using apps::ProgressPrinter;
 
 /// A malformed command line found after parsing (exit 2, with a hint).
 class UsageError : public std::invalid_argument {
@@ -129,49 +131,6 @@ void finish(Options& o) {
   }
   if (o.file.empty()) o.file = dataDir("config", DEFORMSERVO_SOURCE_CONFIG_DIR) + "/default.yaml";
 }
-
-/// One line of progress: a bar on a terminal (rewritten in place), else a line per 10 %.
-class ProgressPrinter {
- public:
-  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
-  void operator()(const Progress& p) {
-    if (quiet_) return;
-    // The run ends at convergence, before total_time (the longest it can take): done is 100 %.
-    const bool done = std::string(p.phase) == "done";
-    const double frac = done || p.total_time <= 0 ? 1.0 : std::min(1.0, p.sim_time / p.total_time);
-    char err[32];
-    if (std::isfinite(p.error_norm)) {
-      std::snprintf(err, sizeof err, "%.4g", p.error_norm);
-    } else {
-      std::snprintf(err, sizeof err, "-");
-    }
-    if (p.experiment != name_) {
-      if (tty_ && !name_.empty()) std::fputc('\n', stderr);
-      name_ = p.experiment;
-      next_decile_ = 0;
-    }
-    if (tty_) {
-      constexpr int kWidth = 30;
-      const int fill = static_cast<int>(frac * kWidth);
-      std::fprintf(stderr, "\r%-28.28s [%.*s%*s] %6.1f s (max %.0f)  %-6s |dy| %-10s %7.0f ticks/s",
-                   p.experiment.c_str(), fill, "##############################", kWidth - fill, "",
-                   p.sim_time, p.total_time, p.phase, err, p.ticks_per_s);
-      std::fflush(stderr);
-    } else if (frac * 10 >= next_decile_ || done) {
-      std::fprintf(stderr, "%s: %3.0f %%  t = %6.1f s  %-6s |dy| = %-10s %7.0f ticks/s\n",
-                   p.experiment.c_str(), 100 * frac, p.sim_time, p.phase, err, p.ticks_per_s);
-      next_decile_ = static_cast<int>(frac * 10) + 1;
-    }
-  }
-  void finish() {
-    if (!quiet_ && tty_ && !name_.empty()) std::fputc('\n', stderr);
-  }
-
- private:
-  bool quiet_, tty_;
-  std::string name_;
-  int next_decile_ = 0;
-};
 
 /// "-" for none, else %.4g (or %.2f with fixed).
 std::string fmt(const std::optional<double>& v, bool fixed = false) {

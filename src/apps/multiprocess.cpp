@@ -76,9 +76,12 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   fs::create_directories(o.out_dir);
   const std::string log = o.out_dir + "/run.lcmlog";
   fs::remove(log);
+  // The servo phase starts after the exploration (the adaptive law's: once its samples are in).
+  const bool adaptive = spec.controller.law == LawKind::kAdaptive;
+  double servo_start = adaptive ? std::numeric_limits<double>::quiet_NaN() : explorationTime(spec);
   if (o.progress) {
     o.progress({spec.name, "init", 0.0, spec.duration + explorationTime(spec),
-                std::numeric_limits<double>::quiet_NaN(), 0.0});
+                std::numeric_limits<double>::quiet_NaN(), 0.0, spec.small_val, servo_start});
   }
 
   // Lockstep: every tick waits for its command, so the run is the embedded one, whatever the
@@ -174,9 +177,11 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     const bool init = d->phase == RunPhase::kInit;
-    o.progress({spec.name, init ? "init" : "servo", t, std::max(total, t),
+    if (!init && !std::isfinite(servo_start)) servo_start = t;  // the adaptive law's: now known
+    o.progress({spec.name, init ? "init" : "servo", t,
+                std::isfinite(servo_start) ? servo_start + spec.duration : std::max(total, t),
                 init ? std::numeric_limits<double>::quiet_NaN() : d->dy.norm(),
-                wall > 0 ? static_cast<double>(d->tick) / wall : 0.0});
+                wall > 0 ? static_cast<double>(d->tick) / wall : 0.0, spec.small_val, servo_start});
   };
   const std::string launcher = bin_dir + "/deformservo-launch";
   launcher_pid = spawnChild(launcher, args);
@@ -216,7 +221,8 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
         {spec.name, "done", out.summary.sim_time_s,
          std::max(out.summary.sim_time_s, spec.duration + explorationTime(spec)),
          out.summary.final_error_norm,
-         wall > 0 ? static_cast<double>(out.summary.ticks + out.summary.init_ticks) / wall : 0.0});
+         wall > 0 ? static_cast<double>(out.summary.ticks + out.summary.init_ticks) / wall : 0.0,
+         spec.small_val, servo_start});
   }
   return out;
 }

@@ -409,7 +409,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
                             ? static_cast<double>(ticks - from.ticks) / (wall - from.wall)
                             : 0.0;
     const double total = (std::isfinite(servo_start) ? servo_start : t) + e.duration;
-    o.progress({e.name, phase, t, total, err, rate});
+    o.progress({e.name, phase, t, total, err, rate, e.small_val, servo_start});
   };
   report("target", 0.0, kNaN, 0);
 

@@ -83,6 +83,15 @@ add_test(NAME cli_deformservo_run_help
   COMMAND ${_cli} 0 --stdout "Usage: deformservo run" --stdout "--multiprocess" -- run --help)
 add_test(NAME cli_deformservo_sweep_help
   COMMAND ${_cli} 0 --stdout "usage: deformservo sweep" -- sweep --help)
+# Progress (not a terminal: a line per tenth): the servo phase's way from |dy(0)| to small_val,
+# and the time left bounded by the duration (25 s of servo after 6 s of exploration here).
+add_test(NAME runner_cli_progress_servo_way
+  COMMAND ${_cli} 0 --stderr "servo  |dy| = 0.8058 -> 0.005      0 %" --stderr "  50 %  t ="
+          --stderr "at most   39.9 s left" --stderr "done   |dy| = 0.004982 -> 0.005  100 %"
+          --stderr "at most    0.0 s left" --
+          run ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml
+          --out ${_out}/progress_way --force --set outputs.plots=false --set outputs.video=false
+          --set outputs.oracle_period=0)
 add_test(NAME cli_deformservo_lcm_url_needs_multiprocess
   COMMAND ${_cli} 2 --stderr "--lcm-url requires --multiprocess" -- run --lcm-url memq://)
 # One meaning of exit codes: a URL that LCM has no provider for, or one that joins no processes,

@@ -4,6 +4,7 @@
 // path), and every output of docs/outputs.md in the run directory.
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ struct Progress {
   double total_time;   ///< s, the longest the run can take (all phases)
   double error_norm;   ///< ||dy|| (NaN before the first servo tick)
   double ticks_per_s;  ///< control ticks per wall-clock second, over the last >= 0.2 s
+  double threshold = std::numeric_limits<double>::quiet_NaN();  ///< small_val
+  /// s at which the servo phase starts (NaN while unknown: the adaptive law's sampling).
+  double servo_start = std::numeric_limits<double>::quiet_NaN();
 };
 using ProgressCallback = std::function<void(const Progress&)>;
 
