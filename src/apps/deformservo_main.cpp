@@ -35,6 +35,7 @@
 #include "command_line.hpp"
 #include "multiprocess.hpp"
 #include "progress.hpp"
+#include "signals.hpp"
 
 namespace {
 
@@ -274,6 +275,9 @@ int run(const Options& o) {
   // the user named is reused only with --force.
   prepareOutput(o, spec, ro.out_dir, {}, o.force || o.out.empty());
   ro.realtime = o.mode == "realtime";
+  // Ctrl-C or SIGTERM stops any run cleanly: the processes first, the logs closed whole.
+  const apps::StopSignals signals;
+  ro.stop = &apps::g_stop;
   ProgressPrinter printer(o.quiet);
   ro.progress = [&](const Progress& p) { printer(p); };
   // The view opens with the first tick, at the camera's size; a comparison's members share it.

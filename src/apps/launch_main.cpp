@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     cfg.lcm_url = cfg.lcm_url.empty() ? lease.emplace().url() : apps::processUrl(cfg.lcm_url);
     // The run's id in every header: the processes drop any other run's messages.
     if (cfg.run_id == 0) cfg.run_id = newRunId();
-    apps::installSignalHandlers();
+    const apps::StopSignals signals;
     LcmBus bus(cfg.lcm_url);
     bus.setIdentity({cfg.run_id, static_cast<std::int64_t>(::getpid())});
     // The run's outcome, as deformservo-embedded's: the command's last DEFORMATION against

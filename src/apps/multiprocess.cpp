@@ -29,32 +29,6 @@ namespace {}  // namespace
 
 namespace {
 
-std::atomic<int> g_signal{0};
-void onStopSignal(int sig) { g_signal = sig; }
-
-/// SIGINT and SIGTERM set g_signal while it lives; the previous handlers come back after.
-class StopSignals {
- public:
-  StopSignals() {
-    g_signal = 0;
-    struct sigaction sa {};
-    sa.sa_handler = onStopSignal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
- private:
-  struct sigaction old_int_ {
-  }, old_term_{};
-};
-
 /// s of Algorithm 1 step 1 (ExplorationMotion: 3 x period).
 double explorationTime(const ExperimentSpec& spec) {
   // The adaptive law's sampling phase has no fixed length: known only once it has run.
@@ -141,13 +115,13 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   const long init_ticks = std::lround(explorationTime(spec) / spec.period);
   std::int64_t reported = -1;
   const double total = spec.duration + explorationTime(spec);
-  // Ctrl-C or SIGTERM: the launcher is told to stop (it stops the four processes, the sim
-  // first, and closes the log), and the run ends once it has.
-  const StopSignals signals;
+  // Ctrl-C or SIGTERM (deformservo run's StopSignals): the launcher is told to stop (it stops
+  // the four processes, the sim first, and closes the log), and the run ends once it has.
+  const auto stopped = [&o]() -> int { return o.stop != nullptr ? o.stop->load() : 0; };
   pid_t launcher_pid = -1;
   bool forwarded = false;
   auto poll = [&] {
-    if (g_signal != 0 && !forwarded && launcher_pid > 0) {
+    if (stopped() != 0 && !forwarded && launcher_pid > 0) {
       kill(launcher_pid, SIGTERM);
       forwarded = true;
     }
@@ -186,8 +160,8 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   const std::string launcher = bin_dir + "/deformservo-launch";
   launcher_pid = spawnChild(launcher, args);
   const int status = waitChild(launcher_pid, launcher, poll);
-  if (g_signal != 0) {
-    throw Interrupted(describe("stopped by ", strsignal(g_signal), ": ", launcher, " ",
+  if (stopped() != 0) {
+    throw Interrupted(describe("stopped by ", strsignal(stopped()), ": ", launcher, " ",
                                describeExit(status), " after stopping the processes"));
   }
   // 1 is a failed run: it ended without converging (the outputs say so) or a process failed

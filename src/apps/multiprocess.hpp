@@ -9,12 +9,6 @@
 
 namespace deformservo::runner {
 
-/// A multi-process run stopped by SIGINT or SIGTERM (its processes stopped first); exit 130.
-class Interrupted : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
 /// Runs deformservo-launch (from bin_dir) in lockstep on options.lcm_url with the sim
 /// recording options.out_dir/run.lcmlog, then writes the embedded run's outputs from that log
 /// (outputsFromChannels: the video rendered from the log, jacobian_rel_error from the ORACLE

@@ -24,20 +24,9 @@
 #include <deformservo/transport/channels.hpp>
 
 #include "command_line.hpp"
+#include "signals.hpp"
 
 namespace deformservo::apps {
-
-inline std::atomic<bool> g_stop{false};
-
-inline void onSignal(int) { g_stop = true; }
-
-inline void installSignalHandlers() {
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 using Clock = std::chrono::steady_clock;
 
@@ -65,7 +54,6 @@ class Process {
     status_.process = name_;
     status_.pid = static_cast<std::int32_t>(::getpid());
     bus_.setIdentity({config.run_id, static_cast<std::int64_t>(::getpid())});
-    installSignalHandlers();
   }
   /// Says on stderr what was dropped and why, when anything was.
   ~Process() {
@@ -139,6 +127,7 @@ class Process {
   static constexpr std::chrono::milliseconds kBeat{100}, kBeatLatest{500};
 
   std::string name_;
+  StopSignals signals_;  // first: SIGINT and SIGTERM stop the loops from the start
   LcmBus bus_;
   Publisher<ProcessStatus> status_pub_;
   std::map<std::string, std::int64_t> peers_;  ///< process name -> pid, from STATUS

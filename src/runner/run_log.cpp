@@ -91,7 +91,7 @@ void RunLog::add(long tick, double t, double dt, const TickRecord& r, const Poin
 
 void RunLog::addOracle(long tick, double t, const PointJacobian& Js) {
   const std::int64_t utime = std::llround(t * 1e6);
-  oracle_.header = Header{utime, tick};
+  oracle_.header = Header{utime, oracles_++};  // seq: the channel's own counter
   oracle_.tick = tick;
   oracle_.capture_utime = utime;
   oracle_.estimator = "oracle";
@@ -102,7 +102,7 @@ void RunLog::addOracle(long tick, double t, const PointJacobian& Js) {
 
 void RunLog::addFinal(long tick, double t, const VecX& dy) {
   const std::int64_t utime = std::llround(t * 1e6);
-  deformation_.header = Header{utime, tick};
+  deformation_.header = Header{utime, tick};  // the next after the last tick's
   deformation_.tick = tick;
   deformation_.dy = dy;
   deformation_.y = deformation_.y_desired + dy;

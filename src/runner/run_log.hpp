@@ -48,6 +48,7 @@ class RunLog {
   RobotState state_;
   FeaturePoints points_;
   JacobianEstimate jacobian_, oracle_;
+  std::int64_t oracles_ = 0;  ///< ORACLE messages so far (their seq)
   Command command_;
   DeformationState deformation_;
   tick_t tick_msg_;

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -468,6 +469,16 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
       log->add(tick, static_cast<double>(tick) * dt, dt, r, *Js, estimator_name,
                plant.hasArm() ? &m.q : nullptr, plant.hasArm() ? &m.qdot : nullptr, m.xdot,
                m.tool_position, m.tool_orientation, plant.jointCommand());
+    }
+    if (o.stop != nullptr && o.stop->load() != 0) {
+      // The log and the trace end with this tick, whole; the outputs are not written.
+      if (log) log->close();
+      if (trace) trace->close();
+      plant.closeVideo();
+      throw Interrupted(describe("stopped by ", strsignal(o.stop->load()), " at t = ", plant.time(),
+                                 " s; ", o.out_dir,
+                                 "/run.lcmlog and trace.csv "
+                                 "hold the ticks until then"));
     }
     ++tick;
     if (use_oracle && r.phase == ServoPhase::kServo && tick % oracle_every == 0) {

@@ -218,3 +218,13 @@ add_test(NAME runner_view_multiprocess
           --set outputs.plots=false --set outputs.video=false)
 set_tests_properties(runner_view_embedded runner_view_multiprocess PROPERTIES
   TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Ctrl-C and SIGTERM to an embedded run: exit 130 within a second, the log and trace whole.
+foreach(_sig SIGINT SIGTERM)
+  add_test(NAME runner_interrupt_embedded_${_sig}
+    COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_interrupt.py
+            $<TARGET_FILE:deformservo> ${PROJECT_SOURCE_DIR}/config/foam_three_angles.yaml
+            ${_out}/interrupt_${_sig} ${_sig} --set duration=60 --set outputs.plots=false
+            --set outputs.video=false --set outputs.oracle_period=0)
+  set_tests_properties(runner_interrupt_embedded_${_sig} PROPERTIES TIMEOUT 300)
+endforeach()

@@ -3,8 +3,10 @@
 // (Bullet or analytic), the arm, the camera and tracker, Algorithm 1 or 2 (or a feed-forward
 // path), and every output of docs/outputs.md in the run directory.
 
+#include <atomic>
 #include <functional>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -42,6 +44,16 @@ struct RunOptions {
   bool realtime = false;
   /// Each tick for a live view (deformservo run --view), or empty.
   LiveCallback live;
+  /// Non-zero (a signal number) asks the run to stop: its log and trace are closed intact and
+  /// it throws Interrupted. Null: never.
+  const std::atomic<int>* stop = nullptr;
+};
+
+/// A run stopped through RunOptions::stop (SIGINT, SIGTERM; the processes stopped first);
+/// deformservo run exits 130.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// What one run (or member) produced.
