@@ -46,24 +46,20 @@ const CameraImage* ImageLogFilter::forLog(const CameraImage& image) {
 }
 
 bool ImageLogFilter::forLog(const void* data, std::size_t size, std::vector<std::uint8_t>& out) {
+  const auto as_came = [&] {
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    out.assign(p, p + size);
+    return true;
+  };
   std::string error;
   if (decode(data, size, &message_, &decoded_, &error) != DecodeResult::kOk) {
     ++seen_;  // counted as a frame, logged as it came
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    out.assign(p, p + size);
-    return true;
+    return as_came();
   }
   const CameraImage* keep = forLog(decoded_);
   if (keep == nullptr) return false;
-  if (keep == &decoded_) {
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    out.assign(p, p + size);
-    return true;
-  }
-  if (!encode(*keep, &message_, &out, &error)) {  // cannot happen for a decoded frame
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    out.assign(p, p + size);
-  }
+  // Kept as it is, or (cannot happen for a decoded frame) not encodable again.
+  if (keep == &decoded_ || !encode(*keep, &message_, &out, &error)) return as_came();
   return true;
 }
 

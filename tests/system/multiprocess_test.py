@@ -563,6 +563,25 @@ def heartbeat(bin_dir, port):
         proc.wait(timeout=10)
 
 
+def processes_commanding(lc, bin_dir, port, mode, hold):
+    """The four processes in MODE (stale and hold ticks 2), once 300 OK commands have come,
+    and the lists this listener fills: ROBOT_STATE messages, ticks of OK commands."""
+    p = Processes(bin_dir, port, ["--mode", mode, "--hold-ticks", str(hold),
+                                  "--stale-ticks", "2", "--command-timeout-ms", "50"])
+    states, ok = [], []
+    lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
+
+    def on_command(c, d):
+        m = TYPES[c].decode(d)
+        if m.status == ds.command_t.OK:
+            ok.append(m.tick)
+    lc.subscribe("COMMAND", on_command)
+    if not wait_for(lc, lambda: len(ok) >= 300, 120.0):
+        p.stop()
+        fail(f"only {len(ok)} commands in 120 s (300 before a process is killed or stopped)")
+    return p, states, ok
+
+
 def kill_any(bin_dir, port, name, mode):
     """Any process killed, in either mode: the arm is held within the hold ticks (2) of the
     last command computed from fresh inputs (status OK). The command process's watchdog on
@@ -570,19 +589,8 @@ def kill_any(bin_dir, port, name, mode):
     Every state from tick (last OK command) + hold + 1 on has the same x, whatever the load."""
     lc = lcm_or_skip(port)
     hold = 2
-    p = Processes(bin_dir, port, ["--mode", mode, "--hold-ticks", str(hold),
-                                  "--stale-ticks", "2", "--command-timeout-ms", "50"])
+    p, states, ok = processes_commanding(lc, bin_dir, port, mode, hold)
     try:
-        states, ok = [], []  # ROBOT_STATE messages, ticks of OK commands
-        lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
-
-        def on_command(c, d):
-            m = TYPES[c].decode(d)
-            if m.status == ds.command_t.OK:
-                ok.append(m.tick)
-        lc.subscribe("COMMAND", on_command)
-        if not wait_for(lc, lambda: len(ok) >= 300, 120.0):
-            fail(f"only {len(ok)} commands in 120 s before the kill")
         n0 = len(states)
         p.kill(name)
 
@@ -608,19 +616,8 @@ def stop_any(bin_dir, port, name, mode):
     it has the same x), and then the run resumes (OK commands again, x moving again)."""
     lc = lcm_or_skip(port)
     hold = 2
-    p = Processes(bin_dir, port, ["--mode", mode, "--hold-ticks", str(hold),
-                                  "--stale-ticks", "2", "--command-timeout-ms", "50"])
+    p, states, ok = processes_commanding(lc, bin_dir, port, mode, hold)
     try:
-        states, ok = [], []  # ROBOT_STATE messages, ticks of OK commands
-        lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
-
-        def on_command(c, d):
-            m = TYPES[c].decode(d)
-            if m.status == ds.command_t.OK:
-                ok.append(m.tick)
-        lc.subscribe("COMMAND", on_command)
-        if not wait_for(lc, lambda: len(ok) >= 300, 120.0):
-            fail(f"only {len(ok)} commands in 120 s before the stop")
         p.signal(name, signal.SIGSTOP)
         wait_for(lc, lambda: False, 1.0)
         a = max(ok)  # the last OK command before the stop (and of ticks in flight at it)

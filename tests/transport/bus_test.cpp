@@ -280,13 +280,22 @@ TEST(Log, MissingFileIsAClearError) {
   }
 }
 
+// Bad input (std::invalid_argument, exit 2), refused before LCM prints its own error.
 TEST(LcmBus, UnknownUrlIsAClearError) {
   try {
     LcmBus bus("nosuchprovider://x");
     FAIL() << "expected an error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("nosuchprovider://x"), std::string::npos) << e.what();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'nosuchprovider://x' is no LCM URL"), std::string::npos)
+        << e.what();
   }
+  EXPECT_EQ(lcmUrlError("memq://", false), "");
+  EXPECT_NE(lcmUrlError("memq://", true).find("memq:// is the bus of one process"),
+            std::string::npos);
+  EXPECT_NE(lcmUrlError("file:///tmp/x.lcmlog", true).find("file:// reads or writes a log"),
+            std::string::npos);
+  EXPECT_EQ(lcmUrlError("udpm://239.255.76.67:7667?ttl=0", true), "");
+  EXPECT_NE(lcmUrlError("239.255.76.67:7667", false), "") << "no provider";
 }
 
 // ---- udpm on loopback
