@@ -11,7 +11,8 @@ set(_port 7801)
 foreach(_case same-trajectory kill-command kill-sim launcher-failure realtime heartbeat
         interrupt-run kill-track-realtime kill-estimate-realtime kill-command-realtime
         kill-track-lockstep kill-estimate-lockstep stall forged stop-track-realtime
-        stop-estimate-realtime stop-command-realtime)
+        stop-estimate-realtime stop-command-realtime term-track-realtime term-estimate-realtime
+        term-command-realtime term-command-lockstep)
   add_test(NAME system_multiprocess_${_case}
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${DEFORMSERVO_LCMTYPES_PYTHONPATH}
             ${DEFORMSERVO_PYTHON} ${_mp} $<TARGET_FILE_DIR:deformservo-sim> ${_port} ${_case})

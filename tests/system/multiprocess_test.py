@@ -16,6 +16,8 @@
   multiprocess_test.py BIN_DIR PORT kill-NAME-MODE   NAME (track, estimate, command) killed in
                                                      MODE (lockstep, realtime): the arm held
                                                      within 2 ticks of the last OK command
+  multiprocess_test.py BIN_DIR PORT term-NAME-MODE   NAME sent SIGTERM: as kill, and the command
+                                                     process's last COMMAND is zero velocity
   multiprocess_test.py BIN_DIR PORT stop-NAME-MODE   NAME stopped (SIGSTOP) for 1 s in MODE: the
                                                      arm held within 2 ticks of the last OK
                                                      command, then the run resumes (SIGCONT)
@@ -565,14 +567,17 @@ def heartbeat(bin_dir, port):
 
 def processes_commanding(lc, bin_dir, port, mode, hold):
     """The four processes in MODE (stale and hold ticks 2), once 300 OK commands have come,
-    and the lists this listener fills: ROBOT_STATE messages, ticks of OK commands."""
+    and the lists this listener fills: ROBOT_STATE messages, ticks of OK commands, and every
+    COMMAND (p.commands)."""
     p = Processes(bin_dir, port, ["--mode", mode, "--hold-ticks", str(hold),
                                   "--stale-ticks", "2", "--command-timeout-ms", "50"])
     states, ok = [], []
+    p.commands = []
     lc.subscribe("ROBOT_STATE", lambda c, d: states.append(TYPES[c].decode(d)))
 
     def on_command(c, d):
         m = TYPES[c].decode(d)
+        p.commands.append(m)
         if m.status == ds.command_t.OK:
             ok.append(m.tick)
     lc.subscribe("COMMAND", on_command)
@@ -582,29 +587,39 @@ def processes_commanding(lc, bin_dir, port, mode, hold):
     return p, states, ok
 
 
-def kill_any(bin_dir, port, name, mode):
-    """Any process killed, in either mode: the arm is held within the hold ticks (2) of the
-    last command computed from fresh inputs (status OK). The command process's watchdog on
-    each input sends zero velocity; the sim stops applying a command older than the hold.
-    Every state from tick (last OK command) + hold + 1 on has the same x, whatever the load."""
+def kill_any(bin_dir, port, name, mode, sig=signal.SIGKILL):
+    """Any process killed (SIGKILL) or told to stop (SIGTERM), in either mode: the arm is held
+    within the hold ticks (2) of the last command computed from fresh inputs (status OK). The
+    command process's watchdog on each input sends zero velocity; the sim stops applying a
+    command older than the hold. Every state from tick (last OK command) + hold + 1 on has the
+    same x, whatever the load. A command process stopped by SIGTERM sends zero velocity last."""
     lc = lcm_or_skip(port)
     hold = 2
     p, states, ok = processes_commanding(lc, bin_dir, port, mode, hold)
+    what = "killed" if sig == signal.SIGKILL else "told to stop"
     try:
         n0 = len(states)
-        p.kill(name)
+        p.signal(name, sig)
+        if p.procs[name].wait(timeout=5) not in (0, -signal.SIGKILL):
+            fail(f"{name} {what}: exit {p.procs[name].returncode}")
+        if name == "command" and sig == signal.SIGTERM:
+            wait_for(lc, lambda: False, 0.2)  # its last message, on its way
+            last = p.commands[-1]
+            if any(v != 0 for v in last.v) or any(w != 0 for w in last.omega):
+                fail(f"the command process's last COMMAND (tick {last.tick}) is not zero: "
+                     f"v {list(last.v)}")
 
         def held():
             first = max(ok) + hold + 1
             return [s for s in states[n0:] if s.tick >= first]
         if not wait_for(lc, lambda: len(held()) >= 20, 60.0):
-            fail(f"{name} killed ({mode}): {len(states) - n0} ticks in 60 s, {len(held())} of "
+            fail(f"{name} {what} ({mode}): {len(states) - n0} ticks in 60 s, {len(held())} of "
                  "them past the hold (the sim must go on ticking)")
         tail = held()
         if any(tuple(s.x) != tuple(tail[0].x) for s in tail):
-            fail(f"{name} killed ({mode}): x kept changing from tick {tail[0].tick} (last OK "
+            fail(f"{name} {what} ({mode}): x kept changing from tick {tail[0].tick} (last OK "
                  f"command tick {max(ok)} + hold {hold} + 1)")
-        print(f"kill {name} ({mode}): x constant from tick {tail[0].tick} = last OK command "
+        print(f"{name} {what} ({mode}): x constant from tick {tail[0].tick} = last OK command "
               f"{max(ok)} + {hold} + 1, over {len(tail)} ticks")
     finally:
         p.stop()
@@ -765,6 +780,9 @@ def main():
     elif what.startswith("kill-") and what.count("-") == 2:
         _, name, mode = what.split("-")
         kill_any(bin_dir, port, name, mode)
+    elif what.startswith("term-") and what.count("-") == 2:
+        _, name, mode = what.split("-")
+        kill_any(bin_dir, port, name, mode, signal.SIGTERM)
     elif what.startswith("stop-") and what.count("-") == 2:
         _, name, mode = what.split("-")
         stop_any(bin_dir, port, name, mode)
