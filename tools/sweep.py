@@ -2,9 +2,10 @@
 """deformservo sweep: one experiment over many sampled variations, with success statistics.
 
   deformservo sweep SWEEP.yaml [--out DIR] [-j N] [--set KEY=VALUE]... [--backend local|dask]
-                    [--scheduler ADDRESS] [--force] [--report-only]
+                    [--scheduler ADDRESS] [--force] [--report-only] [--multiprocess]
 
-Each run is `deformservo run BASE --set ... --out DIR/runs/rNNNNN`: an ordinary experiment whose
+Each run is `deformservo run BASE --set ... --out DIR/runs/rNNNNN` (with --multiprocess, on the
+four processes, each run on an LCM port of its own): an ordinary experiment whose
 DIR/runs/rNNNNN/experiment.yaml reproduces it alone. The sweep file's format: docs/sweeps.md.
 Exit status: 0 when the sweep ran (whatever the success rate), 2 for bad input, 1 when runs
 could not be started or the outputs not written, 130 when interrupted (finished runs are kept
@@ -392,15 +393,16 @@ def short(v):
 
 # ---- Running ---------------------------------------------------------------------------------
 
-def run_one(deformservo, base, run, out_dir):
-    """Runs one experiment (on this machine or a worker); returns its record."""
+def run_one(deformservo, base, run, out_dir, run_flags=()):
+    """Runs one experiment (on this machine or a worker); returns its record. run_flags: more
+    flags for `deformservo run` (--multiprocess)."""
     d = Path(out_dir) / "runs" / run["run"]
     d.mkdir(parents=True, exist_ok=True)
     marker = d / "sweep_run.json"
     if marker.exists():
         marker.unlink()
     # --force: the sweep owns its run directories (an interrupted run left its outputs there).
-    cmd = [deformservo, "run", str(base), "--out", str(d), "--quiet", "--force"]
+    cmd = [deformservo, "run", str(base), "--out", str(d), "--quiet", "--force", *run_flags]
     for o in run["overrides"]:
         cmd += ["--set", o]
     t0 = time.monotonic()
@@ -495,7 +497,8 @@ def execute(sweep, runs, args):
         stop = threading.Event()
         with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
             futures = [pool.submit(lambda r=r: None if stop.is_set() else
-                                   run_one(args.deformservo, sweep.base, r, args.out))
+                                   run_one(args.deformservo, sweep.base, r, args.out,
+                                           args.run_flags))
                        for r in todo]
             try:
                 for f in concurrent.futures.as_completed(futures):
@@ -521,8 +524,8 @@ def execute(sweep, runs, args):
             # experiment and --out must be at the same paths on every worker (shared storage).
             client.upload_file(__file__)
             futures = [client.submit(run_one, args.deformservo, str(sweep.base), r,
-                                     str(Path(args.out).resolve()), key=f"{sweep.name}-{r['run']}",
-                                     pure=False)
+                                     str(Path(args.out).resolve()), args.run_flags,
+                                     key=f"{sweep.name}-{r['run']}", pure=False)
                        for r in todo]
             for f in as_completed(futures):
                 res = f.result()
@@ -788,9 +791,13 @@ def main(argv):
                     help="discard the runs of another sweep in --out")
     ap.add_argument("--report-only", action="store_true",
                     help="write the tables, plots and report from the finished runs only")
+    ap.add_argument("--multiprocess", action="store_true",
+                    help="each run on the four LCM processes (deformservo run --multiprocess), "
+                    "on a port of its own: runs at once do not hear each other")
     ap.add_argument("--deformservo", default=shutil.which("deformservo") or "deformservo",
                     help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    args.run_flags = ["--multiprocess"] if args.multiprocess else []
     args.argv = [a for a in argv if a != "--deformservo" and a != args.deformservo]
     if args.jobs < 1:
         ap.error("-j must be at least 1")

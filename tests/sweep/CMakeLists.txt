@@ -1,6 +1,6 @@
 # deformservo sweep on short analytic runs: determinism, resume, strict sweep files, the
 # statistics and plots, and the Dask backend on a local cluster (exit 77 = no dask).
-foreach(_case determinism resume errors stats dask)
+foreach(_case determinism resume errors stats dask multiprocess)
   add_test(NAME sweep_${_case}
     COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py
             $<TARGET_FILE:deformservo> ${PROJECT_SOURCE_DIR}/config

@@ -103,6 +103,23 @@ def determinism(exe, config, work):
     print(f"determinism: {len(ra)} identical rows; r00004 reproduced from its experiment.yaml")
 
 
+def multiprocess(exe, config, work):
+    """-j 2 on the processes: the runs at once do not hear each other, and give the rows of the
+    embedded sweep (lockstep with the ideal arm is the embedded run, bit for bit)."""
+    f = sweep_file(work, config, "mp", samples=2)
+    emb, mp = Path(work) / "embedded", Path(work) / "multiprocess"
+    for out, extra in ((emb, []), (mp, ["--multiprocess"])):
+        shutil.rmtree(out, ignore_errors=True)
+        r = run(exe, [str(f), "--out", str(out), "-j", "2", *extra])
+        if r.returncode != 0:
+            fail(f"sweep {extra} exit {r.returncode}: {r.stderr}")
+    re_, rm = rows(emb), rows(mp)
+    if len(re_) != 4 or re_ != rm:
+        diff = [(a, b) for a, b in zip(re_, rm) if a != b][:1]
+        fail(f"the sweep on the processes differs from the embedded one: {diff}")
+    print(f"multiprocess: {len(rm)} rows of a -j 2 sweep on the processes as the embedded ones")
+
+
 def resume(exe, config, work):
     f = sweep_file(work, config, "res", samples=4)
     out = Path(work) / "res"
@@ -239,7 +256,7 @@ def main(argv):
     exe, config, work, case = argv
     Path(work).mkdir(parents=True, exist_ok=True)
     {"determinism": determinism, "resume": resume, "errors": errors, "dask": dask,
-     "stats": stats}[case](exe, config, work)
+     "stats": stats, "multiprocess": multiprocess}[case](exe, config, work)
     return 0
 
 
