@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include <deformservo/core/check.hpp>
@@ -114,6 +115,7 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   std::int64_t shown_image = -1;
   const long init_ticks = std::lround(explorationTime(spec) / spec.period);
   std::int64_t reported = -1;
+  std::pair<double, std::int64_t> rate_from{0.0, 0};  // wall s and tick of the last report
   const double total = spec.duration + explorationTime(spec);
   // Ctrl-C or SIGTERM (deformservo run's StopSignals): the launcher is told to stop (it stops
   // the four processes, the sim first, and closes the log), and the run ends once it has.
@@ -152,10 +154,16 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     const bool init = d->phase == RunPhase::kInit;
     if (!init && !std::isfinite(servo_start)) servo_start = t;  // the adaptive law's: now known
+    // ticks/s since the last report (>= 0.25 s of run apart), not since the start: the
+    // processes' start-up would weigh on it for the whole run.
+    const double rate = wall > rate_from.first ? static_cast<double>(d->tick - rate_from.second) /
+                                                     (wall - rate_from.first)
+                                               : 0.0;
+    rate_from = {wall, d->tick};
     o.progress({spec.name, init ? "init" : "servo", t,
                 std::isfinite(servo_start) ? servo_start + spec.duration : std::max(total, t),
-                init ? std::numeric_limits<double>::quiet_NaN() : d->dy.norm(),
-                wall > 0 ? static_cast<double>(d->tick) / wall : 0.0, spec.small_val, servo_start});
+                init ? std::numeric_limits<double>::quiet_NaN() : d->dy.norm(), rate,
+                spec.small_val, servo_start});
   };
   const std::string launcher = bin_dir + "/deformservo-launch";
   launcher_pid = spawnChild(launcher, args);
