@@ -410,12 +410,13 @@ def run_one(deformservo, base, run, out_dir, run_flags=()):
         code = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
     if code < 0 or code == 130:  # killed (an interrupted sweep): not a result, run it again
         return None
-    rec = {"overrides": run["overrides"], "exit": code, "process_s": time.monotonic() - t0}
+    rec = {"overrides": run["overrides"], "run_flags": list(run_flags), "exit": code,
+           "process_s": time.monotonic() - t0}
     marker.write_text(json.dumps(rec) + "\n", encoding="utf-8")
     return run["run"], rec
 
 
-def finished(out, run):
+def finished(out, run, run_flags=()):
     """The record of a run done by an earlier call with the same overrides, or None."""
     marker = Path(out) / "runs" / run["run"] / "sweep_run.json"
     try:
@@ -425,6 +426,10 @@ def finished(out, run):
     if rec.get("overrides") != run["overrides"]:
         raise SweepError(marker, 0, None, "this run directory holds a run of another sweep "
                          "(different overrides); use another --out or --force")
+    if rec.get("run_flags", []) != list(run_flags):
+        raise SweepError(marker, 0, None, f"this run ran with {rec.get('run_flags', [])}, this "
+                         f"sweep runs with {list(run_flags)} (--multiprocess): use another "
+                         "--out or --force")
     return rec
 
 
@@ -473,7 +478,7 @@ def execute(sweep, runs, args):
     """Runs what is not done yet; returns {run id: record}."""
     records, todo = {}, []
     for r in runs:
-        rec = finished(args.out, r)
+        rec = finished(args.out, r, args.run_flags)
         if rec is None:
             todo.append(r)
         else:
@@ -817,7 +822,7 @@ def main(argv):
                                                                   "overrides")} for r in runs]},
             indent=1) + "\n", encoding="utf-8")
         if args.report_only:
-            records = {r["run"]: rec for r in runs if (rec := finished(out, r))}
+            records = {r["run"]: rec for r in runs if (rec := finished(out, r, args.run_flags))}
         else:
             check = subprocess.run([args.deformservo, "check", str(sweep.base)] +
                                    [a for o in runs[0]["overrides"] for a in ("--set", o)],

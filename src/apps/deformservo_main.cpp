@@ -323,7 +323,10 @@ int run(const Options& o) {
   }
   printer.finish();
   if (live && !o.view_screenshot.empty()) live->screenshot(o.view_screenshot);
-  return conclude(o, ro.out_dir, outs, files);
+  const int code = conclude(o, ro.out_dir, outs, files);
+  // A signal after the last tick (the video, the plots) still means: stopped.
+  if (apps::g_stop != 0) throw Interrupted(describe("stopped by ", strsignal(apps::g_stop)));
+  return code;
 }
 
 /// `deformservo report`: a run's outputs from its LCM log, as the run would have written them.
@@ -338,10 +341,15 @@ int report(const Options& o) {
   prepareOutput(o, spec, o.out, {o.file, o.experiment}, o.force);
   const RunOptions ro = runOptions(o, o.out);
   std::vector<RunOutcome> outs{reportFromLog(o.file, spec, ro)};
+  // The experiment beside the outputs, with the overrides applied (in place: through a
+  // temporary file, as the source may be that file).
   const fs::path copy = fs::path(o.out) / "experiment.yaml";
   std::error_code ec;
-  if (!fs::equivalent(copy, o.experiment, ec)) {
-    writeExperimentFile(o.experiment, o.overrides, spec.name, copy.string());
+  const bool same = fs::equivalent(copy, o.experiment, ec);
+  if (!same || !o.overrides.empty()) {
+    const fs::path tmp = copy.string() + ".tmp";
+    writeExperimentFile(o.experiment, o.overrides, spec.name, tmp.string());
+    fs::rename(tmp, copy);
     outs.front().files.push_back("experiment.yaml");
   }
   return conclude(o, o.out, outs, {});
@@ -448,6 +456,9 @@ int main(int argc, char** argv) {
     return 130;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "deformservo: %s\nRun with --help for more information.\n", e.what());
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {  // bad input found late (a URL, a log's sizes)
+    std::fprintf(stderr, "deformservo: %s\n", e.what());
     return kExitBadInput;
   } catch (const std::exception& e) {  // the input was valid: the run failed
     std::fprintf(stderr, "deformservo: run failed: %s\n", e.what());

@@ -28,7 +28,6 @@ namespace {
 
 using namespace deformservo;
 
-/// As deformservo-embedded: the run ended normally but ||dy|| is not below small_val.
 /// No heartbeat for this long: the process is named as stalled.
 constexpr std::chrono::milliseconds kStallAfter{1000};
 

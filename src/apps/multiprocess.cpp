@@ -167,7 +167,14 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   };
   const std::string launcher = bin_dir + "/deformservo-launch";
   launcher_pid = spawnChild(launcher, args);
-  const int status = waitChild(launcher_pid, launcher, poll);
+  int status = 0;
+  try {
+    status = waitChild(launcher_pid, launcher, poll);
+  } catch (...) {  // the view or the progress failed: the processes must not run on
+    kill(launcher_pid, SIGTERM);
+    waitChild(launcher_pid, launcher, [] { usleep(100000); });
+    throw;
+  }
   if (stopped() != 0) {
     throw Interrupted(describe("stopped by ", strsignal(stopped()), ": ", launcher, " ",
                                describeExit(status), " after stopping the processes"));
@@ -186,8 +193,16 @@ RunOutcome runMultiprocess(const ExperimentSpec& spec, const RunOptions& o,
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   RunOutcome out;
+  const RunChannels channels = readRunChannels(log);
+  // A run that ended did so at the command's FINAL: without one (a real-time log is read
+  // with its gaps) a process failed, whatever the log still gives.
+  const bool ended = std::any_of(channels.ticks.begin(), channels.ticks.end(), [](const auto& t) {
+    return t.have_deformation && t.deformation.phase == RunPhase::kFinal;
+  });
+  if (WEXITSTATUS(status) != 0 && !ended)
+    throw failed("; the log has no FINAL: the run did not end");
   try {
-    out = outputsFromChannels(spec, readRunChannels(log), o, wall,
+    out = outputsFromChannels(spec, channels, o, wall,
                               o.realtime ? LogCompleteness::kGaps : LogCompleteness::kEveryTick);
   } catch (const std::runtime_error& e) {
     if (WEXITSTATUS(status) == 0) throw;

@@ -9,7 +9,8 @@
 
 namespace deformservo::runner {
 
-/// Runs deformservo-launch (from bin_dir) in lockstep on options.lcm_url with the sim
+/// Runs deformservo-launch (from bin_dir) in lockstep (options.realtime: in real time) on
+/// options.lcm_url with the sim
 /// recording options.out_dir/run.lcmlog, then writes the embedded run's outputs from that log
 /// (outputsFromChannels: the video rendered from the log, jacobian_rel_error from the ORACLE
 /// channel). Throws std::invalid_argument naming the key when the experiment uses something

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include <deformservo/core/check.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/system/replay.hpp>
 #include <deformservo/transport/bus.hpp>
@@ -59,6 +60,10 @@ int replayWithExperiment(const runner::ExperimentSpec& spec, const std::string& 
                          std::vector<std::string> estimators, const std::string& out_path,
                          const std::string& json_path) {
   if (estimators.empty()) estimators.push_back(spec.estimator.type);
+  if (!out_path.empty() && estimators.size() > 1) {  // one log, one estimator's time line
+    throw std::invalid_argument(describe("--out takes the estimates of one estimator, got ",
+                                         estimators.size(), ": replay each into its own log"));
+  }
   const RunChannels channels = readRunChannels(in);
   std::unique_ptr<JacobianLog> log;
   if (!out_path.empty()) log = std::make_unique<JacobianLog>(out_path);

@@ -388,6 +388,10 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     }
     const LoggedTick& lt = ch.ticks[n];
     if (lt.have_deformation) last_deformation = &lt, last_deformation_tick = t;
+    // The servo clock starts at the first servo DEFORMATION, whether its tick is whole or not.
+    if (lt.have_deformation && lt.deformation.phase != RunPhase::kInit && init_ticks < 0) {
+      init_ticks = t;
+    }
     const bool final_phase = lt.have_deformation && lt.deformation.phase == RunPhase::kFinal;
     const char* missing = !lt.have_deformation ? "DEFORMATION"
                           : final_phase        ? nullptr
@@ -406,7 +410,6 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     }
     const DeformationState& d = lt.deformation;
     const bool servo = d.phase != RunPhase::kInit;
-    if (servo && init_ticks < 0) init_ticks = t;
     const double t_phase = static_cast<double>(servo ? t - init_ticks : t) * dt;
     if (final_phase || (servo && t - init_ticks == max_servo)) {
       acc.addFinalMeasurement(t_phase, d.dy);  // Algorithm 1 step 10: no command follows

@@ -51,6 +51,7 @@ bool ImageLogFilter::forLog(const void* data, std::size_t size, std::vector<std:
     out.assign(p, p + size);
     return true;
   };
+  if (!policy_.keep) return false;  // none: no CAMERA_IMAGE at all, decodable or not
   std::string error;
   if (decode(data, size, &message_, &decoded_, &error) != DecodeResult::kOk) {
     ++seen_;  // counted as a frame, logged as it came

@@ -65,11 +65,13 @@ std::string Bus::dropSummary() const {
 }
 
 std::string lcmUrlError(const std::string& url, bool across_processes) {
+  if (url.empty()) return {};  // LCM's own default (its $LCM_DEFAULT_URL, else udpm)
   const std::size_t sep = url.find("://");
   const std::string provider = sep == std::string::npos ? std::string() : url.substr(0, sep);
-  if (provider != "udpm" && provider != "tcpq" && provider != "memq" && provider != "file") {
-    return "'" + url + "' is no LCM URL: expected udpm://GROUP:PORT[?options] (or tcpq://, " +
-           "memq://, file://)";
+  if (provider != "udpm" && provider != "mpudpm" && provider != "tcpq" && provider != "memq" &&
+      provider != "file") {
+    return "'" + url + "' is no LCM URL: expected udpm://GROUP:PORT[?options] (or mpudpm://, " +
+           "tcpq://, memq://, file://)";
   }
   if (across_processes && (provider == "memq" || provider == "file")) {
     return "'" + url + "' joins no processes (" +

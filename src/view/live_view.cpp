@@ -67,6 +67,11 @@ void LiveView::show(const runner::LiveTick& f) {
   if (f.s != nullptr) s_ = *f.s;
   if (f.s_target != nullptr) s_target_ = *f.s_target;
   have_frame_ = true;
+  // Time going back is the next run (a comparison's member): its own curve.
+  if (f.t < last_plot_t_ - 0.5) {
+    plot_->resetPointList(0);
+    last_plot_t_ = -1e300;
+  }
   // The plot takes a point every 20 ms of run: a curve, not 250 points a second.
   if (f.servo && std::isfinite(f.error_norm) && f.error_norm > 0 && f.t - last_plot_t_ >= 0.02) {
     plot_->plot(0, 0, f.t, std::log10(f.error_norm));

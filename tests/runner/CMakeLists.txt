@@ -206,7 +206,10 @@ endforeach()
 
 # The live view under Xvfb (tools/install-deps.sh installs it): screenshots of its windows,
 # embedded and on the processes (with KLT, so with camera frames on the bus).
-find_program(DEFORMSERVO_XVFB_RUN xvfb-run REQUIRED)
+find_program(DEFORMSERVO_XVFB_RUN xvfb-run)
+if(NOT DEFORMSERVO_XVFB_RUN)
+  message(WARNING "no xvfb-run (tools/install-deps.sh installs xvfb): the live view is not tested")
+else()
 set(_view ${DEFORMSERVO_XVFB_RUN} -a -s "-screen 0 1600x1000x24" ${DEFORMSERVO_PLOT_PYTHON}
     ${CMAKE_CURRENT_SOURCE_DIR}/check_view.py $<TARGET_FILE:deformservo>)
 add_test(NAME runner_view_embedded
@@ -218,6 +221,7 @@ add_test(NAME runner_view_multiprocess
           --set outputs.plots=false --set outputs.video=false)
 set_tests_properties(runner_view_embedded runner_view_multiprocess PROPERTIES
   TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
 
 # Ctrl-C and SIGTERM to an embedded run: exit 130 within a second, the log and trace whole.
 foreach(_sig SIGINT SIGTERM)

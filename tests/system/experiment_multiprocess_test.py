@@ -321,6 +321,13 @@ def report(bin_dir, config, port, overrides):
         run_report(bin_dir, [log, "--force", "--quiet"], rc, "--force")
         if read_bytes(log) != before or not os.path.isfile(os.path.join(mp, "experiment.yaml")):
             fail("report --force in the run's directory changed its log or its experiment")
+        # With --set, the experiment beside the outputs is rewritten with it (in place).
+        exp = read_bytes(os.path.join(mp, "experiment.yaml"))
+        run_report(bin_dir, [log, "--force", "--quiet", "--set", "outputs.video=false"], rc,
+                   "--set")
+        again = read_bytes(os.path.join(mp, "experiment.yaml"))
+        if again == exp or b"video" not in again:
+            fail("report --set left the experiment beside the outputs without the override")
         same_summary(read_json(os.path.join(emb, "summary.json")),
                      read_json(os.path.join(mp, "summary.json")), "the report in place")
         # No experiment beside the log, and a comparison: bad input.
@@ -362,6 +369,10 @@ def replay(bin_dir, config, overrides, run_dir, d):
             fail(f"replay {key} {own[key]!r}, the run's summary {s[key]!r}")
     if other["online_max_difference"] is not None or other["jacobian_rel_error"] is None:
         fail(f"broyden's row {other}")
+    r = subprocess.run([*cmd, "--estimators", "broyden,affine", "--out",
+                        os.path.join(d, "J.lcmlog")], timeout=600, capture_output=True, text=True)
+    if r.returncode != 2 or "one estimator" not in r.stderr:
+        fail(f"replay --out with two estimators: exit {r.returncode}, {r.stderr}")
     r = subprocess.run([*cmd, "--set", "controller.flow_gamma=5"], timeout=600,
                        capture_output=True, text=True)
     if r.returncode != 0 or "warning" not in r.stderr or "differs from the log's J-hat" not in \

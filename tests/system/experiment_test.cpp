@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <support/alloc_counter.hpp>
 #include <vector>
@@ -784,18 +785,31 @@ TEST(ExperimentReport, GapsOfARealTimeLogAreLeftOutAndCounted) {
   RunChannels gaps = rec.channels;
   gaps.ticks[static_cast<std::size_t>(n - 20)].have_command = false;
   gaps.ticks[static_cast<std::size_t>(n - 10)].have_points = false;
-  runner::RunOptions ro;
+  // The first servo tick incomplete too: the servo clock still starts there.
+  const auto first_servo = static_cast<std::size_t>(runner::explorationTicks(spec));
+  ASSERT_NE(gaps.ticks[first_servo].deformation.phase, RunPhase::kInit);
+  ASSERT_EQ(gaps.ticks[first_servo - 1].deformation.phase, RunPhase::kInit);
+  gaps.ticks[first_servo].have_jacobian = false;
+  runner::RunOptions ro, ro_full;
   ro.out_dir = tempDir("gaps");
+  ro_full.out_dir = tempDir("full");
   EXPECT_THROW(outputsFromChannels(spec, gaps, ro, 0.0), std::runtime_error);
-  const runner::RunOutcome full = outputsFromChannels(spec, rec.channels, ro, 0.0);
+  const runner::RunOutcome full = outputsFromChannels(spec, rec.channels, ro_full, 0.0);
   const runner::RunOutcome left = outputsFromChannels(spec, gaps, ro, 0.0, LogCompleteness::kGaps);
-  EXPECT_EQ(left.summary.ticks, full.summary.ticks - 2);
+  EXPECT_EQ(left.summary.ticks, full.summary.ticks - 3);
   EXPECT_EQ(left.summary.final_error_norm, full.summary.final_error_norm);
+  const auto last_t = [](const std::string& dir) {
+    std::ifstream f(dir + "/trace.csv");
+    std::string line, last;
+    while (std::getline(f, line)) last = line;
+    return last.substr(0, last.find(','));
+  };
+  EXPECT_EQ(last_t(ro.out_dir), last_t(ro_full.out_dir)) << "one servo clock";
   const auto noted = [](const runner::RunOutcome& r, const std::string& what) {
     return std::any_of(r.notes.begin(), r.notes.end(),
                        [&](const std::string& s) { return s.find(what) != std::string::npos; });
   };
-  EXPECT_TRUE(noted(left, "2 ticks of the log lack one of their messages"));
+  EXPECT_TRUE(noted(left, "3 ticks of the log lack one of their messages"));
 
   RunChannels cut = rec.channels;
   cut.ticks.resize(static_cast<std::size_t>(n - 5));  // no FINAL

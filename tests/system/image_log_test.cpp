@@ -76,10 +76,10 @@ TEST(ImageLog, CompressesAsItSaysAndDecodesToTheFrame) {
   EXPECT_EQ(jpeg_filter.forLog(*j), j) << "a compressed frame is kept as it is";
   CameraImage empty;  // a valid 0 x 0 GRAY8 frame, which OpenCV's encoders refuse
   EXPECT_EQ(jpeg_filter.forLog(empty), &empty);
-  CameraImage odd = raw;  // 1 x N: encodable, and not the frames the renderer makes
+  CameraImage odd = raw;  // 307200 x 1: wider than JPEG's 65535 px, OpenCV refuses it
   odd.width = static_cast<int>(raw.data.size());
   odd.height = 1;
-  EXPECT_NE(jpeg_filter.forLog(odd), nullptr);
+  EXPECT_EQ(jpeg_filter.forLog(odd), &odd) << "an unencodable frame is logged as it came";
 }
 
 TEST(ImageLog, KeepsOneFrameInEveryNOrNone) {
@@ -98,6 +98,9 @@ TEST(ImageLog, KeepsOneFrameInEveryNOrNone) {
   ASSERT_TRUE(parseImageLog("none", &none));
   ImageLogFilter n(none);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(n.forLog(raw), nullptr);
+  const std::uint8_t junk[] = {1, 2, 3};
+  std::vector<std::uint8_t> out;
+  EXPECT_FALSE(n.forLog(junk, sizeof junk, out)) << "none logs no CAMERA_IMAGE, decodable or not";
   ImageLogPolicy bad;
   bad.every = 0;
   EXPECT_THROW(ImageLogFilter{bad}, std::invalid_argument);

@@ -101,9 +101,9 @@ class Bus {
 /// camera images (bench/RESULTS.md, "Transport").
 std::string defaultUdpmUrl();
 
-/// Why `url` cannot carry a run (empty: it can): a provider LCM does not have (udpm, tcpq,
-/// memq, file), or, when the run is several processes, a bus that joins none (memq:// lives in
-/// one process, file:// is a log).
+/// Why `url` cannot carry a run (empty: it can): a provider LCM does not have (udpm, mpudpm,
+/// tcpq, memq, file), or, when the run is several processes, a bus that joins none (memq://
+/// lives in one process, file:// is a log). "" is LCM's default URL.
 std::string lcmUrlError(const std::string& url, bool across_processes);
 
 /// A udpm URL of a run's own, so that concurrent runs on one machine do not hear each other
