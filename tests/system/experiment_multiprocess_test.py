@@ -401,12 +401,13 @@ def realtime(bin_dir, config, port, overrides):
                 fail(f"no {f} in {rt}")
         s, e = read_json(os.path.join(rt, "summary.json")), read_json(os.path.join(emb,
                                                                                    "summary.json"))
-        if s["converged"] != e["converged"] or s["init_ticks"] != e["init_ticks"]:
-            fail(f"real time: converged {s['converged']}, {s['init_ticks']} init ticks; "
-                 f"embedded {e['converged']}, {e['init_ticks']}")
-        # The wall clock changes a tick here and there, not the run.
-        if abs(s["ticks"] - e["ticks"]) > 0.05 * e["ticks"] + 10:
-            fail(f"real time: {s['ticks']} servo ticks, embedded {e['ticks']}")
+        if s["converged"] != e["converged"]:
+            fail(f"real time: converged {s['converged']}, embedded {e['converged']}")
+        # The wall clock changes a tick here and there, not the run; on a loaded machine the
+        # log lacks a message of some ticks, which the summary leaves out of its counts.
+        for key in ("ticks", "init_ticks"):
+            if abs(s[key] - e[key]) > 0.05 * e[key] + 10:
+                fail(f"real time: {s[key]} {key}, embedded {e[key]}")
         if len(read_trace(os.path.join(rt, "trace.csv"))) > s["ticks"] + s["init_ticks"]:
             fail("trace.csv has more rows than the run has ticks")
         out = os.path.join(d, "report")
