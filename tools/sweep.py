@@ -35,7 +35,9 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 SUMMARY_FIELDS = ["converged", "settle_time_s", "initial_error_norm", "final_error_norm",
                   "jacobian_rel_error", "flow_rms", "flow_roughness", "max_ee_speed",
-                  "saturated_ticks", "rank_deficient_ticks", "ticks", "init_ticks",
+                  "saturated_ticks", "rank_deficient_ticks", "oracle_samples",
+                  "oracle_condition_min", "rank_loss_samples", "rank_loss_plant_singular",
+                  "ticks", "init_ticks",
                   "wall_time_s"]
 DISTRIBUTIONS = ("uniform", "log_uniform", "normal", "integer", "choice", "sphere")
 
@@ -632,6 +634,7 @@ def write_outputs(sweep, runs, records, args):
             "jacobian_rel_error_median": median(row["jacobian_rel_error"] for row in valid),
             "saturated_ticks_median": median(row["saturated_ticks"] for row in valid),
             "rank_deficient_ticks_median": median(row["rank_deficient_ticks"] for row in valid),
+            **failure_causes(valid),
             "wall_median_s": median(row["process_s"] for row in g)})
     with open(out / "groups.csv", "w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=list(groups[0].keys()) if groups else ["group"])
@@ -642,6 +645,18 @@ def write_outputs(sweep, runs, records, args):
     plots = plot(sweep, rows, groups, out)
     report(sweep, rows, groups, table, plots, out, args)
     return groups
+
+
+def failure_causes(valid):
+    """The failed runs by what the oracle says of their rank loss: J-hat deficient where the
+    plant was too (a singular configuration), J-hat deficient only where the plant was not (the
+    estimate drifted), or neither at an oracle sample (other; also runs without an oracle)."""
+    failed = [row for row in valid if row["status"] == "failed"]
+    singular = sum(1 for row in failed if (row.get("rank_loss_plant_singular") or 0) > 0)
+    drift = sum(1 for row in failed if (row.get("rank_loss_plant_singular") or 0) == 0
+                and (row.get("rank_loss_samples") or 0) > 0)
+    return {"failed_singular_plant": singular, "failed_drift": drift,
+            "failed_other": len(failed) - singular - drift}
 
 
 def fmt(v, digits=3):
@@ -655,7 +670,8 @@ def fmt(v, digits=3):
 def groups_markdown(groups):
     head = ("| group | runs | converged | success (95 % CI) | settle median / p90 s | "
             "final error median | J-hat error median | saturated ticks | rank-deficient ticks "
-            "| wall s |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
+            "| failed: singular plant / drift / other | wall s |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
     lines = []
     for g in groups:
         rate = "-" if g["success_rate"] is None else \
@@ -665,7 +681,8 @@ def groups_markdown(groups):
                      f"{fmt(g['settle_median_s'])} / {fmt(g['settle_p90_s'])} | "
                      f"{fmt(g['final_error_median'])} | {fmt(g['jacobian_rel_error_median'])} | "
                      f"{fmt(g['saturated_ticks_median'])} | "
-                     f"{fmt(g['rank_deficient_ticks_median'])} | {fmt(g['wall_median_s'])} |")
+                     f"{fmt(g['rank_deficient_ticks_median'])} | {g['failed_singular_plant']} / "
+                     f"{g['failed_drift']} / {g['failed_other']} | {fmt(g['wall_median_s'])} |")
     return head + "\n".join(lines) + "\n"
 
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <deformservo/control/pseudo_inverse.hpp>
 #include <deformservo/core/check.hpp>
 #include <deformservo/experiment/run_summary.hpp>
 
@@ -27,6 +28,9 @@ void RunSummaryConfig::validate() const {
   DS_REQUIRE(velocity_limits.size() == 0 || velocity_limits.size() == kDof,
              "RunSummaryConfig.velocity_limits",
              describe("needs ", kDof, " limits or none, got ", velocity_limits.size()));
+  DS_REQUIRE(singular_threshold > 0 && singular_threshold < 1,
+             "RunSummaryConfig.singular_threshold",
+             describe("must be in (0, 1), got ", singular_threshold));
 }
 
 RunSummaryAccumulator::RunSummaryAccumulator(RunSummaryConfig config) : config_(std::move(config)) {
@@ -94,6 +98,18 @@ void RunSummaryAccumulator::add(const TickRecord& tick, const TickExtras& extras
       jac_rel_sum_ += rel;
       ++jac_samples_;
     }
+    if (Jo.allFinite() && tick.J.allFinite()) {
+      const PseudoInverseReport plant = singularReport(Jo, config_.singular_threshold);
+      const PseudoInverseReport est = singularReport(tick.J, config_.singular_threshold);
+      ++oracle_samples_;
+      if (plant.sigma_max > 0) {
+        oracle_condition_min_ = std::min(oracle_condition_min_, plant.sigma_min / plant.sigma_max);
+      }
+      if (est.rank_deficient) {
+        ++rank_loss_;
+        if (plant.rank_deficient) ++rank_loss_singular_;
+      }
+    }
   }
 }
 
@@ -139,6 +155,10 @@ RunSummary RunSummaryAccumulator::summary(double wall_time_s) const {
     r.flow_roughness = std::sqrt(rough_sq_ / static_cast<double>(rough_samples_));
   }
   if (jac_samples_ > 0) r.jacobian_rel_error = jac_rel_sum_ / static_cast<double>(jac_samples_);
+  r.oracle_samples = oracle_samples_;
+  if (std::isfinite(oracle_condition_min_)) r.oracle_condition_min = oracle_condition_min_;
+  r.rank_loss_samples = rank_loss_;
+  r.rank_loss_plant_singular = rank_loss_singular_;
   r.deadline_misses = deadline_misses_;
   r.saturated_ticks = saturated_;
   r.rank_deficient_ticks = rank_deficient_;
@@ -189,6 +209,10 @@ void writeSummaryJson(const RunSummary& s, std::ostream& out) {
   j["flow_rms_per_feature"] = numbers(s.flow_rms_per_feature);
   j["flow_roughness"] = number(s.flow_roughness);
   j["jacobian_rel_error"] = number(s.jacobian_rel_error);
+  j["oracle_samples"] = s.oracle_samples;
+  j["oracle_condition_min"] = number(s.oracle_condition_min);
+  j["rank_loss_samples"] = s.rank_loss_samples;
+  j["rank_loss_plant_singular"] = s.rank_loss_plant_singular;
   j["deadline_misses"] = s.deadline_misses;
   j["saturated_ticks"] = s.saturated_ticks;
   j["rank_deficient_ticks"] = s.rank_deficient_ticks;

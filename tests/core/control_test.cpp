@@ -77,6 +77,39 @@ TEST(PseudoInverse, DampsAndReportsRankLoss) {
   EXPECT_THROW(DampedPseudoInverse(PseudoInverseConfig{1.5, 1e-2}), std::invalid_argument);
 }
 
+TEST(PseudoInverse, SingularReportIsTheSvdsAndItsWeakDirection) {
+  DS_SEEDED_RNG(rng);
+  for (int h = 1; h <= 5; ++h) {
+    for (int i = 0; i < 20; ++i) {
+      const DeformationJacobian J = randomJ(rng, h);
+      const Eigen::JacobiSVD<MatX> svd(J, Eigen::ComputeFullV);
+      const int r = std::min(h, 3);
+      const auto rep = singularReport(J, 0.02);
+      EXPECT_EQ(rep.rank_expected, r);
+      EXPECT_NEAR(rep.sigma_max, svd.singularValues()(0), 1e-9 * rep.sigma_max);
+      EXPECT_NEAR(rep.sigma_min, svd.singularValues()(r - 1), 1e-9 * rep.sigma_max);
+      // The weak direction is V's column of sigma_min (up to sign), so |J d| = sigma_min.
+      EXPECT_NEAR(rep.weak_direction.norm(), 1.0, 1e-12);
+      EXPECT_NEAR(std::abs(rep.weak_direction.dot(svd.matrixV().col(r - 1))), 1.0, 1e-6)
+          << "h = " << h;
+      EXPECT_NEAR((J * rep.weak_direction).norm(), rep.sigma_min, 1e-9 * rep.sigma_max);
+      EXPECT_EQ(rep.rank_deficient, rep.sigma_min < 0.02 * rep.sigma_max);
+      // The damped pseudo-inverse reports the same.
+      DampedPseudoInverse pinv;
+      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp(3, h);
+      const auto damped = pinv.compute(J, Jp);
+      EXPECT_EQ(damped.sigma_min, rep.sigma_min);
+      EXPECT_EQ(damped.weak_direction, rep.weak_direction);
+    }
+  }
+  DeformationJacobian J(2, 3);
+  J << 1, 0, 0, 0, 0.01, 0;  // sigma 1 and 0.01: below 0.02, above 0.005
+  EXPECT_TRUE(singularReport(J, 0.02).rank_deficient);
+  EXPECT_FALSE(singularReport(J, 0.005).rank_deficient);
+  EXPECT_NEAR(std::abs(singularReport(J, 0.02).weak_direction.y()), 1.0, 1e-12)
+      << "not z, J's structural null direction for h = 2";
+}
+
 TEST(SaturatedPotential, GradientIsTheDerivativeOfTheValue) {  // eq 69
   SaturatedPotential U{3.0, (VecX(3) << 0.25, 0.15, 20.0).finished()};
   DS_SEEDED_RNG(rng);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <deformservo/estimation/registry.hpp>
@@ -64,6 +65,63 @@ TEST(RunSummary, EveryFieldMatchesTheHandComputedValues) {
   EXPECT_EQ(s.rank_deficient_ticks, 1);
   EXPECT_DOUBLE_EQ(s.threshold, 1.0);
   EXPECT_DOUBLE_EQ(s.dt, 0.1);
+}
+
+// J-hat and oracle pairs with known singular values, rotated out of the axes (a rotation keeps
+// them): drift, the plant near singular, an estimate better than the plant, and ticks that are
+// not samples.
+TEST(RunSummary, RankLossAtTheOracleSamplesSplitsThePlantFromTheEstimatesDrift) {
+  const Mat3 R = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  auto J2 = [&](double s1, double s2) {
+    DeformationJacobian J = DeformationJacobian::Zero(2, 3);
+    J(0, 0) = s1;
+    J(1, 1) = s2;
+    return DeformationJacobian(J * R.transpose());
+  };
+  struct Case {
+    ServoPhase phase;
+    DeformationJacobian J, Jo;
+    bool has_oracle;
+  };
+  const ServoPhase S = ServoPhase::kServo;
+  const std::vector<Case> cases{
+      {S, J2(1, 0.01), J2(2, 1), true},       // drift: the plant is well conditioned
+      {S, J2(1, 0.001), J2(3, 0.003), true},  // both below 0.02: the plant near singular
+      {S, J2(1, 0.5), J2(1, 0.01), true},     // the estimate is fine: no rank loss
+      {S, J2(1, 0.001), J2(1, 1), false},     // no oracle: not a sample
+      {ServoPhase::kInitialisation, J2(1, 0.001), J2(1, 0.0005), true},  // not the servo phase
+  };
+  RunSummaryConfig c = testing::syntheticConfig();
+  RunSummaryAccumulator acc(c);
+  const Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+  const VecX s = VecX::Zero(2), z = VecX::Zero(2);
+  for (const Case& k : cases) {
+    const TickRecord r{0.0, k.phase, x, v, s, z, z, z, z, k.J, false, false};
+    TickExtras e;
+    e.J_oracle = k.has_oracle ? &k.Jo : nullptr;
+    acc.add(r, e);
+  }
+  const RunSummary sum = acc.summary(0.0);
+  EXPECT_EQ(sum.oracle_samples, 3);
+  EXPECT_EQ(sum.rank_loss_samples, 2);
+  EXPECT_EQ(sum.rank_loss_plant_singular, 1);
+  ASSERT_TRUE(sum.oracle_condition_min.has_value());
+  EXPECT_NEAR(*sum.oracle_condition_min, 0.001, 1e-12);
+  c.singular_threshold = 0.005;  // the law's bound decides: now only the singular case is below
+  RunSummaryAccumulator strict(c);
+  for (const Case& k : cases) {
+    const TickRecord r{0.0, k.phase, x, v, s, z, z, z, z, k.J, false, false};
+    TickExtras e;
+    e.J_oracle = k.has_oracle ? &k.Jo : nullptr;
+    strict.add(r, e);
+  }
+  EXPECT_EQ(strict.summary(0.0).rank_loss_samples, 1);
+  EXPECT_EQ(strict.summary(0.0).rank_loss_plant_singular, 1);
+  const RunSummary none = RunSummaryAccumulator(testing::syntheticConfig()).summary(0.0);
+  EXPECT_EQ(none.oracle_samples, 0);
+  EXPECT_FALSE(none.oracle_condition_min.has_value());
+  c.singular_threshold = 0.0;
+  EXPECT_THROW(RunSummaryAccumulator{c}, std::invalid_argument);
 }
 
 TEST(RunSummary, AnErrorThatRisesAgainAtTheEndHasNotConverged) {
@@ -234,7 +292,7 @@ TEST(SummaryJson, RoundTripsNumbersAndWritesNullForNone) {
   const auto j = nlohmann::ordered_json::parse(text);
   std::vector<std::string> keys;
   for (const auto& item : j.items()) keys.push_back(item.key());
-  ASSERT_EQ(keys.size(), 25u) << text;
+  ASSERT_EQ(keys.size(), 29u) << text;
   EXPECT_EQ(keys.front(), "experiment");
   EXPECT_EQ(keys.back(), "rank_deficient_ticks");
   EXPECT_EQ(j["experiment"], s.experiment);

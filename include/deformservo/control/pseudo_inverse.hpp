@@ -23,7 +23,15 @@ struct PseudoInverseReport {
   double sigma_max = 0.0;       ///< the largest singular value of J
   double damping = 0.0;         ///< lambda applied (0 when well conditioned)
   bool rank_deficient = false;  ///< sigma_min < singular_threshold * sigma_max
+  /// Unit right singular vector of sigma_min (robot base frame, dimensionless): the end-effector
+  /// direction in which J moves the features least outside its structural null space.
+  Vec3 weak_direction = Vec3::Zero();
 };
+
+/// rank_expected, sigma_min, sigma_max, weak_direction and rank_deficient (sigma_min <
+/// singular_threshold * sigma_max) of an h x 3 J, damping left at 0; allocates nothing, O(h).
+PseudoInverseReport singularReport(const Eigen::Ref<const DeformationJacobian>& J,
+                                   double singular_threshold);
 
 /// J^+ = J^T (J J^T)^-1 for full row rank (eq 35), in general V diag(1/sigma^2) V^T J^T with
 /// the eigen-decomposition J^T J = V diag(sigma^2) V^T (3x3): no allocation, any h.

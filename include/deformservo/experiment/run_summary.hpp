@@ -3,6 +3,7 @@
 // time, and the combined table of a comparison experiment (Markdown and CSV).
 
 #include <iosfwd>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ struct RunSummaryConfig {
   std::vector<std::string> feature_names, feature_units;
   /// c_i of eq 2 on v (m/s, 3), or empty when the run has none.
   VecX velocity_limits;
+  /// The law's rank-loss bound on sigma_min / sigma_max (PseudoInverseConfig), applied to J-hat
+  /// and to the oracle alike at the oracle's samples.
+  double singular_threshold = 0.02;
   void validate() const;
 };
 
@@ -57,6 +61,15 @@ struct RunSummary {
   std::optional<double> flow_roughness;
   /// Mean ||J-hat - J_oracle||_F / ||J_oracle||_F over ticks with an oracle; empty without one.
   std::optional<double> jacobian_rel_error;
+  /// Rank loss against the oracle, over the servo ticks with an oracle J (the samples):
+  long oracle_samples = 0;
+  /// min over the samples of the oracle's sigma_min / sigma_max (how near the plant came to a
+  /// singular configuration); empty without a sample.
+  std::optional<double> oracle_condition_min;
+  long rank_loss_samples = 0;  ///< samples where J-hat is below singular_threshold
+  /// Of those, the samples where the oracle is below it too (the plant near singular); the rest
+  /// are the estimate's drift.
+  long rank_loss_plant_singular = 0;
   long deadline_misses = 0;       ///< ticks that missed their period (both phases)
   long saturated_ticks = 0;       ///< ticks whose command was limited by eq 2
   long rank_deficient_ticks = 0;  ///< ticks whose pseudo-inverse was damped
@@ -110,6 +123,8 @@ class RunSummaryAccumulator {
   long rough_samples_ = 0;
   double jac_rel_sum_ = 0.0;
   long jac_samples_ = 0;
+  long oracle_samples_ = 0, rank_loss_ = 0, rank_loss_singular_ = 0;
+  double oracle_condition_min_ = std::numeric_limits<double>::infinity();
   long deadline_misses_ = 0, saturated_ = 0, rank_deficient_ = 0;
 };
 
