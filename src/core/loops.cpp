@@ -75,6 +75,19 @@ Vec3 ExplorationMotion::velocity(long i) const {
   return v;
 }
 
+const char* toString(ReexcitationConfig::Shape shape) {
+  return shape == ReexcitationConfig::Shape::kExploration ? "explore" : "weak";
+}
+
+void ReexcitationConfig::validate() const {
+  DS_REQUIRE(std::isfinite(after) && after >= 0, "ReexcitationConfig.after",
+             describe("must be >= 0 s (0 = off), got ", after));
+  DS_REQUIRE(std::isfinite(speed) && speed > 0, "ReexcitationConfig.speed",
+             describe("must be positive (m/s), got ", speed));
+  DS_REQUIRE(std::isfinite(period) && period > 0, "ReexcitationConfig.period",
+             describe("must be positive (s), got ", period));
+}
+
 void FlowServoConfig::validate(int h) const {
   DS_REQUIRE(dt > 0 && std::isfinite(dt), "FlowServoConfig.dt",
              describe("must be positive, got ", dt));
@@ -94,6 +107,7 @@ void FlowServoConfig::validate(int h) const {
   } else {
     stat.validate();
   }
+  reexcite.validate();
   VelocityLimiter check(velocity_limits, saturation);
   (void)check;
 }
@@ -253,6 +267,41 @@ FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star,
   } else {
     static_.emplace(h, config.stat);
   }
+  reexcite_ = config.reexcite;
+  if (reexcite_.enabled()) {
+    reexcite_after_ = std::max(1L, tickCount(reexcite_.after, dt_));
+    if (reexcite_.shape == ReexcitationConfig::Shape::kExploration) {
+      burst_explore_.emplace(Vec3::Constant(reexcite_.speed), reexcite_.period, dt_);
+      burst_ticks_ = burst_explore_->ticks();
+    } else {
+      burst_ticks_ = std::max(1L, tickCount(reexcite_.period, dt_));
+    }
+  }
+}
+
+Vec3 FlowServoStepper::reexcitation(const PseudoInverseReport& pinv, bool converged) {
+  if (reexcite_after_ == 0) return Vec3::Zero();
+  if (burst_tick_ < 0) {
+    damped_run_ = pinv.rank_deficient && !converged ? damped_run_ + 1 : 0;
+    if (damped_run_ <= reexcite_after_) return Vec3::Zero();  // this tick follows `after` s of them
+    burst_tick_ = 0;
+    burst_direction_ = pinv.weak_direction;  // held: the estimate moves during the burst
+    ++result_.reexcitations;
+  }
+  const long i = burst_tick_;
+  Vec3 v;
+  if (burst_explore_) {
+    v = burst_explore_->velocity(i);
+  } else {
+    const double phase =
+        kTwoPi * (static_cast<double>(i) + 0.5) / static_cast<double>(burst_ticks_);
+    v = reexcite_.speed * std::sin(phase) * burst_direction_;
+  }
+  if (++burst_tick_ >= burst_ticks_) {  // x is back where the burst began, up to the law's motion
+    burst_tick_ = -1;
+    damped_run_ = 0;
+  }
+  return v;
 }
 
 FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star,
@@ -272,7 +321,7 @@ const FlowStep& FlowServoStepper::step(long tick, const VecX& s, const PointJaco
   m_.noalias() = J_.lazyProduct(rates_.xdot());  // eq 71
   FlowStep& st = step_;
   const long n0 = explore_.ticks();
-  st.final = st.converged = st.rank_deficient = false;
+  st.final = st.converged = st.rank_deficient = st.reexciting = false;
   if (tick < n0) {  // step 1
     st.phase = ServoPhase::kInitialisation;
     st.index = tick;
@@ -294,6 +343,9 @@ const FlowStep& FlowServoStepper::step(long tick, const VecX& s, const PointJaco
       const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt_) : static_->step(dy_, J_);
       v_ = o.v;
       st.rank_deficient = o.pinv.rank_deficient;
+      const Vec3 burst = reexcitation(o.pinv, st.converged);
+      st.reexciting = burst_tick_ >= 0 || burst.squaredNorm() > 0;
+      v_ += burst;
     }
     st.final = st.converged || st.index >= max_servo_;
   }

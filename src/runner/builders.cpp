@@ -179,6 +179,7 @@ RunSummaryConfig summaryConfig(const ExperimentSpec& e, const FeatureStack& feat
     sc.feature_units.emplace_back(features.unit(r));
   }
   sc.velocity_limits = e.robot.velocity_limits;
+  sc.singular_threshold = e.controller.pinv.singular_threshold;
   return sc;
 }
 
@@ -201,6 +202,7 @@ FlowServoConfig flowConfig(const ExperimentSpec& e, const FeatureStack& f) {
   cfg.dynamic.pinv = c.pinv;
   cfg.stat.lambda = c.lambda;
   cfg.stat.pinv = c.pinv;
+  cfg.reexcite = c.reexcite;
   return cfg;
 }
 

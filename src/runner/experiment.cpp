@@ -172,6 +172,16 @@ void readController(const MapReader& r, ExperimentSpec& e) {
     c.pinv.max_damping = p->number("max_damping", c.pinv.max_damping, 0.0, 1.0, true);
     p->finish();
   }
+  if (auto x = r.optionalMap("reexcite")) {
+    ReexcitationConfig& re = c.reexcite;
+    re.after = x->number("after", re.after, 0.0, 600.0);
+    re.shape = x->choice("shape", toString(re.shape), {"weak", "explore"}) == "explore"
+                   ? ReexcitationConfig::Shape::kExploration
+                   : ReexcitationConfig::Shape::kWeakDirection;
+    re.speed = x->number("speed", re.speed, 0.0, 10.0, true);
+    re.period = x->number("period", re.period, 0.0, 600.0, true);
+    x->finish();
+  }
   c.ks = r.number("ks", c.ks, 0.0, 1.0, true);
   c.K2 = r.number("K2", c.K2, 0.0, 1e9, true);
   c.Gamma2 = AdaptiveControllerConfig{}.Gamma2;

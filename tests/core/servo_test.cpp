@@ -337,6 +337,87 @@ TEST(FlowServoStepper, DrivenByHandIsFlowServoLoopAndKeepsItsFirstConvergence) {
   EXPECT_GT(finals_after, 0) << "at the target, later ticks are final too";
 }
 
+// Two steppers on the same measurements and the same rank-deficient J-hat (the foam scene's true
+// point Jacobian with one end-effector direction crushed), one with re-excitation: their
+// commands differ by exactly the burst, speed sin(2 pi (i + 1/2) / n) d along J-hat's weak
+// direction d, which starts after `after` s of damped ticks and repeats after as long again.
+TEST(FlowServoStepper, ReexcitesAlongTheWeakDirectionAfterDampedTicks) {
+  const AnalyticScene scene = makeFoamScene();
+  FlowServoConfig off = paperFlowConfig(scene.features, LawKind::kDynamic);
+  off.init_period = 0.0;
+  off.velocity_limits = Vec3::Constant(100.0);  // eq 2 stays out of the comparison
+  FlowServoConfig on = off;
+  on.reexcite.after = 0.1;    // 25 ticks
+  on.reexcite.speed = 0.004;  // m/s
+  on.reexcite.period = 0.2;   // 50 ticks
+  on.reexcite.shape = ReexcitationConfig::Shape::kWeakDirection;
+  const Vec3 crushed = Vec3(1, -2, 0.5).normalized();
+  const Mat3 P = Mat3::Identity() - 0.999 * crushed * crushed.transpose();
+  const PointJacobian Js = scene.plant.pointJacobian(scene.x0) * P;
+  const VecX s = scene.plant.pixels(scene.x0);
+  FlowServoStepper a(scene.features, scene.y_star, off), b(scene.features, scene.y_star, on);
+  const long after = 25, n = 50;
+  long bursts_seen = 0;
+  for (long tick = 0; tick < 2 * (after + n) + 10; ++tick) {
+    a.measure(s, Vec3::Zero());
+    b.measure(s, Vec3::Zero());
+    const FlowStep& sa = a.step(tick, s, Js);
+    const FlowStep& sb = b.step(tick, s, Js);
+    ASSERT_TRUE(sa.rank_deficient && sb.rank_deficient) << "tick " << tick;
+    ASSERT_FALSE(sa.converged);
+    const PseudoInverseReport rep =
+        singularReport(b.jacobian(), on.dynamic.pinv.singular_threshold);
+    EXPECT_GT(std::abs(rep.weak_direction.dot(crushed)), 0.99) << "the crushed direction";
+    const long cycle = tick % (after + n);  // damped from tick 0: bursts at 25..74, 100..149
+    Vec3 want = Vec3::Zero();
+    if (cycle >= after) {
+      const double i = static_cast<double>(cycle - after);
+      want = on.reexcite.speed * std::sin(2 * std::acos(-1.0) * (i + 0.5) / n) * rep.weak_direction;
+      bursts_seen += cycle == after ? 1 : 0;
+    }
+    EXPECT_LT((b.velocity() - a.velocity() - want).norm(), 1e-12) << "tick " << tick;
+    EXPECT_EQ(sb.reexciting, cycle >= after) << "tick " << tick;
+    EXPECT_FALSE(sa.reexciting);
+  }
+  EXPECT_EQ(bursts_seen, 2);
+  EXPECT_EQ(b.result().reexcitations, 2);
+  EXPECT_EQ(a.result().reexcitations, 0);
+
+  // At the target (converged) no burst starts, however long J-hat stays deficient.
+  FlowServoStepper c(scene.features, scene.features.value(s), on);
+  for (long tick = 0; tick < 3 * (after + n); ++tick) {
+    c.measure(s, Vec3::Zero());
+    const FlowStep& st = c.step(tick, s, Js);
+    EXPECT_TRUE(st.converged && st.rank_deficient);
+    EXPECT_FALSE(st.reexciting);
+  }
+  EXPECT_EQ(c.result().reexcitations, 0);
+
+  // The explore shape is step 1's motion at the burst's speed and period, 3 periods long.
+  FlowServoConfig ex = on;
+  ex.reexcite.shape = ReexcitationConfig::Shape::kExploration;
+  ex.reexcite.period = 0.1;
+  const ExplorationMotion burst(Vec3::Constant(ex.reexcite.speed), ex.reexcite.period, ex.dt);
+  ASSERT_EQ(burst.ticks(), 75);
+  FlowServoStepper a2(scene.features, scene.y_star, off), e(scene.features, scene.y_star, ex);
+  for (long tick = 0; tick < after + 1 + burst.ticks() + 5; ++tick) {
+    a2.measure(s, Vec3::Zero());
+    e.measure(s, Vec3::Zero());
+    a2.step(tick, s, Js);
+    e.step(tick, s, Js);
+    const Vec3 want = tick >= after ? burst.velocity(tick - after) : Vec3::Zero();
+    EXPECT_LT((e.velocity() - a2.velocity() - want).norm(), 1e-12) << "tick " << tick;
+  }
+  EXPECT_EQ(e.result().reexcitations, 1);
+
+  FlowServoConfig bad = on;
+  bad.reexcite.speed = 0.0;
+  EXPECT_THROW(FlowServoStepper(scene.features, scene.y_star, bad), std::invalid_argument);
+  bad = on;
+  bad.reexcite.after = -1.0;
+  EXPECT_THROW(FlowServoStepper(scene.features, scene.y_star, bad), std::invalid_argument);
+}
+
 TEST(FeedForwardLoop, RejectsABadPath) {
   const AnalyticScene scene = makePointScene();
   auto estimator = makeEstimator("affine", 1);

@@ -302,6 +302,32 @@ TEST(ExperimentRun, ABulletRunIsBitIdenticalWhenRepeated) {
   EXPECT_FALSE(ra.summary.converged);
 }
 
+// A beam target of the beam_targets sweep (sample 0) where the paper's Algorithm 1 stalls: the
+// oracle's singular values say the plant is well conditioned all along while J-hat is rank
+// deficient at every oracle sample (the estimate drifted, it is not the plant); re-excitation
+// (controller.reexcite) gives the estimator the motion it lacks, and the run converges.
+TEST(ExperimentRun, ReexcitationCuresADriftedJacobianThatTheOracleShowsIsNotThePlant) {
+  std::vector<std::string> o = quiet();
+  o.insert(o.end(), {"target.displacement=[-0.011971061057012546, -0.004870098942885074, "
+                     "0.025398053826416214]",
+                     "outputs.oracle_period=2.0", "outputs.log=false", "outputs.trace=false"});
+  const ExperimentSpec paper = loadExperiment(kConfigDir + "/beam_curvature_angle.yaml", o);
+  ASSERT_FALSE(paper.controller.reexcite.enabled()) << "the shipped file runs Algorithm 1";
+  const RunOutcome off = runSingle(paper, options(outDir("_off")));
+  EXPECT_FALSE(off.summary.converged) << off.summary.final_error_norm;
+  ASSERT_GE(off.summary.oracle_samples, 15);
+  EXPECT_GE(off.summary.rank_loss_samples, off.summary.oracle_samples - 1) << "J-hat deficient";
+  EXPECT_EQ(off.summary.rank_loss_plant_singular, 0) << "the plant is not";
+  ASSERT_TRUE(off.summary.oracle_condition_min.has_value());
+  EXPECT_GT(*off.summary.oracle_condition_min, paper.controller.pinv.singular_threshold);
+
+  o.push_back("controller.reexcite.after=1.0");
+  const RunOutcome on = runSingle(loadExperiment(kConfigDir + "/beam_curvature_angle.yaml", o),
+                                  options(outDir("_on")));
+  EXPECT_TRUE(on.summary.converged) << on.summary.final_error_norm;
+  EXPECT_LT(on.summary.rank_loss_samples, off.summary.rank_loss_samples / 2);
+}
+
 TEST(ExperimentRun, TheVideoShowsFeaturesInRedAndTargetsInGreen) {
   std::vector<std::string> o = {"outputs.plots=false", "tracker.type=klt", "tracker.image_noise=2",
                                 "duration=2"};

@@ -78,6 +78,7 @@ struct ControllerSpec {
   Vec3 exploration_speed = Vec3::Constant(0.01);  ///< Algorithm 1 step 1 (m/s)
   double exploration_period = 2.0;                ///< s; 0 skips it
   PseudoInverseConfig pinv;
+  ReexcitationConfig reexcite;  ///< Algorithm 1's re-excitation near rank loss (off by default)
   // Adaptive law (Algorithm 2).
   double ks = 3e-5;
   double K2 = 300.0;

@@ -55,6 +55,7 @@ struct ServoResult {
   double final_error_norm = 0.0;
   double max_speed = 0.0;           ///< max ||v|| (m/s) in the servo phase
   bool non_finite_command = false;  ///< a NaN/inf command was replaced by zero
+  long reexcitations = 0;           ///< re-excitation bursts started (Algorithm 1 only)
 };
 
 /// Algorithm 1 step 1: slow exploratory motion around x(0). All three axes move at once, axis j
@@ -74,6 +75,25 @@ class ExplorationMotion {
   Vec3 v_slow_;
   long n_;
 };
+
+/// Re-excitation, an extension of Algorithm 1 (off by default): the estimate learns only along
+/// the motion it sees, so a law stalled on a damped pseudo-inverse (eq 35 near rank loss) moves
+/// too little to correct it. After `after` s of consecutive damped servo ticks, one burst is
+/// added to the law's command (before eq 2): step 1's motion again (kExploration, all axes
+/// together), or one sine period along J-hat's weak direction at the burst's start
+/// (kWeakDirection). kExploration is the default: on 100 random targets per Bullet scene it
+/// succeeded more often (beam 96 % against 90 %, foam 97 % against 95 %; docs/sweeps.md).
+struct ReexcitationConfig {
+  enum class Shape { kWeakDirection, kExploration };
+  double after = 0.0;  ///< s of consecutive damped servo ticks; 0 = never
+  Shape shape = Shape::kExploration;
+  double speed = 0.01;  ///< m/s: the sine's amplitude, or step 1's v_slow on each axis
+  double period = 1.0;  ///< s: the sine's period, or step 1's period (3 per burst)
+  bool enabled() const { return after > 0; }
+  void validate() const;
+};
+/// "weak" or "explore".
+const char* toString(ReexcitationConfig::Shape shape);
 
 /// The control law of a run: Algorithm 1's two laws, Algorithm 2, or no feedback.
 enum class LawKind {
@@ -101,6 +121,7 @@ struct FlowServoConfig {
   LawKind law = LawKind::kDynamic;  ///< kDynamic or kStatic
   DynamicControllerConfig dynamic;  ///< used for kDynamic (D sized h x h)
   StaticControllerConfig stat;      ///< used for kStatic
+  ReexcitationConfig reexcite;      ///< off unless reexcite.after > 0
   void validate(int h) const;
 };
 
@@ -203,6 +224,7 @@ struct FlowStep {
   bool saturated = false;       ///< eq 2 was active
   bool rank_deficient = false;  ///< the law's pseudo-inverse was damped
   bool non_finite = false;      ///< the law gave a non-finite v, replaced by zero
+  bool reexciting = false;      ///< a re-excitation burst is in v
 };
 
 /// Algorithm 1 (or section 6.6's feed-forward path) one measurement at a time, for any driver
@@ -250,6 +272,10 @@ class FlowServoStepper {
                    const RateObserverConfig& sdot_observer, const Vec3& limits,
                    SaturationMode saturation, const ExplorationMotion& explore);
 
+  /// The burst's velocity for this servo tick (m/s), zero outside one; pinv: the law's report.
+  /// A burst starts only while the error is above small_val (converged = false).
+  Vec3 reexcitation(const PseudoInverseReport& pinv, bool converged);
+
   FeatureStack features_;
   VecX y_star_;
   double dt_;
@@ -261,6 +287,13 @@ class FlowServoStepper {
   std::optional<DynamicStateController> dynamic_;
   std::optional<StaticStateController> static_;
   long max_servo_ = 0;
+  ReexcitationConfig reexcite_;
+  long reexcite_after_ = 0;  ///< ticks; 0 = off
+  long damped_run_ = 0;      ///< consecutive damped servo ticks outside a burst
+  long burst_tick_ = -1;     ///< tick within the running burst; -1 = none
+  long burst_ticks_ = 0;     ///< ticks of one burst
+  Vec3 burst_direction_ = Vec3::Zero();
+  std::optional<ExplorationMotion> burst_explore_;
   Vec3 v_ = Vec3::Zero();
   VecX y_, dy_, ydot_, m_;
   DeformationJacobian J_;
