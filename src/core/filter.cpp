@@ -38,24 +38,29 @@ void LowPassFilter::reset(const Eigen::Ref<const VecX>& value) {
 }
 
 FilteredDifferentiator::FilteredDifferentiator(int size, double gamma)
-    : previous_(VecX::Zero(size)), raw_(VecX::Zero(size)), filter_(size, gamma) {}
+    : previous_(VecX::Constant(size, std::numeric_limits<double>::quiet_NaN())),
+      raw_(VecX::Zero(size)),
+      filter_(size, gamma) {}
 
 const VecX& FilteredDifferentiator::update(const Eigen::Ref<const VecX>& signal, double dt) {
   DS_REQUIRE(signal.size() == previous_.size(), "FilteredDifferentiator::update",
              describe("signal has ", signal.size(), " entries, expected ", previous_.size()));
   DS_REQUIRE(dt > 0, "FilteredDifferentiator::update", describe("dt must be positive, got ", dt));
-  if (has_previous_) {
-    raw_ = (signal - previous_) / dt;
-  } else {
-    raw_.setZero();
-    has_previous_ = true;
+  for (Eigen::Index i = 0; i < signal.size(); ++i) {
+    const double z = signal(i);
+    if (!std::isfinite(z)) {  // a gap: the next sample starts again, not a jump over the gap
+      raw_(i) = 0.0;
+      previous_(i) = z;
+      continue;
+    }
+    raw_(i) = std::isfinite(previous_(i)) ? (z - previous_(i)) / dt : 0.0;
+    previous_(i) = z;
   }
-  previous_ = signal;
   return filter_.update(raw_, dt);
 }
 
 void FilteredDifferentiator::reset() {
-  has_previous_ = false;
+  previous_.setConstant(std::numeric_limits<double>::quiet_NaN());
   filter_.reset();
 }
 

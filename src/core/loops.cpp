@@ -142,7 +142,7 @@ ServoResult driveFlow(FlowServoStepper& stepper, PointJacobianEstimator& estimat
   for (long tick = 0;; ++tick) {
     plant.measure(x, s, valid);
     holdLostMarkers(s, valid, held);
-    stepper.measure(s, v_prev);
+    stepper.measure(s, v_prev, &valid);
     const FlowRates& r = stepper.rates();
     estimator.update({dt, x, r.xdot(), s, r.sdot(), &valid});
     const FlowStep& st = stepper.step(tick, s, estimator.pointJacobian());
@@ -227,10 +227,20 @@ ServoResult FeedForwardLoop::run(ServoPlant& plant, const TickObserver& observer
 
 // ---------------------------------------------------------------------------------------------
 FlowRates::FlowRates(int k, double flow_gamma, const RateObserverConfig& sdot_observer)
-    : sdiff_(2 * k, flow_gamma, sdot_observer), xdot_filter_(kDof, flow_gamma) {}
+    : sdiff_(2 * k, flow_gamma, sdot_observer),
+      s_gaps_(VecX::Zero(2 * k)),
+      xdot_filter_(kDof, flow_gamma) {}
 
-void FlowRates::update(const VecX& s, const Vec3& xdot_in, double dt) {
-  sdiff_.update(s, dt);
+void FlowRates::update(const VecX& s, const Vec3& xdot_in, double dt, const MarkerMask* valid) {
+  DS_REQUIRE(s.size() == s_gaps_.size(), "FlowRates::update",
+             describe("s has ", s.size(), " entries, expected ", s_gaps_.size()));
+  s_gaps_ = s;
+  for (Eigen::Index i = 0; 2 * i < s.size(); ++i) {
+    if (!markerValid(valid, static_cast<int>(i))) {
+      s_gaps_.segment<2>(2 * i).setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  sdiff_.update(s_gaps_, dt);
   xdot_ = xdot_filter_.update(xdot_in, dt);
 }
 

@@ -262,6 +262,7 @@ TrackerSettings trackerSettings(const ExperimentSpec& e, const Rig& rig, const V
   ts.ideal.noise_std = e.tracker.noise;
   ts.ideal.dropout_rate = e.tracker.dropout;
   ts.ideal.delay_frames = e.tracker.delay_frames;
+  ts.ideal.occlusion = e.tracker.occlusion;
   ts.ideal.seed = e.seed;
   ts.ideal.width = rig.pinhole.intrinsics().width;
   ts.ideal.height = rig.pinhole.intrinsics().height;

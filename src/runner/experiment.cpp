@@ -339,6 +339,17 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     e.tracker.dropout = t->number("dropout", 0.0, 0.0, 1.0, false, true);
     e.tracker.delay_frames = t->integer("delay_frames", 0, 0, 1000);
     e.tracker.image_noise = t->number("image_noise", 0.0, 0.0, 100.0);
+    if (auto o = t->optionalMap("occlusion")) {
+      t->check(e.tracker.type == TrackerKind::kIdeal, "occlusion",
+               "an occlusion hides a marker from the ideal tracker (tracker.type: ideal)");
+      e.tracker.occlusion.marker = o->integer("marker", 0, 1000);
+      o->check(e.tracker.occlusion.marker < e.scene.markerCount(), "marker",
+               describe("marker ", e.tracker.occlusion.marker, " does not exist: the scene has ",
+                        e.scene.markerCount(), " markers"));
+      e.tracker.occlusion.start = o->number("start", 0.0, 1e6);
+      e.tracker.occlusion.duration = o->number("duration", 0.0, 1e6);
+      o->finish();
+    }
     t->finish();
   }
 

@@ -321,7 +321,7 @@ void Estimate::step(const FeaturePoints& points, const RobotState& state, Jacobi
   DS_REQUIRE(points.s.size() == 2 * k && points.valid.size() == static_cast<std::size_t>(k),
              "Estimate::step", describe("expected the pixels of ", k, " markers"));
   const double dt = config_.period;
-  rates_.update(points.s, state.xdot, dt);  // x-dot: the arm's measured one
+  rates_.update(points.s, state.xdot, dt, &points.valid);  // x-dot: the arm's measured one
   estimator_->update({dt, state.x, rates_.xdot(), points.s, rates_.sdot(), &points.valid});
   out.tick = points.tick;
   out.capture_utime = points.capture_utime;
@@ -454,7 +454,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
       converged_ticks_ = adaptive_->result().ticks;
     }
   } else {
-    flow_->measure(points->s, state->xdot);
+    flow_->measure(points->s, state->xdot, &points->valid);
     const FlowStep& st = flow_->step(static_cast<long>(tick), points->s, jacobian->point);
     take(*flow_, st.final, st.phase);
     saturated = st.saturated;

@@ -59,7 +59,7 @@ EstimatorReplay replayOne(const RunChannels& ch, const ExperimentSpec& spec,
       diff_sum += d;
       ++diff_n;
     }
-    rates.update(lt.points.s, lt.state.xdot, spec.period);
+    rates.update(lt.points.s, lt.state.xdot, spec.period, &lt.points.valid);
     features.evaluate(lt.points.s, J.point, y, Jd);
     m.noalias() = Jd * rates.xdot();
     if (!lt.have_deformation || lt.deformation.ydot.size() != h) continue;

@@ -14,12 +14,19 @@ void IdealTrackerConfig::validate() const {
   DS_REQUIRE(delay_frames >= 0 && delay_frames <= 1000, "IdealTrackerConfig.delay_frames",
              describe("must lie in 0..1000, got ", delay_frames));
   DS_REQUIRE(width >= 0 && height >= 0, "IdealTrackerConfig.width/height", "must be >= 0");
+  DS_REQUIRE(std::isfinite(occlusion.start) && std::isfinite(occlusion.duration) &&
+                 occlusion.duration >= 0 && occlusion.marker >= -1,
+             "IdealTrackerConfig.occlusion",
+             "needs a marker index (-1 = none), a finite start and a duration >= 0 s");
 }
 
 IdealTracker::IdealTracker(int markers, IdealTrackerConfig config)
     : k_(markers), config_(config), rng_(config.seed), normal_(0.0, 1.0), uniform_(0.0, 1.0) {
   DS_REQUIRE(markers > 0, "IdealTracker", describe("needs at least one marker, got ", markers));
   config_.validate();
+  DS_REQUIRE(
+      config_.occlusion.marker < markers, "IdealTrackerConfig.occlusion.marker",
+      describe("marker ", config_.occlusion.marker, " does not exist (", markers, " markers)"));
   ring_.resize(static_cast<std::size_t>(config_.delay_frames) + 1);
   for (MarkerMeasurement& m : ring_) {
     m.s = VecX::Constant(2 * k_, std::nan(""));
@@ -55,7 +62,9 @@ bool IdealTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
     // The random draws do not depend on visibility, so one marker's occlusion leaves the
     // noise sequence of the others unchanged.
     const double nu = normal_(rng_), nv = normal_(rng_);
-    const bool dropped = config_.dropout_rate > 0 && uniform_(rng_) < config_.dropout_rate;
+    const bool dropped = config_.dropout_rate > 0 && uniform_(rng_) < config_.dropout_rate &&
+                         frames_ > 0;  // frame 0 initialises the tracker on every marker
+    if (config_.occlusion.covers(i, frame.time)) ok = false;
     if (ok && !dropped) {
       slot.s(2 * i) = p.x() + config_.noise_std * nu;
       slot.s(2 * i + 1) = p.y() + config_.noise_std * nv;
@@ -66,15 +75,8 @@ bool IdealTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
     }
   }
   ++frames_;
-  const long out_frame = frames_ - 1 - config_.delay_frames;
-  if (out_frame < 0) {
-    if (out.s.size() != 2 * k_) out.s.resize(2 * k_);
-    out.s.setConstant(std::nan(""));
-    out.valid.assign(static_cast<std::size_t>(k_), 0);
-    out.ready = false;
-    out.frame = -1;
-    return false;
-  }
+  // Until the delay has passed, the latest measurement there is: frame 0's.
+  const long out_frame = std::max(0L, frames_ - 1 - config_.delay_frames);
   const MarkerMeasurement& src = ring_[static_cast<std::size_t>(out_frame) % ring_.size()];
   if (out.s.size() != 2 * k_) out.s.resize(2 * k_);
   out.s = src.s;

@@ -450,6 +450,37 @@ TEST(FilteredDifferentiator, RecoversTheSlopeOfARamp) {
   EXPECT_NEAR(d.rate()(0), 7.5, 1e-9);
 }
 
+// A missing sample (NaN: a marker never seen, or not reported) never enters the filter: the
+// entry's rate stays finite, the other entry is what it would be alone, the return after a gap
+// is no jump of the gap's motion in one tick, and the ramp's slope comes back.
+TEST(FilteredDifferentiator, NaNSamplesAreGapsNotPoison) {
+  FilteredDifferentiator d(2, 30.0), alone(1, 30.0);
+  VecX v(2), w(1);
+  for (int i = 0; i < 1000; ++i) {
+    const double t = i * 0.004;
+    w(0) = v(1) = 1.0 - 2.0 * t;
+    const bool gap = i < 5 || (i >= 300 && i < 320);  // never seen yet, then lost for 80 ms
+    v(0) = gap ? std::nan("") : 3.0 + 7.5 * t;
+    d.update(v, 0.004);
+    alone.update(w, 0.004);
+    ASSERT_TRUE(d.rate().allFinite()) << "tick " << i;
+    ASSERT_EQ(d.rate()(1), alone.rate()(0)) << "tick " << i;
+    if (i == 5) {
+      EXPECT_EQ(d.rate()(0), 0.0) << "the first sample has rate 0";
+    }
+    if (i == 299 || i == 999) {
+      EXPECT_NEAR(d.rate()(0), 7.5, 1e-6) << "tick " << i;
+    }
+    if (i >= 300 && i < 400) {
+      EXPECT_LE(d.rate()(0), 7.5 + 1e-9) << "tick " << i << ": no spike after the gap";
+    }
+  }
+  d.reset();
+  v << 1.0, std::nan("");
+  d.update(v, 0.004);
+  EXPECT_TRUE(d.rate().allFinite()) << "after reset the first sample starts again";
+}
+
 }  // namespace
 }  // namespace deformservo
 

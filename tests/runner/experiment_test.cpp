@@ -146,6 +146,27 @@ TEST(ExperimentFiles, MissingWrongAndOutOfRangeValuesAreErrors) {
   EXPECT_EQ(loadError(pointExperiment("", "  law: dynamic\n  D: -1\n")).key(), "controller.D");
   EXPECT_EQ(loadError(pointExperiment("robot:\n  velocity_limits: [0.05, 0, 0.05]\n")).key(),
             "robot.velocity_limits");
+  // Re-excitation and occlusion keys: strict, each error names its key.
+  const std::string point = pointExperiment();
+  EXPECT_EQ(loadError(point, {"controller.reexcite.shape=sideways"}).key(),
+            "controller.reexcite.shape");
+  EXPECT_EQ(loadError(point, {"controller.reexcite.after=-1"}).key(), "controller.reexcite.after");
+  EXPECT_EQ(loadError(point, {"controller.reexcite.speed=0"}).key(), "controller.reexcite.speed");
+  EXPECT_EQ(loadError(point, {"controller.reexcite.bogus=1"}).key(), "controller.reexcite.bogus");
+  const ConfigError hidden = loadError(
+      point,
+      {"tracker.occlusion.marker=1", "tracker.occlusion.start=1", "tracker.occlusion.duration=1"});
+  EXPECT_EQ(hidden.key(), "tracker.occlusion.marker") << "the point scene has one marker";
+  EXPECT_NE(std::string(hidden.what()).find("1 markers"), std::string::npos) << hidden.what();
+  EXPECT_EQ(loadError(point, {"tracker.occlusion.marker=0", "tracker.occlusion.start=1"}).key(),
+            "tracker.occlusion.duration");
+  const ExperimentSpec ok = loadExperiment(
+      writeFile(point), {"controller.reexcite.after=2", "tracker.occlusion.marker=0",
+                         "tracker.occlusion.start=3", "tracker.occlusion.duration=1"});
+  EXPECT_EQ(ok.controller.reexcite.after, 2.0);
+  EXPECT_EQ(ok.controller.reexcite.shape, ReexcitationConfig::Shape::kExploration);
+  EXPECT_TRUE(ok.tracker.occlusion.covers(0, 3.5));
+  EXPECT_FALSE(ok.tracker.occlusion.covers(0, 4.0));
 }
 
 TEST(ExperimentFiles, InconsistentChoicesAreErrors) {

@@ -328,6 +328,39 @@ TEST(ExperimentRun, ReexcitationCuresADriftedJacobianThatTheOracleShowsIsNotTheP
   EXPECT_LT(on.summary.rank_loss_samples, off.summary.rank_loss_samples / 2);
 }
 
+// Lost markers on the analytic foam task (its oracle is exact): with 30 % of the markers
+// dropped per frame, or one marker hidden for 1 s, no NaN reaches the trace (pixels, y, y-dot,
+// m, v) and the run ends with a verdict. The Kalman observer, which predicts a lost marker instead
+// of differencing its held pixel, converges through 30 % dropout; a 1 s occlusion holds the
+// hidden marker's pixel and the run converges.
+TEST(ExperimentRun, LostMarkersNeverPutNaNInTheRunAndTheObserverConvergesThroughThem) {
+  const std::string file = kConfigDir + "/foam_three_angles_analytic.yaml";
+  auto runWith = [&](const std::vector<std::string>& extra, const std::string& tag) {
+    std::vector<std::string> o = quiet();
+    o.push_back("outputs.log=false");
+    o.insert(o.end(), extra.begin(), extra.end());
+    const std::string dir = outDir(tag);
+    const RunOutcome out = runSingle(loadExperiment(file, o), options(dir));
+    const std::string trace = slurp(dir + "/trace.csv");
+    EXPECT_GT(trace.size(), 1000u) << tag;
+    EXPECT_EQ(trace.find("nan"), std::string::npos) << tag << ": a NaN in trace.csv";
+    EXPECT_TRUE(out.summary.flow_rms.has_value()) << tag;
+    EXPECT_TRUE(std::isfinite(out.summary.final_error_norm)) << tag;
+    return out;
+  };
+  const RunOutcome kalman =
+      runWith({"tracker.dropout=0.3", "controller.sdot_observer.type=kalman"}, "_kalman");
+  EXPECT_TRUE(kalman.summary.converged) << kalman.summary.final_error_norm;
+  EXPECT_LT(*kalman.summary.jacobian_rel_error, 0.6);
+  const RunOutcome diff = runWith({"tracker.dropout=0.3"}, "_difference");
+  EXPECT_LT(diff.summary.final_error_norm, 0.1 * diff.summary.initial_error_norm)
+      << "the filtered difference is slower through dropout, but it makes progress";
+  const RunOutcome hidden = runWith(
+      {"tracker.occlusion.marker=0", "tracker.occlusion.start=7", "tracker.occlusion.duration=1"},
+      "_occluded");
+  EXPECT_TRUE(hidden.summary.converged) << hidden.summary.final_error_norm;
+}
+
 TEST(ExperimentRun, TheVideoShowsFeaturesInRedAndTargetsInGreen) {
   std::vector<std::string> o = {"outputs.plots=false", "tracker.type=klt", "tracker.image_noise=2",
                                 "duration=2"};

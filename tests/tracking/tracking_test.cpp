@@ -1,5 +1,6 @@
 // Trackers against rendered sequences with known ground truth (the renderer's analytic pixels).
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -316,7 +317,7 @@ TEST(IdealTracker, NoiseStatisticsMatchItsConfiguration) {
   EXPECT_NEAR(sd, 0.25, 0.01 * 0.25);
 }
 
-TEST(IdealTracker, DropoutsDelayAndVisibility) {
+TEST(IdealTracker, DropoutsDelayOcclusionAndVisibility) {
   DS_SEEDED_RNG(rng);
   IdealTrackerConfig c;
   c.dropout_rate = 0.2;
@@ -324,9 +325,10 @@ TEST(IdealTracker, DropoutsDelayAndVisibility) {
   c.seed = rng();
   c.width = 640;
   c.height = 480;
-  IdealTracker tracker(3, c);
-  std::vector<Vec2> truth(3);
-  const MarkerMask visible{1, 1, 0};
+  c.occlusion = {3, 100 * 0.04, 50 * 0.04};  // marker 3 hidden over frames 100..149
+  IdealTracker tracker(4, c);
+  std::vector<Vec2> truth(4);
+  const MarkerMask visible{1, 1, 0, 1};
   TrackerFrame fr;
   fr.truth = &truth;
   fr.truth_visible = &visible;
@@ -335,22 +337,29 @@ TEST(IdealTracker, DropoutsDelayAndVisibility) {
   for (int f = 0; f < 5000; ++f) {
     truth[0] = Vec2(10.0 + 0.1 * f, 20.0);
     truth[1] = Vec2(-3.0, 20.0);  // outside the image
-    truth[2] = Vec2(50, 50);      // occluded
+    truth[2] = Vec2(50, 50);      // not drawn
+    truth[3] = Vec2(60.0 + 0.1 * f, 70.0);
     fr.time = f * 0.04;
-    const bool ready = tracker.track(fr, out);
-    if (f < 3) {
-      ASSERT_FALSE(ready);
-      ASSERT_FALSE(out.ready);
-      continue;
-    }
-    ASSERT_EQ(out.frame, f - 3);
-    ASSERT_DOUBLE_EQ(out.time, (f - 3) * 0.04);
+    ASSERT_TRUE(tracker.track(fr, out)) << "frame " << f;
+    ASSERT_TRUE(out.ready);
+    // Before the delay has passed, the latest measurement is the initialisation's (frame 0),
+    // which has every visible marker (no dropout on it).
+    const int src = std::max(0, f - 3);
+    ASSERT_EQ(out.frame, src);
+    ASSERT_DOUBLE_EQ(out.time, src * 0.04);
     ASSERT_EQ(out.valid[1], 0);
     ASSERT_EQ(out.valid[2], 0);
-    ASSERT_TRUE(std::isnan(out.s(2)));
+    ASSERT_TRUE(std::isnan(out.s(4)));
+    if (src == 0) {
+      ASSERT_EQ(out.valid[0], 1);
+      ASSERT_EQ(out.valid[3], 1);
+    }
+    if (src >= 100 && src < 150) {
+      ASSERT_EQ(out.valid[3], 0) << "occluded at frame " << src;
+    }
     if (out.valid[0]) {
       ++shown;
-      ASSERT_DOUBLE_EQ(out.s(0), 10.0 + 0.1 * (f - 3));  // the delayed frame's pixel, no noise
+      ASSERT_DOUBLE_EQ(out.s(0), 10.0 + 0.1 * src);  // the delayed frame's pixel, no noise
     } else {
       ++dropped;
       ASSERT_TRUE(std::isnan(out.s(0)));
@@ -361,7 +370,7 @@ TEST(IdealTracker, DropoutsDelayAndVisibility) {
   // Same seed, same sequence.
   tracker.reset();
   MarkerMeasurement again;
-  IdealTracker twin(3, c);
+  IdealTracker twin(4, c);
   for (int f = 0; f < 50; ++f) {
     tracker.track(fr, out);
     twin.track(fr, again);
@@ -370,6 +379,11 @@ TEST(IdealTracker, DropoutsDelayAndVisibility) {
   IdealTrackerConfig bad;
   bad.dropout_rate = 1.0;
   EXPECT_THROW(IdealTracker(1, bad), std::invalid_argument);
+  bad = IdealTrackerConfig{};
+  bad.occlusion = {1, 0.0, 1.0};
+  EXPECT_THROW(IdealTracker(1, bad), std::invalid_argument) << "marker 1 of 1";
+  bad.occlusion = {0, 0.0, -1.0};
+  EXPECT_THROW(IdealTracker(1, bad), std::invalid_argument) << "negative duration";
   std::vector<Vec2> wrong(2);
   fr.truth = &wrong;
   EXPECT_THROW(tracker.track(fr, out), std::invalid_argument);

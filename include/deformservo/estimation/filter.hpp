@@ -31,15 +31,17 @@ class FilteredDifferentiator {
  public:
   FilteredDifferentiator(int size, double gamma);
   /// Feeds the signal value at this tick (dt s after the previous); returns its filtered rate.
+  /// A non-finite entry is no sample: its raw rate is 0, as for a held value, and the first
+  /// finite sample after it has raw rate 0 (as an entry's very first), so a gap gives no jump of
+  /// the whole gap's motion in one tick and a NaN never enters the filter.
   const VecX& update(const Eigen::Ref<const VecX>& signal, double dt);
   void reset();
   const VecX& rate() const { return filter_.value(); }
 
  private:
-  VecX previous_;
+  VecX previous_;  ///< the previous sample per entry, NaN before the first and after a gap
   VecX raw_;
   LowPassFilter filter_;
-  bool has_previous_ = false;
 };
 
 /// How the optical flow s-dot (and, through dy/ds, y-dot) is obtained from tracked pixels.

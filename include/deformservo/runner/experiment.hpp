@@ -53,10 +53,11 @@ struct TargetSpec {
 
 struct TrackerSpec {
   TrackerKind type = TrackerKind::kIdeal;
-  double noise = 0.0;        ///< px, ideal tracker: Gaussian noise per coordinate
-  double dropout = 0.0;      ///< ideal tracker: probability a marker is not reported
-  int delay_frames = 0;      ///< ideal tracker
-  double image_noise = 0.0;  ///< grey levels, rendered images (KLT and video)
+  double noise = 0.0;         ///< px, ideal tracker: Gaussian noise per coordinate
+  double dropout = 0.0;       ///< ideal tracker: probability a marker is not reported
+  int delay_frames = 0;       ///< ideal tracker
+  MarkerOcclusion occlusion;  ///< ideal tracker: one marker hidden for a while
+  double image_noise = 0.0;   ///< grey levels, rendered images (KLT and video)
 };
 
 struct EstimatorSpec {

@@ -201,13 +201,16 @@ class FlowRates {
  public:
   /// k markers; flow_gamma: eq 70 (1/s).
   FlowRates(int k, double flow_gamma, const RateObserverConfig& sdot_observer);
-  /// s: 2k px; xdot_in: m/s; dt: s. Allocates nothing.
-  void update(const VecX& s, const Vec3& xdot_in, double dt);
+  /// s: 2k px; xdot_in: m/s; dt: s; valid: k markers (null = all): an invalid marker's pixel
+  /// (held or NaN) is no sample for the s-dot observer, which then restarts or predicts it
+  /// instead of differencing a held pixel against its return. Allocates nothing.
+  void update(const VecX& s, const Vec3& xdot_in, double dt, const MarkerMask* valid = nullptr);
   const VecX& sdot() const { return sdiff_.rate(); }  ///< 2k px/s
   const Vec3& xdot() const { return xdot_; }          ///< m/s
 
  private:
   RateObserver sdiff_;
+  VecX s_gaps_;  ///< 2k px: s with NaN at invalid markers
   LowPassFilter xdot_filter_;
   Vec3 xdot_ = Vec3::Zero();
 };
@@ -247,8 +250,11 @@ class FlowServoStepper {
   double dt() const { return dt_; }
   const VecX& velocityLimits() const { return limiter_.limits(); }  ///< c of eq 2, m/s
 
-  /// Step 4: the rates of this tick's s (2k px) and x-dot source xdot_in (m/s).
-  void measure(const VecX& s, const Vec3& xdot_in) { rates_.update(s, xdot_in, dt_); }
+  /// Step 4: the rates of this tick's s (2k px; valid: k markers, null = all) and x-dot source
+  /// xdot_in (m/s).
+  void measure(const VecX& s, const Vec3& xdot_in, const MarkerMask* valid = nullptr) {
+    rates_.update(s, xdot_in, dt_, valid);
+  }
   const FlowRates& rates() const { return rates_; }
 
   /// tick counts from the run's start (step 1 included); s: 2k px (lost markers holding their

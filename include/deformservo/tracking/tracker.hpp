@@ -41,10 +41,22 @@ class MarkerTracker {
   virtual void reset() = 0;
 };
 
+/// One marker hidden from the tracker over [start, start + duration) of frame time (s).
+struct MarkerOcclusion {
+  int marker = -1;  ///< -1 = none
+  double start = 0.0, duration = 0.0;
+  bool covers(int i, double t) const { return i == marker && t >= start && t < start + duration; }
+};
+
 struct IdealTrackerConfig {
-  double noise_std = 0.0;     ///< px, Gaussian, independent per coordinate and frame
-  double dropout_rate = 0.0;  ///< probability in [0, 1) that a visible marker is not reported
-  int delay_frames = 0;       ///< output at frame n is the measurement of frame n - delay
+  double noise_std = 0.0;  ///< px, Gaussian, independent per coordinate and frame
+  /// Probability in [0, 1) that a visible marker is not reported; not on frame 0, the frame the
+  /// tracker is initialised on (as the KLT, which must find every marker there).
+  double dropout_rate = 0.0;
+  /// Output at frame n is the measurement of frame n - delay; before that, of frame 0 (the
+  /// initialisation, the latest measurement the controller has).
+  int delay_frames = 0;
+  MarkerOcclusion occlusion;  ///< a marker not reported for a while (frame time, s)
   std::uint64_t seed = 1;
   /// Markers whose truth lies outside [0, width) x [0, height) are invalid (0 = no check).
   int width = 0, height = 0;
