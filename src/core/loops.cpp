@@ -234,6 +234,9 @@ FlowRates::FlowRates(int k, double flow_gamma, const RateObserverConfig& sdot_ob
 void FlowRates::update(const VecX& s, const Vec3& xdot_in, double dt, const MarkerMask* valid) {
   DS_REQUIRE(s.size() == s_gaps_.size(), "FlowRates::update",
              describe("s has ", s.size(), " entries, expected ", s_gaps_.size()));
+  DS_REQUIRE(
+      valid == nullptr || valid->empty() || 2 * valid->size() == static_cast<std::size_t>(s.size()),
+      "FlowRates::update", describe("the valid mask needs k = ", s.size() / 2, " entries"));
   s_gaps_ = s;
   for (Eigen::Index i = 0; 2 * i < s.size(); ++i) {
     if (!markerValid(valid, static_cast<int>(i))) {
@@ -353,9 +356,11 @@ const FlowStep& FlowServoStepper::step(long tick, const VecX& s, const PointJaco
       const ControlOutput o = dynamic_ ? dynamic_->step(dy_, J_, dt_) : static_->step(dy_, J_);
       v_ = o.v;
       st.rank_deficient = o.pinv.rank_deficient;
-      const Vec3 burst = reexcitation(o.pinv, st.converged);
-      st.reexciting = burst_tick_ >= 0 || burst.squaredNorm() > 0;
-      v_ += burst;
+      if (reexcite_after_ > 0) {  // off: v is the law's, bit for bit
+        const Vec3 burst = reexcitation(o.pinv, st.converged);
+        st.reexciting = burst_tick_ >= 0 || burst.squaredNorm() > 0;
+        v_ += burst;
+      }
     }
     st.final = st.converged || st.index >= max_servo_;
   }

@@ -64,7 +64,7 @@ bool IdealTracker::track(const TrackerFrame& frame, MarkerMeasurement& out) {
     const double nu = normal_(rng_), nv = normal_(rng_);
     const bool dropped = config_.dropout_rate > 0 && uniform_(rng_) < config_.dropout_rate &&
                          frames_ > 0;  // frame 0 initialises the tracker on every marker
-    if (config_.occlusion.covers(i, frame.time)) ok = false;
+    if (frames_ > 0 && config_.occlusion.covers(i, frame.time)) ok = false;
     if (ok && !dropped) {
       slot.s(2 * i) = p.x() + config_.noise_std * nu;
       slot.s(2 * i + 1) = p.y() + config_.noise_std * nv;

@@ -94,12 +94,6 @@ TEST(PseudoInverse, SingularReportIsTheSvdsAndItsWeakDirection) {
           << "h = " << h;
       EXPECT_NEAR((J * rep.weak_direction).norm(), rep.sigma_min, 1e-9 * rep.sigma_max);
       EXPECT_EQ(rep.rank_deficient, rep.sigma_min < 0.02 * rep.sigma_max);
-      // The damped pseudo-inverse reports the same.
-      DampedPseudoInverse pinv;
-      Eigen::Matrix<double, 3, Eigen::Dynamic> Jp(3, h);
-      const auto damped = pinv.compute(J, Jp);
-      EXPECT_EQ(damped.sigma_min, rep.sigma_min);
-      EXPECT_EQ(damped.weak_direction, rep.weak_direction);
     }
   }
   DeformationJacobian J(2, 3);

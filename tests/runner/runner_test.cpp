@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -335,11 +336,12 @@ TEST(ExperimentRun, ReexcitationCuresADriftedJacobianThatTheOracleShowsIsNotTheP
 // hidden marker's pixel and the run converges.
 TEST(ExperimentRun, LostMarkersNeverPutNaNInTheRunAndTheObserverConvergesThroughThem) {
   const std::string file = kConfigDir + "/foam_three_angles_analytic.yaml";
+  std::string dir;  // the last run's
   auto runWith = [&](const std::vector<std::string>& extra, const std::string& tag) {
     std::vector<std::string> o = quiet();
     o.push_back("outputs.log=false");
     o.insert(o.end(), extra.begin(), extra.end());
-    const std::string dir = outDir(tag);
+    dir = outDir(tag);
     const RunOutcome out = runSingle(loadExperiment(file, o), options(dir));
     const std::string trace = slurp(dir + "/trace.csv");
     EXPECT_GT(trace.size(), 1000u) << tag;
@@ -359,6 +361,32 @@ TEST(ExperimentRun, LostMarkersNeverPutNaNInTheRunAndTheObserverConvergesThrough
       {"tracker.occlusion.marker=0", "tracker.occlusion.start=7", "tracker.occlusion.duration=1"},
       "_occluded");
   EXPECT_TRUE(hidden.summary.converged) << hidden.summary.final_error_norm;
+  // The hidden marker holds its pixel over [7, 8) s of run time (one trace row per 4 ms tick
+  // from t = 0), and moves before and after.
+  std::istringstream rows(slurp(dir + "/trace.csv"));
+  std::string line;
+  std::getline(rows, line);
+  std::vector<std::string> header;
+  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  const auto col = std::find(header.begin(), header.end(), "s_0") - header.begin();
+  ASSERT_LT(col, static_cast<long>(header.size()));
+  std::vector<double> s0;
+  while (std::getline(rows, line)) {
+    std::istringstream cells(line);
+    std::string cell;
+    for (long c = 0; c <= col; ++c) std::getline(cells, cell, ',');
+    s0.push_back(std::stod(cell));
+  }
+  auto distinct = [&](double from, double to) {
+    std::vector<double> v(s0.begin() + std::lround(from / 0.004),
+                          s0.begin() + std::lround(to / 0.004));
+    std::sort(v.begin(), v.end());
+    return std::unique(v.begin(), v.end()) - v.begin();
+  };
+  ASSERT_GT(s0.size(), 2500u);
+  EXPECT_EQ(distinct(7.05, 7.95), 1) << "held while hidden";
+  EXPECT_GT(distinct(6.1, 6.95), 5) << "moving before";
+  EXPECT_GT(distinct(8.1, 8.95), 5) << "moving after";
 }
 
 TEST(ExperimentRun, TheVideoShowsFeaturesInRedAndTargetsInGreen) {

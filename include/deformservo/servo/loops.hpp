@@ -82,7 +82,7 @@ class ExplorationMotion {
 /// added to the law's command (before eq 2): step 1's motion again (kExploration, all axes
 /// together), or one sine period along J-hat's weak direction at the burst's start
 /// (kWeakDirection). kExploration is the default: on 100 random targets per Bullet scene it
-/// succeeded more often (beam 96 % against 90 %, foam 97 % against 95 %; docs/sweeps.md).
+/// succeeded more often (beam 96 % against 90 %, foam 97 % against 95 %; README, Sweeps).
 struct ReexcitationConfig {
   enum class Shape { kWeakDirection, kExploration };
   double after = 0.0;  ///< s of consecutive damped servo ticks; 0 = never

@@ -28,7 +28,7 @@ struct MarkerMeasurement {
   MarkerMask valid;    ///< k flags, 1 = measured in this frame
   double time = 0.0;   ///< s, capture time of the frame the pixels come from
   long frame = -1;     ///< index of that frame (count of frames given to the tracker, from 0)
-  bool ready = false;  ///< false while a delayed tracker has no output yet
+  bool ready = false;  ///< false while the tracker has no output yet
 };
 
 class MarkerTracker {
@@ -56,7 +56,7 @@ struct IdealTrackerConfig {
   /// Output at frame n is the measurement of frame n - delay; before that, of frame 0 (the
   /// initialisation, the latest measurement the controller has).
   int delay_frames = 0;
-  MarkerOcclusion occlusion;  ///< a marker not reported for a while (frame time, s)
+  MarkerOcclusion occlusion;  ///< a marker not reported for a while (frame time, s; not frame 0)
   std::uint64_t seed = 1;
   /// Markers whose truth lies outside [0, width) x [0, height) are invalid (0 = no check).
   int width = 0, height = 0;
