@@ -22,6 +22,8 @@ void AdaptiveControllerConfig::validate() const {
   DS_REQUIRE(theta0.size() == 0 || (theta0.size() == kParamsPerPoint && theta0.allFinite()),
              "AdaptiveControllerConfig.theta0",
              describe("must be empty or have 11 finite entries, got ", theta0.size()));
+  DS_REQUIRE(rate > 0 && std::isfinite(rate), "AdaptiveControllerConfig.rate",
+             describe("the preconditioned adaptation rate must be positive (1/s), got ", rate));
   DS_REQUIRE(min_relative_sigma > 0, "AdaptiveControllerConfig.min_relative_sigma",
              "must be positive");
 }
@@ -50,6 +52,17 @@ AdaptiveController::AdaptiveController(std::vector<AdaptiveSample> samples,
                                        AdaptiveControllerConfig config)
     : samples_(std::move(samples)), config_(std::move(config)) {
   config_.validate();
+  prepare();
+  reset();
+}
+
+void AdaptiveController::setSamples(const std::vector<AdaptiveSample>& samples) {
+  samples_ = samples;  // no allocation when P is unchanged
+  prepare();
+  if (config_.theta0_fit) theta_ = theta_fit_;
+}
+
+void AdaptiveController::prepare() {
   const int P = static_cast<int>(samples_.size());
   DS_REQUIRE(P >= 6, "AdaptiveController",
              describe("needs P >= 6 offline samples (Assumption 5.1), got ", P));
@@ -75,6 +88,7 @@ AdaptiveController::AdaptiveController(std::vector<AdaptiveSample> samples,
     WtKc_P_ += W.transpose() * K * (config_.a_fixed * samples_[j].s);  // eps_j = W_j th - a s_j
   }
   const Vec11 scale = WtW.diagonal().cwiseSqrt().cwiseMax(1e-300).cwiseInverse();
+  scale_ = scale;
   const Mat11 normalised = scale.asDiagonal() * WtW * scale.asDiagonal();
   Eigen::SelfAdjointEigenSolver<Mat11> es(normalised);
   const double lo = std::max(es.eigenvalues()(0), 0.0);
@@ -84,11 +98,34 @@ AdaptiveController::AdaptiveController(std::vector<AdaptiveSample> samples,
       describe("the offline samples are collinear or degenerate: W-bar (eq 49) has rank < 11 "
                "(relative singular value ",
                hi > 0 ? std::sqrt(lo / hi) : 0.0, "); choose P >= 6 non-collinear x(t_j)"));
-  reset();
+  // Positive definite by the rank test; the Cholesky of the scaled matrix is well conditioned.
+  const Mat11 scaled_M = scale.asDiagonal() * WtKW_P_ * scale.asDiagonal();
+  const Eigen::LLT<Mat11> fit(scaled_M);
+  DS_REQUIRE(fit.info() == Eigen::Success, "AdaptiveController",
+             "sum_j W_j^T K_2j W_j is not positive definite");
+  theta_fit_ = scale.asDiagonal() * fit.solve(scale.asDiagonal() * WtKc_P_);
+  if (config_.preconditioned) {
+    Gamma_inv_ = WtKW_P_ / config_.rate;
+  } else {
+    Gamma_inv_ = config_.Gamma2.cwiseInverse().asDiagonal();
+  }
 }
 
 void AdaptiveController::reset() {
-  theta_ = config_.theta0.size() == kParamsPerPoint ? Vec11(config_.theta0) : Vec11::Constant(0.1);
+  if (config_.theta0_fit) {
+    theta_ = theta_fit_;
+  } else {
+    theta_ =
+        config_.theta0.size() == kParamsPerPoint ? Vec11(config_.theta0) : Vec11::Constant(0.1);
+  }
+}
+
+double AdaptiveController::sampleResidual(const Vec11& theta) const {
+  double sum = 0.0;
+  for (const AdaptiveSample& q : samples_) {
+    sum += (regressionW(q.x, q.s) * theta - config_.a_fixed * q.s).squaredNorm();
+  }
+  return std::sqrt(sum / static_cast<double>(samples_.size()));
 }
 
 Mat23 AdaptiveController::inputMatrix(const Vec2& s, const Vec2& s_star) const {
@@ -101,8 +138,7 @@ Vec2 AdaptiveController::projectionError(const Vec3& x, const Vec2& s) const {
 
 double AdaptiveController::lyapunov(double z1, const Vec2& ds, const Vec11& theta_true) const {
   const Vec11 d = theta_ - theta_true;
-  return 0.5 * config_.ks * z1 * ds.squaredNorm() +
-         0.5 * d.cwiseAbs2().cwiseQuotient(config_.Gamma2).sum();
+  return 0.5 * config_.ks * z1 * ds.squaredNorm() + 0.5 * d.dot(Gamma_inv_ * d);
 }
 
 Vec3 AdaptiveController::step(const Vec3& x, const Vec2& s, const Vec2& s_star, double dt) {
@@ -118,11 +154,13 @@ Vec3 AdaptiveController::step(const Vec3& x, const Vec2& s, const Vec2& s_star, 
   // (Gamma^-1 + dt W-bar^T K W-bar) theta+ = Gamma^-1 theta - dt Y^T k_s ds + dt W-bar^T K c.
   Mat11 M = WtKW_P_ + W.transpose() * K0 * W;
   M *= dt;
-  M.diagonal() += config_.Gamma2.cwiseInverse();
-  const Vec11 rhs = theta_.cwiseQuotient(config_.Gamma2) - dt * Y.transpose() * (config_.ks * ds) +
+  M += Gamma_inv_;
+  const Vec11 rhs = Gamma_inv_ * theta_ - dt * Y.transpose() * (config_.ks * ds) +
                     dt * (WtKc_P_ + W.transpose() * K0 * (config_.a_fixed * s));
-  llt_.compute(M);
-  theta_ = llt_.solve(rhs);
+  // Solved on S M S: M's diagonal spans orders of magnitude (metre, pixel-metre and unit
+  // columns).
+  llt_.compute(scale_.asDiagonal() * M * scale_.asDiagonal());
+  theta_ = scale_.asDiagonal() * llt_.solve(scale_.asDiagonal() * rhs);
   return v;
 }
 

@@ -389,6 +389,8 @@ void AdaptiveServoConfig::validate() const {
       describe("needs P >= 6 offline samples (Assumption 5.1), got ", sample_offsets.size()));
   DS_REQUIRE(approach_gain > 0 && approach_tolerance > 0 && approach_timeout > 0,
              "AdaptiveServoConfig.approach", "gain, tolerance and timeout must be positive");
+  DS_REQUIRE(waypoints >= 1, "AdaptiveServoConfig.waypoints",
+             describe("must be >= 1, got ", waypoints));
   controller.validate();
   VelocityLimiter check(velocity_limits, saturation);
   (void)check;
@@ -424,6 +426,31 @@ void AdaptiveServoStepper::sense(const VecX& s) {
   ydiff_.update(y_, config_.dt);
 }
 
+bool AdaptiveServoStepper::servoEnds(double t) {
+  tick_.phase = ServoPhase::kServo;
+  tick_.t = t;
+  tick_.saturated = false;
+  tick_.final = false;
+  const long i = servo_tick_;
+  if (reachedTarget(result_, i, t, dy_, config_.small_val) || i == max_servo_) {
+    v_.setZero();
+    tick_.final = true;
+    stage_ = Stage::kDone;
+    return true;
+  }
+  return false;
+}
+
+void AdaptiveServoStepper::servoCommand() {
+  const auto lim = limiter_.apply(v_);
+  if (lim.non_finite) result_.non_finite_command = true;
+  tick_.saturated = lim.saturated;
+  m_.noalias() = J_.lazyProduct(v_);
+  result_.max_speed = std::max(result_.max_speed, v_.norm());
+  ++result_.ticks;
+  ++servo_tick_;
+}
+
 const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
                                                const MarkerMask& valid) {
   DS_REQUIRE(s.size() >= 2 * (marker_ + 1), "AdaptiveServoLoop::run",
@@ -439,10 +466,24 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
     stage_ = Stage::kSampling;
     sense(s);  // each approach starts with its own measurement (same x, same s)
   }
+  if (stage_ == Stage::kServo && segment_ < config_.waypoints && markerValid(&valid, marker_) &&
+      (y_ - waypoint_).norm() < config_.small_val) {
+    // A waypoint of the partition: step 1 again around here, then on to the next one.
+    ++segment_;
+    waypoint_ =
+        s_begin_ + (static_cast<double>(segment_) / config_.waypoints) * (s_star_ - s_begin_);
+    x0_ = x;
+    samples_.clear();
+    sample_ = 0;
+    approach_ticks_ = 0;
+    resampling_ = true;
+    stage_ = Stage::kSampling;
+  }
   while (stage_ == Stage::kSampling || stage_ == Stage::kReturning) {
     const bool sampling = stage_ == Stage::kSampling;
     const Vec3 target = sampling ? Vec3(x0_ + config_.sample_offsets[sample_]) : x0_;
     if ((target - x).norm() < config_.approach_tolerance) {
+      const bool again = resampling_;
       if (sampling) {
         if (!markerValid(&valid, marker_)) {
           throw std::runtime_error(describe("AdaptiveServoLoop: marker ", marker_,
@@ -451,11 +492,21 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
         samples_.push_back({x, y_});
         if (++sample_ == config_.sample_offsets.size()) stage_ = Stage::kReturning;
       } else {
-        controller_.emplace(samples_, config_.controller);  // step 2: theta-hat(0) = i
+        if (!controller_) {
+          controller_.emplace(samples_, config_.controller);  // step 2: theta-hat(0) = i
+          s_begin_ = y_;
+          segment_ = 1;
+          waypoint_ = s_begin_ + (s_star_ - s_begin_) / config_.waypoints;
+        } else {
+          controller_->setSamples(samples_);  // a waypoint's: theta-hat goes on
+        }
+        resampling_ = false;
         stage_ = Stage::kServo;
       }
       approach_ticks_ = 0;
-      sense(s);
+      // Step 1's approaches each start with their own measurement (same x, same s); a
+      // waypoint's keep the servo's flow filter to one update a tick.
+      if (!again) sense(s);
       continue;
     }
     if (approach_ticks_ == max_approach_) {
@@ -465,6 +516,10 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
     }
     v_ = config_.approach_gain * (target - x);
     ++approach_ticks_;
+    if (resampling_) {
+      if (!servoEnds(static_cast<double>(servo_tick_) * dt)) servoCommand();
+      return tick_;
+    }
     tick_.phase = ServoPhase::kInitialisation;
     tick_.t = static_cast<double>(result_.init_ticks) * dt;
     tick_.final = false;
@@ -477,32 +532,18 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
   }
 
   // Steps 3-8.
-  const long i = servo_tick_;
-  const double t = static_cast<double>(i) * dt;
+  const double t = static_cast<double>(servo_tick_) * dt;
   // The adaptive model's point Jacobian (T-hat / z-hat), for m = J-hat xdot and evaluation.
   const Vec11& th = controller_->theta();
   const double z = params::depth(th, x, config_.controller.a_fixed);
   J_ = params::depthIndependentJacobian(th, y_) / (std::abs(z) > 1e-9 ? z : 1e-9);
-  tick_.phase = ServoPhase::kServo;
-  tick_.t = t;
-  tick_.saturated = false;
-  if (reachedTarget(result_, i, t, dy_, config_.small_val) || i == max_servo_) {
-    tick_.final = true;
-    stage_ = Stage::kDone;
-    return tick_;
-  }
+  if (servoEnds(t)) return tick_;
   if (!markerValid(&valid, marker_)) {
     v_.setZero();  // marker not seen: hold still rather than act on a stale pixel
   } else {
-    v_ = controller_->step(x, y_, s_star_, dt);
+    v_ = controller_->step(x, y_, goal(), dt);
   }
-  const auto lim = limiter_.apply(v_);
-  if (lim.non_finite) result_.non_finite_command = true;
-  tick_.saturated = lim.saturated;
-  m_.noalias() = J_.lazyProduct(v_);
-  result_.max_speed = std::max(result_.max_speed, v_.norm());
-  ++result_.ticks;
-  ++servo_tick_;
+  servoCommand();
   return tick_;
 }
 

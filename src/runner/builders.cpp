@@ -214,11 +214,15 @@ AdaptiveServoConfig adaptiveConfig(const ExperimentSpec& e) {
   cfg.small_val = e.small_val;
   cfg.sample_offsets = c.samples;
   cfg.approach_gain = c.approach_gain;
+  cfg.waypoints = c.waypoints;
   cfg.velocity_limits = e.robot.velocity_limits;
   cfg.saturation = e.robot.clip ? SaturationMode::kClamp : SaturationMode::kScale;
   cfg.controller.ks = c.ks;
   cfg.controller.K2 = VecX::Constant(1, c.K2);
   cfg.controller.Gamma2 = c.Gamma2;
+  cfg.controller.preconditioned = c.Gamma2_preconditioned;
+  cfg.controller.rate = c.adaptation_rate;
+  cfg.controller.theta0_fit = c.theta0_fit;
   return cfg;
 }
 

@@ -185,7 +185,10 @@ void readController(const MapReader& r, ExperimentSpec& e) {
   c.ks = r.number("ks", c.ks, 0.0, 1.0, true);
   c.K2 = r.number("K2", c.K2, 0.0, 1e9, true);
   c.Gamma2 = AdaptiveControllerConfig{}.Gamma2;
-  if (r.has("Gamma2")) {
+  if (r.has("Gamma2") && r.node()["Gamma2"].IsScalar()) {
+    // A list is the diagonal of eq 72; the one word, the preconditioned gain.
+    c.Gamma2_preconditioned = r.choice("Gamma2", {"preconditioned"}) == "preconditioned";
+  } else if (r.has("Gamma2")) {
     const std::vector<double> g = r.required<std::vector<double>>("Gamma2");
     r.check(g.size() == 2 || g.size() == 11, "Gamma2",
             "expected 2 values (G C entries, the rest) or the 11 of eq 72");
@@ -197,6 +200,12 @@ void readController(const MapReader& r, ExperimentSpec& e) {
       for (int i = 0; i < 11; ++i) c.Gamma2(i) = g[static_cast<std::size_t>(i)];
     }
   }
+  if (r.has("adaptation_rate")) {
+    r.check(c.Gamma2_preconditioned, "adaptation_rate",
+            "applies to `Gamma2: preconditioned` only (the diagonal Gamma2 gives its own rates)");
+    c.adaptation_rate = r.number("adaptation_rate", 0.0, 1e4, true);
+  }
+  c.theta0_fit = r.choice("theta0", "small", {"small", "fit"}) == "fit";
   if (r.has("samples")) {
     c.samples = readVec3List(r, "samples");
     for (const Vec3& d : c.samples) {
@@ -215,6 +224,7 @@ void readController(const MapReader& r, ExperimentSpec& e) {
     }
   }
   c.approach_gain = r.number("approach_gain", c.approach_gain, 0.0, 100.0, true);
+  c.waypoints = r.integer("waypoints", c.waypoints, 1, 1000);
   if (auto p = r.optionalMap("path")) {
     c.amplitude = positiveVec3(*p, "amplitude", c.amplitude, true);
     c.path_period = positiveVec3(*p, "period", c.path_period, false);

@@ -440,9 +440,13 @@ TEST(AdaptiveController, AtTheTrueParametersTheUpdateIsTheYTermOfEq58) {  // eqs
   }
 }
 
-TEST(AdaptiveController, EnergyNeverIncreasesAndThePointConverges) {  // eqs 61-62
+class AdaptiveGains : public ::testing::TestWithParam<bool> {};  // preconditioned?
+
+TEST_P(AdaptiveGains, EnergyNeverIncreasesAndThePointConverges) {  // eqs 61-62
   PointTask task;
-  AdaptiveController ctrl(task.samples());
+  AdaptiveControllerConfig cfg;
+  cfg.preconditioned = GetParam();
+  AdaptiveController ctrl(task.samples(), cfg);
   Vec3 x = task.scene.x0;
   const double dt = 1e-3;
   Vec2 s = task.s(x);
@@ -457,6 +461,59 @@ TEST(AdaptiveController, EnergyNeverIncreasesAndThePointConverges) {  // eqs 61-
     R = R_next;
   }
   EXPECT_LT((s - task.target()).norm(), 1.0) << "px";
+}
+
+INSTANTIATE_TEST_SUITE_P(DiagonalAndPreconditioned, AdaptiveGains, ::testing::Bool());
+
+// Prop 5.2 with the paper's samples (Fig 16's spread around x0 = 0.5 m), k_s and K_2, from
+// section 5.4's small theta-hat(0): the diagonal Gamma_2 of section 6.4 leaves theta-hat far from
+// theta long after the point has converged; the preconditioned Gamma_2 = rate M_P^-1 (any
+// constant positive-definite Gamma_2 keeps eq 62) identifies it, at about exp(-rate t).
+TEST(AdaptiveController, PreconditionedGainIdentifiesThetaFromThePapersSamples) {
+  PointTask task;
+  auto run = [&](bool preconditioned, double seconds) {
+    AdaptiveControllerConfig cfg = paperAdaptiveConfig().controller;
+    cfg.preconditioned = preconditioned;
+    cfg.rate = 2.0;
+    AdaptiveController ctrl(task.samples(), cfg);
+    Vec3 x = task.scene.x0;
+    const double dt = 0.004;
+    for (int i = 0; i < static_cast<int>(seconds / dt); ++i) {
+      x += ctrl.step(x, task.s(x), task.target(), dt) * dt;
+    }
+    EXPECT_LT((task.s(x) - task.target()).norm(), 1.0) << "px, preconditioned " << preconditioned;
+    return std::pair((ctrl.theta() - task.theta_true).norm() / task.theta_true.norm(),
+                     ctrl.sampleResidual(ctrl.theta()));
+  };
+  const auto [diag_err, diag_res] = run(false, 10.0);
+  EXPECT_GT(diag_err, 0.5) << "the paper's Gamma_2: theta-hat still far off after 10 s";
+  EXPECT_GT(diag_res, 1.0) << "px";
+  const auto [pre5, res5] = run(true, 5.0);
+  const auto [pre10, res10] = run(true, 10.0);
+  EXPECT_LT(pre10, 1e-5) << "theta-hat -> theta (Prop 5.2)";
+  EXPECT_LT(res10, 1e-4) << "px: every sample fitted";
+  // Past the servo transient the error decays at the rate: 5 s more, ~exp(-10) smaller.
+  EXPECT_LT(pre10, pre5 * std::exp(-2.0 * 5.0) * 10.0) << pre5 << " -> " << pre10;
+  EXPECT_GT(pre10, pre5 * std::exp(-2.0 * 5.0) * 0.01) << pre5 << " -> " << pre10;
+}
+
+// Remark 8: the weighted least-squares fit of the samples is the true theta on an analytic
+// plant, and `theta0_fit` starts Algorithm 2 from it.
+TEST(AdaptiveController, TheSamplesFitIsTheTrueThetaAndCanStartTheLaw) {
+  PointTask task;
+  AdaptiveControllerConfig cfg = paperAdaptiveConfig().controller;
+  const AdaptiveController small(task.samples(), cfg);
+  EXPECT_LT((small.fittedTheta() - task.theta_true).norm(), 1e-7 * task.theta_true.norm());
+  EXPECT_LT(small.sampleResidual(small.fittedTheta()), 1e-6) << "px";
+  EXPECT_GT(small.sampleResidual(small.theta()), 10.0) << "px: section 5.4's small theta-hat(0)";
+  cfg.theta0_fit = true;
+  AdaptiveController fit(task.samples(), cfg);
+  EXPECT_EQ(fit.theta(), small.fittedTheta());
+  fit.setTheta(Vec11::Zero());
+  fit.reset();
+  EXPECT_EQ(fit.theta(), small.fittedTheta()) << "reset() starts from the fit again";
+  cfg.rate = 0.0;
+  EXPECT_THROW(AdaptiveController(task.samples(), cfg), std::invalid_argument);
 }
 
 // Proposition 5.2: Delta theta -> 0 at the rate of the smallest eigenvalue of

@@ -104,6 +104,38 @@ TEST(AdaptiveClosedLoop, ConvergesOnThePointTask) {  // Figs 17-19, Fig 20 A
   EXPECT_LT(tr.v.front().norm(), 0.1 * vmax) << "a small theta-hat(0) starts near v = 0 (Fig 22)";
 }
 
+// The paper's partitioned trajectory: with 3 waypoints the law servoes to s(0) + (s* - s(0)) / 3,
+// takes the P samples again there, then to 2/3, samples, then to s*. The last samples are those
+// around the second waypoint (Fig 16's offsets have zero mean), and the model is their fit.
+TEST(AdaptiveClosedLoop, APartitionedTrajectoryResamplesAtEachWaypoint) {
+  const AnalyticScene scene = makePointScene();
+  AnalyticServoPlant plant(scene.plant, scene.x0);
+  AdaptiveServoConfig cfg = paperAdaptiveConfig();
+  cfg.waypoints = 3;
+  cfg.controller.theta0_fit = true;
+  AdaptiveServoLoop loop(0, scene.y_star, cfg);
+  long init = 0;
+  double worst_servo_error = 0.0;
+  const ServoResult res = loop.run(plant, [&](const TickRecord& r) {
+    if (r.phase == ServoPhase::kInitialisation) ++init;
+    if (r.phase == ServoPhase::kServo) worst_servo_error = std::max(worst_servo_error, r.dy.norm());
+  });
+  EXPECT_TRUE(res.converged) << res.final_error_norm;
+  ASSERT_EQ(loop.samples().size(), 6u);
+  EXPECT_EQ(res.init_ticks, init) << "the waypoints' sampling is in the servo phase";
+  Vec3 mean = Vec3::Zero();
+  for (const AdaptiveSample& q : loop.samples()) mean += q.x / 6.0;
+  const Vec2 s0 = scene.plant.pixels(scene.x0);
+  const Vec2 second = s0 + (2.0 / 3.0) * (scene.y_star - s0);
+  EXPECT_LT((scene.plant.pixels(mean) - second).norm(), cfg.small_val + 0.1)
+      << "the last samples are around the second waypoint";
+  EXPECT_GT((mean - scene.x0).norm(), 0.01) << "m";
+  const AdaptiveController& model = *loop.controller();
+  EXPECT_LT(model.sampleResidual(model.theta()), 0.1) << "px: the model fits its samples";
+  EXPECT_LT(worst_servo_error, res.initial_error.norm() + 30.0)
+      << "px: the samples around a waypoint stay near the path";
+}
+
 TEST(FlowServoLoop, InitialisationReturnsToTheStart) {
   const AnalyticScene scene = makeBeamScene();
   AnalyticServoPlant plant(scene.plant, scene.x0);

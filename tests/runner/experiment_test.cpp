@@ -167,6 +167,23 @@ TEST(ExperimentFiles, MissingWrongAndOutOfRangeValuesAreErrors) {
   EXPECT_EQ(ok.controller.reexcite.shape, ReexcitationConfig::Shape::kExploration);
   EXPECT_TRUE(ok.tracker.occlusion.covers(0, 3.5));
   EXPECT_FALSE(ok.tracker.occlusion.covers(0, 4.0));
+  // The adaptive law's Gamma_2 and theta-hat(0).
+  EXPECT_EQ(loadError(point, {"controller.Gamma2=diagonal"}).key(), "controller.Gamma2");
+  EXPECT_EQ(loadError(point, {"controller.Gamma2=[0.5, 0]"}).key(), "controller.Gamma2");
+  const ConfigError rate = loadError(point, {"controller.adaptation_rate=2"});
+  EXPECT_EQ(rate.key(), "controller.adaptation_rate");
+  EXPECT_NE(std::string(rate.what()).find("preconditioned"), std::string::npos) << rate.what();
+  EXPECT_EQ(
+      loadError(point, {"controller.Gamma2=preconditioned", "controller.adaptation_rate=0"}).key(),
+      "controller.adaptation_rate");
+  EXPECT_EQ(loadError(point, {"controller.theta0=ones"}).key(), "controller.theta0");
+  const ExperimentSpec pre =
+      loadExperiment(writeFile(point), {"controller.Gamma2=preconditioned",
+                                        "controller.adaptation_rate=5", "controller.theta0=fit"});
+  EXPECT_TRUE(pre.controller.Gamma2_preconditioned);
+  EXPECT_EQ(pre.controller.adaptation_rate, 5.0);
+  EXPECT_TRUE(pre.controller.theta0_fit);
+  EXPECT_FALSE(ok.controller.Gamma2_preconditioned || ok.controller.theta0_fit);
 }
 
 TEST(ExperimentFiles, InconsistentChoicesAreErrors) {

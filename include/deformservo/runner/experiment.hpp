@@ -84,8 +84,13 @@ struct ControllerSpec {
   double ks = 3e-5;
   double K2 = 300.0;
   Vec11 Gamma2 = Vec11::Zero();  ///< set from the paper's diagonal by the loader
+  /// `Gamma2: preconditioned`: Gamma_2 = rate (sum_j W_j^T K_2 W_j)^-1 (AdaptiveControllerConfig).
+  bool Gamma2_preconditioned = false;
+  double adaptation_rate = 2.0;  ///< 1/s, with Gamma2: preconditioned
+  bool theta0_fit = false;       ///< `theta0: fit` (Remark 8) instead of section 5.4's small values
   std::vector<Vec3> samples;     ///< offline sample offsets from x(0), m (P >= 6)
   double approach_gain = 2.0;    ///< 1/s
+  int waypoints = 1;             ///< partitioned trajectory (AdaptiveServoConfig::waypoints)
   // Feed-forward path: x(t) = x0 + amplitude_j sin(2 pi t / period_j) per axis.
   Vec3 amplitude = Vec3::Zero();             ///< m
   Vec3 path_period = Vec3(12.0, 9.0, 15.0);  ///< s

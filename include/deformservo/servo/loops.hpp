@@ -316,6 +316,12 @@ struct AdaptiveServoConfig {
   double approach_gain = 2.0;        ///< 1/s, P-control used to visit the samples
   double approach_tolerance = 1e-4;  ///< m
   double approach_timeout = 20.0;    ///< s per sample
+  /// Partitioned trajectory (the paper's section 7): the pixel path from s(servo start) to s*
+  /// in this many straight steps. At each intermediate waypoint, reached within small_val,
+  /// the P samples are taken again around the current x (in the servo phase: its clock runs),
+  /// the model gets them (AdaptiveController::setSamples) and the law goes on to the next.
+  /// 1 = Algorithm 2 as printed.
+  int waypoints = 1;
   Vec3 velocity_limits = Vec3::Constant(0.05);
   SaturationMode saturation = SaturationMode::kScale;
   AdaptiveControllerConfig controller;
@@ -351,10 +357,18 @@ class AdaptiveServoStepper {
   const ServoResult& result() const { return result_; }
   const std::vector<AdaptiveSample>& samples() const { return samples_; }
   const std::optional<AdaptiveController>& controller() const { return controller_; }
+  /// The law's target now: the current waypoint, s* on the last step (px).
+  const Vec2& goal() const { return segment_ < config_.waypoints ? waypoint_ : s_star_; }
+  /// Waypoints passed (each one re-sampled).
+  int waypointsPassed() const { return segment_ > 0 ? segment_ - 1 : 0; }
 
  private:
   enum class Stage { kStart, kSampling, kReturning, kServo, kDone };
   void sense(const VecX& s);
+  /// A servo tick at t: true (and final, v zero) when converged or the duration is over.
+  bool servoEnds(double t);
+  /// Eq 2 on v_ and the servo tick's bookkeeping.
+  void servoCommand();
 
   int marker_;
   Vec2 s_star_;
@@ -364,6 +378,9 @@ class AdaptiveServoStepper {
   Stage stage_ = Stage::kStart;
   std::size_t sample_ = 0;
   long approach_ticks_ = 0, servo_tick_ = 0, max_approach_ = 0, max_servo_ = 0;
+  int segment_ = 0;          // the step of the partition being servoed (1-based; 0 before)
+  bool resampling_ = false;  // taking a waypoint's samples (servo phase)
+  Vec2 s_begin_ = Vec2::Zero(), waypoint_ = Vec2::Zero();
   Vec3 x0_ = Vec3::Zero(), v_ = Vec3::Zero();
   VecX y_, dy_, m_;
   DeformationJacobian J_;
