@@ -129,6 +129,7 @@ int main(int argc, char** argv) {
         };
         while (!answered() && !apps::g_stop && Clock::now() < deadline)
           bus.handle(std::chrono::milliseconds(1));
+        if (answered()) sim->lawPhase(deformations.latest()->phase);
         if (answered() && deformations.latest()->phase == RunPhase::kFinal) {
           final_tick = true;
           proc.status().tick = t;

@@ -86,6 +86,7 @@ void RunLog::add(long tick, double t, double dt, const TickRecord& r, const Poin
   deformation_.m = r.m;
   deformation_.ydot = r.ydot;
   deformation_.phase = r.phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit;
+  deformation_.J = r.J;
   put(utime, channels::kDeformation, deformation_, &deformation_msg_);
 }
 

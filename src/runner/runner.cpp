@@ -429,8 +429,8 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   std::unique_ptr<PointJacobianEstimator> estimator;
   if (!adaptive) estimator = makeEstimator(e.estimator.type, k, e.estimator.gamma);
 
-  // Oracle: only for the flow-based estimators (the adaptive law's J is not an estimate of it).
-  const bool use_oracle = !adaptive && e.outputs.oracle_period > 0;
+  // Oracle, in the servo phase: for the adaptive law its model's J (T-hat / z-hat) is judged.
+  const bool use_oracle = e.outputs.oracle_period > 0;
   const long oracle_every = use_oracle ? std::max(1L, ticksFor(e.outputs.oracle_period, dt)) : 0;
   DeformationJacobian J_oracle = DeformationJacobian::Zero(h, kDof);
   const std::string estimator_name = estimator ? e.estimator.type : std::string("none");

@@ -146,8 +146,9 @@ void Sim::observe() {
   }
 
   oracle_due_ = false;
-  if (config_.oracle_every > 0 && tick_ >= config_.oracle_first &&
-      tick_ % config_.oracle_every == 0 && object_->oracle(oracle_.point)) {
+  if (config_.oracle_every > 0 && (!config_.oracle_after_init || law_started_) &&
+      tick_ >= config_.oracle_first && tick_ % config_.oracle_every == 0 &&
+      object_->oracle(oracle_.point)) {
     oracle_.header.utime = utime;
     oracle_.tick = tick_;
     oracle_.capture_utime = utime;
@@ -173,6 +174,12 @@ void Sim::observe() {
     }
     image_due_ = true;
   }
+}
+
+void Sim::lawPhase(RunPhase phase) {
+  if (!config_.oracle_after_init || law_started_ || phase == RunPhase::kInit) return;
+  law_started_ = true;
+  config_.oracle_first = tick_ + 1;
 }
 
 SimCommandUse Sim::step(const Command* command) {
@@ -353,6 +360,7 @@ CommandLaw::CommandLaw(FeatureStack features, VecX y_star, CommandConfig config)
              describe("y* has ", y_star_.size(), " entries, the features have h = ", h));
   DS_REQUIRE(config_.stale_ticks >= 1, "CommandConfig.stale_ticks", "must be >= 1");
   config_.flow.validate(h);
+  J_ = DeformationJacobian::Zero(h, kDof);  // sized once: the tick copies into it
   if (config_.law == LawKind::kFeedForward) {
     flow_.emplace(features_, y_star_, config_.feedforward);
   } else if (config_.law == LawKind::kAdaptive) {
@@ -441,6 +449,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
     dy_ = stepper.error();
     ydot_ = stepper.flow();
     m_ = stepper.modelFlow();
+    J_ = stepper.jacobian();
     phase_ = final ? RunPhase::kFinal
                    : (phase == ServoPhase::kServo ? RunPhase::kServo : RunPhase::kInit);
     if (phase == ServoPhase::kServo) error_norm_ = dy_.norm();
@@ -471,6 +480,7 @@ CommandStatus CommandLaw::step(std::int64_t tick, const RobotState* state,
   deformation.m = m_;
   deformation.ydot = ydot_;
   deformation.phase = phase_;
+  deformation.J = J_;
   if (non_finite || !v.allFinite()) {  // the steppers zero a non-finite law output
     non_finite_ = true;
     zero(tick, CommandStatus::kInvalidInput, out);

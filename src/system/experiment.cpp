@@ -179,12 +179,13 @@ std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags)
   sc.render.noise_std = e.tracker.image_noise;
   sc.render.noise_seed = e.seed;
   sc.render.frame_rate = rig.frame_rate;
-  // The adaptive law's J is not an estimate of the deformation Jacobian: no oracle (as embedded).
-  if (e.outputs.oracle_period > 0 && e.controller.law != LawKind::kAdaptive) {
+  if (e.outputs.oracle_period > 0) {
     // runSingle asks after each servo tick t for the next measurement when (t + 1) is a
-    // multiple: the first servo tick's successor is the first candidate.
+    // multiple: the first servo tick's successor is the first candidate. Algorithm 2's servo
+    // start is known only when its sampling ends: the law's first SERVO DEFORMATION says it.
     sc.oracle_every = std::max(1L, std::lround(e.outputs.oracle_period / e.period));
-    sc.oracle_first = runner::explorationTicks(e) + 1;
+    sc.oracle_after_init = e.controller.law == LawKind::kAdaptive;
+    sc.oracle_first = sc.oracle_after_init ? 0 : runner::explorationTicks(e) + 1;
   }
   Vec3 x0;
   std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
@@ -421,13 +422,14 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
     const bool saturated =
         std::any_of(c.v_saturated.begin(), c.v_saturated.end(), [](bool b) { return b; });
     // Algorithm 2's J is the command's own, never damped (AdaptiveServoLoop reports none).
-    const bool rank_deficient =
-        servo && !adaptive && pinv.compute(lt.jacobian.deformation, Jplus).rank_deficient;
+    // The law's own J-hat (DEFORMATION): for Algorithm 2 its model's, not the estimate's.
+    const DeformationJacobian& J = d.J.rows() == h ? d.J : lt.jacobian.deformation;
+    const bool rank_deficient = servo && !adaptive && pinv.compute(J, Jplus).rank_deficient;
     const TickRecord r{t_phase,     servo ? ServoPhase::kServo : ServoPhase::kInitialisation,
                        lt.state.x,  c.v,
                        lt.points.s, d.y,
                        d.dy,        d.ydot,
-                       d.m,         lt.jacobian.deformation,
+                       d.m,         J,
                        saturated,   rank_deficient};
     TickExtras extras;
     if (lt.have_oracle && lt.oracle.point.rows() == 2 * k) {

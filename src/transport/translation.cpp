@@ -296,6 +296,11 @@ bool validate(const DeformationState& v, std::string* error) {
     if (!finite(*vec)) return fail(error, std::string("DeformationState.") + name + ": not finite");
   }
   if (!finite(v.y)) return fail(error, "DeformationState.y: not finite");
+  if (v.J.rows() != 0 && v.J.rows() != h) {
+    return fail(error, "DeformationState.J has " + std::to_string(v.J.rows()) +
+                           " rows, expected 0 or h = " + std::to_string(h));
+  }
+  if (!finite(v.J)) return fail(error, "DeformationState.J: not finite");
   switch (v.phase) {
     case RunPhase::kInit:
     case RunPhase::kServo:
@@ -434,6 +439,9 @@ bool toMessage(const DeformationState& in, deformation_t* out, std::string* erro
   toVector(in.m, &out->m);
   toVector(in.ydot, &out->ydot);
   out->phase = static_cast<int8_t>(in.phase);
+  out->num_dof = kDof;
+  out->jacobian_rows = static_cast<int32_t>(in.J.rows());
+  toRows(in.J, &out->jacobian);
   return true;
 }
 
@@ -586,6 +594,10 @@ bool fromMessage(const deformation_t& in, DeformationState* out, std::string* er
   for (const auto& [name, vec] : arrays) {
     if (!countIs(vec->size(), in.num_features, name, "num_features", error)) return false;
   }
+  if (!dofIs3(in.num_dof, "deformation_t.num_dof", error) ||
+      !rowsOk(in.jacobian, in.jacobian_rows, in.num_dof, "deformation_t.jacobian", error)) {
+    return false;
+  }
   fromHeader(in.header, &out->header);
   out->tick = in.tick;
   fromVector(in.y, &out->y);
@@ -594,6 +606,7 @@ bool fromMessage(const deformation_t& in, DeformationState* out, std::string* er
   fromVector(in.m, &out->m);
   fromVector(in.ydot, &out->ydot);
   out->phase = static_cast<RunPhase>(in.phase);
+  fromRows(in.jacobian, kDof, &out->J);
   return validate(*out, error);
 }
 

@@ -129,9 +129,11 @@ bool walk(const command_t*, Cursor& c) {
 }
 
 bool walk(const deformation_t*, Cursor& c) {
-  std::int32_t h = 0;
+  std::int32_t h = 0, n = 0, rows = 0;
   return c.header() && c.int64s(1, "tick") && c.count("num_features", kMaxFeatures, &h) &&
-         c.doubles(5 * std::int64_t{h}, "y, y_desired, dy, m, ydot") && c.int8s(1, "phase");
+         c.doubles(5 * std::int64_t{h}, "y, y_desired, dy, m, ydot") && c.int8s(1, "phase") &&
+         c.count("num_dof", kMaxDof, &n) && c.count("jacobian_rows", kMaxFeatures, &rows) &&
+         c.doubles(std::int64_t{rows} * n, "jacobian");
 }
 
 bool walk(const tick_t*, Cursor& c) {
@@ -221,6 +223,9 @@ void clearEmptyArrays(command_t* m) {
   }
 }
 void clearEmptyArrays(deformation_t* m) {
+  if (m->num_dof == 0) {
+    for (auto& row : m->jacobian) row.clear();
+  }
   if (m->num_features != 0) return;
   m->y.clear();
   m->y_desired.clear();

@@ -329,6 +329,28 @@ TEST(ExperimentRun, ReexcitationCuresADriftedJacobianThatTheOracleShowsIsNotTheP
   EXPECT_LT(on.summary.rank_loss_samples, off.summary.rank_loss_samples / 2);
 }
 
+// Algorithm 2's model J (T-hat / z-hat) against the analytic plant's oracle (exact): from
+// section 5.4's small theta-hat(0) with the paper's Gamma_2 the point converges on a model
+// whose J is far off; started from the samples' fit (Remark 8) the model is the plant's.
+TEST(ExperimentRun, TheAdaptiveModelsJacobianIsJudgedByTheOracle) {
+  std::vector<std::string> o = quiet();
+  o.insert(o.end(), {"plant=analytic", "outputs.oracle_period=0.1", "outputs.log=false"});
+  const RunOutcome paper =
+      runSingle(loadExperiment(kConfigDir + "/point_adaptive.yaml", o), options(outDir("_p")));
+  ASSERT_TRUE(paper.summary.converged);
+  ASSERT_GE(paper.summary.oracle_samples, 10);
+  ASSERT_TRUE(paper.summary.jacobian_rel_error.has_value());
+  EXPECT_GT(*paper.summary.jacobian_rel_error, 0.5);
+  o.push_back("controller.theta0=fit");
+  const RunOutcome fit =
+      runSingle(loadExperiment(kConfigDir + "/point_adaptive.yaml", o), options(outDir("_f")));
+  ASSERT_TRUE(fit.summary.converged);
+  ASSERT_TRUE(fit.summary.jacobian_rel_error.has_value());
+  EXPECT_LT(*fit.summary.jacobian_rel_error, 0.02);
+  ASSERT_TRUE(fit.summary.settle_time_s && paper.summary.settle_time_s);
+  EXPECT_LT(*fit.summary.settle_time_s, *paper.summary.settle_time_s);
+}
+
 // Lost markers on the analytic foam task (its oracle is exact): with 30 % of the markers
 // dropped per frame, or one marker hidden for 1 s, no NaN reaches the trace (pixels, y, y-dot,
 // m, v) and the run ends with a verdict. The Kalman observer, which predicts a lost marker instead

@@ -193,10 +193,8 @@ def end_to_end(bin_dir, config, port, overrides):
         if not math.isclose(s["final_error_norm"], e["final_error_norm"], abs_tol=TOLERANCE):
             fail(f"final_error_norm {s['final_error_norm']} vs {e['final_error_norm']}")
         jm, je = s["jacobian_rel_error"], e["jacobian_rel_error"]
-        if s["controller"] == "adaptive":  # its J is no estimate of the deformation Jacobian
-            if jm is not None or je is not None:
-                fail(f"jacobian_rel_error of an adaptive run: multiprocess {jm}, embedded {je}")
-        elif jm is None or je is None:
+        # Every law's J-hat is compared with the oracle: for Algorithm 2, its model's.
+        if jm is None or je is None:
             fail(f"jacobian_rel_error: multiprocess {jm}, embedded {je} (expected numbers)")
         elif not math.isclose(jm, je, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
             fail(f"jacobian_rel_error: multiprocess {jm!r}, embedded {je!r}")

@@ -158,12 +158,21 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   const double blend = 1.0 - std::exp(-spec.controller.flow_gamma * dt);
   const bool adaptive = spec.controller.law == LawKind::kAdaptive;
   Vec3 f = Vec3::Zero();
-  double worst_m = 0;
-  long m_checked = 0;
+  double worst_m = 0, worst_model_m = 0;
+  long m_checked = 0, model_checked = 0;
   for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
     const LoggedTick& l = ch.ticks[t];
     const Vec3 u = !xdot_is_command || t == 0 ? l.state.xdot : ch.ticks[t - 1].command.v;
     f = t == 0 ? u : Vec3(f + blend * (u - f));
+    // Algorithm 2: DEFORMATION carries the law's own model J, m = J-hat v (after eq 2).
+    if (adaptive && l.have_deformation && l.have_command &&
+        l.deformation.phase == RunPhase::kServo) {
+      ASSERT_EQ(l.deformation.J.rows(), 2) << "tick " << t;
+      const VecX m = l.deformation.J * l.command.v;
+      worst_model_m =
+          std::max(worst_model_m, (l.deformation.m - m).norm() / std::max(1e-6, m.norm()));
+      ++model_checked;
+    }
     if (!l.have_deformation || !l.have_jacobian || adaptive) continue;
     const VecX m = l.jacobian.deformation * f;
     worst_m = std::max(worst_m, (l.deformation.m - m).norm() / std::max(1e-6, m.norm()));
@@ -172,6 +181,9 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   if (!adaptive) {
     EXPECT_GT(m_checked, 100);
     EXPECT_LT(worst_m, 1e-9) << "m is not J-hat times the filtered x-dot (eq 71)";
+  } else {
+    EXPECT_GT(model_checked, 10);
+    EXPECT_LT(worst_model_m, 1e-9) << "DEFORMATION's J is not the adaptive model's";
   }
   // Section 6.6's path: in the servo phase the feed-forward law puts x on
   // x_s0 + a_j sin(2 pi t / T_j) (x_s0 where the servo starts), whatever the plant.

@@ -98,6 +98,8 @@ inline DeformationState sampleDeformation() {
   v.m = Vec2(3.1, 3.2);
   v.ydot = Vec2(4.1, 4.2);
   v.phase = RunPhase::kServo;
+  v.J.resize(2, kDof);
+  v.J << 5.1, 5.2, 5.3, 6.1, 6.2, 6.3;
   return v;
 }
 

@@ -240,6 +240,9 @@ TEST(Translation, DeformationState) {
   EXPECT_EQ(m.m, (std::vector<double>{3.1, 3.2}));
   EXPECT_EQ(m.ydot, (std::vector<double>{4.1, 4.2}));
   EXPECT_EQ(m.phase, deformation_t::SERVO);
+  EXPECT_EQ(m.num_dof, 3);
+  EXPECT_EQ(m.jacobian_rows, 2);
+  EXPECT_EQ(m.jacobian, (std::vector<std::vector<double>>{{5.1, 5.2, 5.3}, {6.1, 6.2, 6.3}}));
 
   DeformationState back;
   ASSERT_TRUE(fromMessage(m, &back, &error)) << error;
@@ -252,7 +255,26 @@ TEST(Translation, DeformationState) {
     EXPECT_EQ(b.m, v.m);
     EXPECT_EQ(b.ydot, v.ydot);
     EXPECT_EQ(b.phase, RunPhase::kServo);
+    EXPECT_EQ(b.J, v.J);
   }
+  // A law without a J-hat yet: 0 rows, and back.
+  DeformationState none = v;
+  none.J.resize(0, kDof);
+  ASSERT_TRUE(toMessage(none, &m, &error)) << error;
+  EXPECT_EQ(m.jacobian_rows, 0);
+  EXPECT_EQ(bytesRoundTrip(none).J.rows(), 0);
+  // Neither h nor 0 rows, or not finite: refused, naming the field.
+  none.J = DeformationJacobian::Ones(3, kDof);
+  EXPECT_FALSE(toMessage(none, &m, &error));
+  EXPECT_NE(error.find("DeformationState.J"), std::string::npos) << error;
+  none.J = DeformationJacobian::Constant(2, kDof, std::nan(""));
+  EXPECT_FALSE(toMessage(none, &m, &error));
+  EXPECT_NE(error.find("DeformationState.J"), std::string::npos) << error;
+  ASSERT_TRUE(toMessage(v, &m, &error)) << error;
+  m.jacobian[1].pop_back();
+  EXPECT_FALSE(fromMessage(m, &back, &error));
+  EXPECT_NE(error.find("deformation_t.jacobian"), std::string::npos) << error;
+  m.jacobian[1].push_back(6.3);
   // A phase outside INIT, SERVO, FINAL does not decode.
   m.phase = 7;
   EXPECT_FALSE(fromMessage(m, &back, &error));

@@ -115,6 +115,8 @@ DeformationState randomValue(Rng& rng, const DeformationState*) {
   v.dy = v.y - v.y_desired;
   v.m = randomVec(rng, h);
   v.ydot = randomVec(rng, h);
+  v.J = uniform(rng, 0, 1) == 0 ? DeformationJacobian(0, kDof)
+                                : DeformationJacobian(DeformationJacobian::Random(h, kDof));
   return v;
 }
 Tick randomValue(Rng& rng, const Tick*) {

@@ -87,6 +87,8 @@ struct SimConfig {
   /// t % oracle_every == 0; 0 = never.
   long oracle_every = 0;
   long oracle_first = 0;
+  /// oracle_first is instead the tick after the law's first non-INIT phase (lawPhase()).
+  bool oracle_after_init = false;
   void validate() const;
 };
 
@@ -118,6 +120,9 @@ class Sim {
   /// estimator "oracle"), or nullptr when none is due or the object has none.
   const JacobianEstimate* oracle() const { return oracle_due_ ? &oracle_ : nullptr; }
 
+  /// The phase of this tick's DEFORMATION, when it came: with oracle_after_init the oracles
+  /// start at the tick after the first SERVO (evaluation only; the law's timing is unaffected).
+  void lawPhase(RunPhase phase);
   /// Applies `command` (nullptr: none arrived) for one period and moves to the next tick.
   SimCommandUse step(const Command* command);
   /// Whether a received command fits this arm (omega has the TX-60's 6 joints, or none for
@@ -140,6 +145,7 @@ class Sim {
   Vec3 x_, xdot_;
   std::int64_t tick_ = 0;
   std::int64_t last_command_tick_ = -1;
+  bool law_started_ = false;  // oracle_after_init: the law's servo phase has begun
   std::int64_t missed_ = 0, limited_ = 0;
   std::optional<VelocityLimiter> v_limiter_, omega_limiter_;  // eq 2 (SimConfig's limits)
   Vec3 v_hold_ = Vec3::Zero();
@@ -281,6 +287,7 @@ class CommandLaw {
   std::optional<AdaptiveServoStepper> adaptive_;
   RunPhase phase_ = RunPhase::kInit;
   VecX y_, dy_, ydot_, m_;  ///< the tick's, from the stepper in use
+  DeformationJacobian J_;   ///< the law's J-hat of the tick (h x 3)
   Mat3 R_hold_ = Mat3::Identity();
   bool have_hold_ = false;
   bool converged_ = false;
@@ -319,7 +326,10 @@ struct ComponentLoop {
   /// tick, with the sim's outputs of that tick; the sim does not move. Returns status.
   CommandStatus compute();
   /// Applies this tick's command for one period: the sim moves to its next tick.
-  SimCommandUse advance() { return sim->step(&command); }
+  SimCommandUse advance() {
+    if (status == CommandStatus::kOk) sim->lawPhase(deformation.phase);  // as the sim process
+    return sim->step(&command);
+  }
   const FeaturePoints* pointsOrNull() const { return have_points ? &points : nullptr; }
   const JacobianEstimate* jacobianOrNull() const { return have_points ? &jacobian : nullptr; }
 };

@@ -120,6 +120,7 @@ struct DeformationState {
   VecX m;          ///< J-hat xdot, per s
   VecX ydot;       ///< measured ydot, per s
   RunPhase phase = RunPhase::kInit;
+  DeformationJacobian J;  ///< the law's J-hat (h x 3, feature units per m), or 0 rows
 };
 
 /// Timing mode of a run (tick_t constants).
