@@ -16,6 +16,10 @@ foreach(_proc sim track estimate command launch embedded replay)
   target_link_libraries(deformservo-${_proc} PRIVATE deformservo::system_experiment)
   deformservo_strict(deformservo-${_proc})
 endforeach()
+# Each process's run, in its own file: its main only parses the flags and calls it.
+foreach(_proc sim track estimate command)
+  target_sources(deformservo-${_proc} PRIVATE ${_proc}_process.cpp)
+endforeach()
 
 # One argument parser (CLI11) for every program, each with --help and --version.
 foreach(_prog deformservo deformservo-sim deformservo-track deformservo-estimate
