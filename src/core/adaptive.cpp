@@ -53,13 +53,22 @@ AdaptiveController::AdaptiveController(std::vector<AdaptiveSample> samples,
     : samples_(std::move(samples)), config_(std::move(config)) {
   config_.validate();
   prepare();
+  previous_.reserve(samples_.size());
   reset();
 }
 
-void AdaptiveController::setSamples(const std::vector<AdaptiveSample>& samples) {
-  samples_ = samples;  // no allocation when P is unchanged
-  prepare();
+bool AdaptiveController::setSamples(const std::vector<AdaptiveSample>& samples) {
+  previous_ = samples_;  // no allocation when P is unchanged
+  samples_ = samples;
+  try {
+    prepare();
+  } catch (const std::invalid_argument&) {
+    samples_ = previous_;  // the model it had: those samples passed prepare() before
+    prepare();
+    return false;
+  }
   if (config_.theta0_fit) theta_ = theta_fit_;
+  return true;
 }
 
 void AdaptiveController::prepare() {
@@ -73,7 +82,11 @@ void AdaptiveController::prepare() {
   const int rows = 2 + 2 * P;
   DS_REQUIRE(config_.K2.size() == 1 || config_.K2.size() == rows, "AdaptiveControllerConfig.K2",
              describe("needs 1 or 2 + 2P = ", rows, " entries, got ", config_.K2.size()));
-  K2_ = config_.K2.size() == 1 ? VecX::Constant(rows, config_.K2(0)) : config_.K2;
+  if (config_.K2.size() == 1) {
+    K2_.setConstant(rows, config_.K2(0));  // no allocation when P is unchanged
+  } else {
+    K2_ = config_.K2;
+  }
 
   // Remark 6: W-bar must have rank 11. Test the sample rows with columns scaled to unit norm,
   // since metres, pixels and pixel-metres differ by orders of magnitude.
@@ -160,6 +173,7 @@ Vec3 AdaptiveController::step(const Vec3& x, const Vec2& s, const Vec2& s_star, 
   // Solved on S M S: M's diagonal spans orders of magnitude (metre, pixel-metre and unit
   // columns).
   llt_.compute(scale_.asDiagonal() * M * scale_.asDiagonal());
+  if (llt_.info() != Eigen::Success) return v;  // theta-hat kept rather than made non-finite
   theta_ = scale_.asDiagonal() * llt_.solve(scale_.asDiagonal() * rhs);
   return v;
 }

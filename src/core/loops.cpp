@@ -482,7 +482,9 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
   while (stage_ == Stage::kSampling || stage_ == Stage::kReturning) {
     const bool sampling = stage_ == Stage::kSampling;
     const Vec3 target = sampling ? Vec3(x0_ + config_.sample_offsets[sample_]) : x0_;
-    if ((target - x).norm() < config_.approach_tolerance) {
+    // A waypoint's sample waits where it is for a lost marker (the timeout abandons it).
+    const bool seen = !resampling_ || !sampling || markerValid(&valid, marker_);
+    if ((target - x).norm() < config_.approach_tolerance && seen) {
       const bool again = resampling_;
       if (sampling) {
         if (!markerValid(&valid, marker_)) {
@@ -497,8 +499,11 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
           s_begin_ = y_;
           segment_ = 1;
           waypoint_ = s_begin_ + (s_star_ - s_begin_) / config_.waypoints;
-        } else {
-          controller_->setSamples(samples_);  // a waypoint's: theta-hat goes on
+          // Steps shorter than twice small_val would each end as soon as they begin.
+          if ((s_star_ - s_begin_).norm() < 2.0 * config_.small_val * config_.waypoints)
+            segment_ = config_.waypoints;
+        } else if (!controller_->setSamples(samples_)) {  // a waypoint's: theta-hat goes on
+          samples_ = controller_->samples();  // degenerate: the model keeps the last ones
         }
         resampling_ = false;
         stage_ = Stage::kServo;
@@ -510,6 +515,15 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
       continue;
     }
     if (approach_ticks_ == max_approach_) {
+      if (resampling_) {
+        // A waypoint's samples are an improvement, not a precondition: the servo goes on with
+        // the model it has (or the new samples, if only the return timed out) rather than end.
+        if (sampling || !controller_->setSamples(samples_)) samples_ = controller_->samples();
+        resampling_ = false;
+        stage_ = Stage::kServo;
+        approach_ticks_ = 0;
+        continue;
+      }
       throw std::runtime_error(describe(
           "AdaptiveServoLoop: could not reach ", sampling ? "offline sample" : "start position",
           " ", sampling ? sample_ : 0, " within ", config_.approach_timeout, " s"));

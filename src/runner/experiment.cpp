@@ -187,7 +187,9 @@ void readController(const MapReader& r, ExperimentSpec& e) {
   c.Gamma2 = AdaptiveControllerConfig{}.Gamma2;
   if (r.has("Gamma2") && r.node()["Gamma2"].IsScalar()) {
     // A list is the diagonal of eq 72; the one word, the preconditioned gain.
-    c.Gamma2_preconditioned = r.choice("Gamma2", {"preconditioned"}) == "preconditioned";
+    r.check(r.required<std::string>("Gamma2") == "preconditioned", "Gamma2",
+            "expected 2 gains, the 11 of eq 72, or the word preconditioned");
+    c.Gamma2_preconditioned = true;
   } else if (r.has("Gamma2")) {
     const std::vector<double> g = r.required<std::vector<double>>("Gamma2");
     r.check(g.size() == 2 || g.size() == 11, "Gamma2",

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include <Eigen/Dense>
@@ -497,6 +498,45 @@ TEST(AdaptiveController, PreconditionedGainIdentifiesThetaFromThePapersSamples) 
   EXPECT_GT(pre10, pre5 * std::exp(-2.0 * 5.0) * 0.01) << pre5 << " -> " << pre10;
 }
 
+// Fig 18: "the profiles of the deformation errors present an exponential decay". With the model
+// from the samples' fit and k_s small enough that the rate stays within eq 2 (here no limiter),
+// log ||ds|| falls at one rate over two decades; from section 5.4's small theta-hat(0) the rate
+// changes as the model adapts.
+TEST(AdaptiveController, FromTheSamplesFitTheErrorDecaysExponentially) {
+  PointTask task;
+  auto rates = [&](bool fit) {
+    AdaptiveControllerConfig cfg = paperAdaptiveConfig().controller;
+    cfg.theta0_fit = fit;
+    cfg.ks = 1e-6;
+    AdaptiveController ctrl(task.samples(), cfg);
+    Vec3 x = task.scene.x0;
+    const double dt = 0.004, e0 = (task.s(x) - task.target()).norm();
+    std::vector<double> out;  // decay rate (1/s) over each decade-tenth of the error
+    double t = 0.0, t_last = 0.0, e_last = e0;
+    while ((task.s(x) - task.target()).norm() > 0.01 * e0 && t < 200.0) {
+      x += ctrl.step(x, task.s(x), task.target(), dt) * dt;
+      t += dt;
+      const double e = (task.s(x) - task.target()).norm();
+      if (e < 0.8 * e_last) {
+        out.push_back(std::log(e_last / e) / (t - t_last));
+        t_last = t;
+        e_last = e;
+      }
+    }
+    EXPECT_LT((task.s(x) - task.target()).norm(), 0.01 * e0) << "fit " << fit;
+    return out;
+  };
+  const std::vector<double> fit = rates(true), small = rates(false);
+  ASSERT_GE(fit.size(), 15u);
+  const auto [lo, hi] = std::minmax_element(fit.begin(), fit.end());
+  EXPECT_LT(*hi / *lo, 1.3) << "one rate: " << *lo << " to " << *hi << " 1/s";
+  ASSERT_GE(small.size(), 15u);
+  const auto [slo, shi] = std::minmax_element(small.begin(), small.end());
+  std::printf("[  STATS   ] decay rate: fit %.3g-%.3g 1/s, small theta-hat(0) %.3g-%.3g 1/s\n", *lo,
+              *hi, *slo, *shi);
+  EXPECT_GT(*shi / *slo, 2.0) << "the adapting model: " << *slo << " to " << *shi << " 1/s";
+}
+
 // Remark 8: the weighted least-squares fit of the samples is the true theta on an analytic
 // plant, and `theta0_fit` starts Algorithm 2 from it.
 TEST(AdaptiveController, TheSamplesFitIsTheTrueThetaAndCanStartTheLaw) {
@@ -601,6 +641,41 @@ TEST(ControlSteps, DoNotAllocate) {
     lim.apply(v);
   }
   EXPECT_EQ(counter.count(), 0);
+  // A waypoint's new samples (AdaptiveServoConfig::waypoints), same P: no allocation either.
+  const std::vector<AdaptiveSample> moved = task.samples();
+  testing::AllocationCounter resample;
+  EXPECT_TRUE(adaptive.setSamples(moved));
+  EXPECT_EQ(resample.count(), 0);
+}
+
+// setSamples re-fits the model to a waypoint's samples, and refuses degenerate ones whole.
+TEST(AdaptiveController, NewSamplesRefitTheModelAndDegenerateOnesAreRefused) {
+  PointTask task;
+  AdaptiveControllerConfig cfg = paperAdaptiveConfig().controller;
+  cfg.theta0_fit = true;
+  cfg.preconditioned = true;
+  AdaptiveController ctrl(task.samples(), cfg);
+  std::vector<AdaptiveSample> there;
+  for (const Vec3& off : paperAdaptiveConfig().sample_offsets) {
+    const Vec3 x = task.scene.x0 + Vec3(0.05, -0.04, 0.03) + off;
+    there.push_back({x, task.s(x)});
+  }
+  ctrl.setTheta(Vec11::Zero());
+  ASSERT_TRUE(ctrl.setSamples(there));
+  EXPECT_EQ(ctrl.samples()[0].x, there[0].x);
+  EXPECT_LT((ctrl.theta() - task.theta_true).norm(), 1e-7 * task.theta_true.norm())
+      << "theta0_fit: theta-hat restarts from the new samples' fit (the true theta here)";
+  const Mat11 gamma_there = ctrl.gammaInverse();
+  std::vector<AdaptiveSample> line;
+  for (int j = 0; j < 6; ++j) {
+    const Vec3 x = task.scene.x0 + 0.01 * j * Vec3(1, 2, -1);
+    line.push_back({x, task.s(x)});
+  }
+  const Vec11 before = ctrl.theta();
+  EXPECT_FALSE(ctrl.setSamples(line));
+  EXPECT_EQ(ctrl.samples()[0].x, there[0].x) << "the model keeps the samples it had";
+  EXPECT_EQ(ctrl.theta(), before);
+  EXPECT_EQ(ctrl.gammaInverse(), gamma_there);
 }
 
 }  // namespace

@@ -114,15 +114,24 @@ TEST(AdaptiveClosedLoop, APartitionedTrajectoryResamplesAtEachWaypoint) {
   cfg.waypoints = 3;
   cfg.controller.theta0_fit = true;
   AdaptiveServoLoop loop(0, scene.y_star, cfg);
-  long init = 0;
+  bool servo = false, init_after_servo = false;
   double worst_servo_error = 0.0;
   const ServoResult res = loop.run(plant, [&](const TickRecord& r) {
-    if (r.phase == ServoPhase::kInitialisation) ++init;
-    if (r.phase == ServoPhase::kServo) worst_servo_error = std::max(worst_servo_error, r.dy.norm());
+    if (r.phase == ServoPhase::kInitialisation && servo) init_after_servo = true;
+    if (r.phase == ServoPhase::kServo) {
+      servo = true;
+      worst_servo_error = std::max(worst_servo_error, r.dy.norm());
+    }
   });
   EXPECT_TRUE(res.converged) << res.final_error_norm;
-  ASSERT_EQ(loop.samples().size(), 6u);
-  EXPECT_EQ(res.init_ticks, init) << "the waypoints' sampling is in the servo phase";
+  EXPECT_FALSE(init_after_servo) << "the waypoints' sampling is in the servo phase";
+  AdaptiveServoConfig straight = cfg;
+  straight.waypoints = 1;
+  AnalyticServoPlant plant1(scene.plant, scene.x0);
+  AdaptiveServoLoop one(0, scene.y_star, straight);
+  const ServoResult res1 = one.run(plant1);
+  EXPECT_EQ(res.init_ticks, res1.init_ticks) << "the same step 1";
+  EXPECT_GT(res.ticks, res1.ticks + 2 * 6 * 50) << "two re-samplings of 6 samples in the servo";
   Vec3 mean = Vec3::Zero();
   for (const AdaptiveSample& q : loop.samples()) mean += q.x / 6.0;
   const Vec2 s0 = scene.plant.pixels(scene.x0);

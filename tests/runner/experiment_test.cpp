@@ -169,6 +169,9 @@ TEST(ExperimentFiles, MissingWrongAndOutOfRangeValuesAreErrors) {
   EXPECT_FALSE(ok.tracker.occlusion.covers(0, 4.0));
   // The adaptive law's Gamma_2 and theta-hat(0).
   EXPECT_EQ(loadError(point, {"controller.Gamma2=diagonal"}).key(), "controller.Gamma2");
+  const ConfigError scalar = loadError(point, {"controller.Gamma2=0.5"});
+  EXPECT_EQ(scalar.key(), "controller.Gamma2");
+  EXPECT_NE(std::string(scalar.what()).find("11 of eq 72"), std::string::npos) << scalar.what();
   EXPECT_EQ(loadError(point, {"controller.Gamma2=[0.5, 0]"}).key(), "controller.Gamma2");
   const ConfigError rate = loadError(point, {"controller.adaptation_rate=2"});
   EXPECT_EQ(rate.key(), "controller.adaptation_rate");

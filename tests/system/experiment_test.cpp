@@ -523,6 +523,15 @@ TEST(ExperimentComponents, AnalyticAdaptiveRunIsRunSingle) {
   expectSameAsRunSingle("point_adaptive.yaml", o);
 }
 
+// A partitioned trajectory on the components, and the adaptive oracle's schedule: both start
+// when the sampling ends, which the sim learns from DEFORMATION (Sim::lawPhase).
+TEST(ExperimentComponents, AnalyticAdaptiveWaypointsAndOracleAreRunSingle) {
+  std::vector<std::string> o = shortRun("30");
+  o.insert(o.end(), {"plant=analytic", "controller.waypoints=2", "controller.theta0=fit",
+                     "controller.approach_gain=10", "outputs.oracle_period=0.05"});
+  expectSameAsRunSingle("point_adaptive.yaml", o);
+}
+
 TEST(ExperimentComponents, BulletAdaptiveRunIsRunSingle) {
   expectSameAsRunSingle("point_adaptive.yaml", shortRun("2"));
 }

@@ -51,9 +51,11 @@ class AdaptiveController {
   AdaptiveController(std::vector<AdaptiveSample> samples, AdaptiveControllerConfig config = {});
 
   /// New offline samples (a waypoint's, AdaptiveServoConfig::waypoints): the W-bar terms, the
-  /// fit and a preconditioned Gamma_2 are re-derived; theta-hat is kept, or with theta0_fit
-  /// starts from the new fit. Same checks as the constructor; no allocation when P is unchanged.
-  void setSamples(const std::vector<AdaptiveSample>& samples);
+  /// fit and a preconditioned Gamma_2 are re-derived (Gamma_2 is then constant per waypoint);
+  /// theta-hat is kept, or with theta0_fit starts from the new fit. False, and the model as it
+  /// was, when they fail the constructor's checks. No allocation when P is unchanged.
+  bool setSamples(const std::vector<AdaptiveSample>& samples);
+  const std::vector<AdaptiveSample>& samples() const { return samples_; }
 
   /// One tick from x (m), s_1 (px) to the target s_star (px); returns v (m/s). No allocation.
   Vec3 step(const Vec3& x, const Vec2& s, const Vec2& s_star, double dt);
@@ -89,6 +91,7 @@ class AdaptiveController {
   void prepare();  // checks the samples, sums their W-bar terms, fits them; sets Gamma_2^-1
 
   std::vector<AdaptiveSample> samples_;
+  std::vector<AdaptiveSample> previous_;  // setSamples' way back
   AdaptiveControllerConfig config_;
   VecX K2_;       // 2 + 2P diagonal
   Mat11 WtKW_P_;  // sum over the P samples of W_j^T K_2j W_j

@@ -319,7 +319,9 @@ struct AdaptiveServoConfig {
   /// Partitioned trajectory (the paper's section 7): the pixel path from s(servo start) to s*
   /// in this many straight steps. At each intermediate waypoint, reached within small_val,
   /// the P samples are taken again around the current x (in the servo phase: its clock runs),
-  /// the model gets them (AdaptiveController::setSamples) and the law goes on to the next.
+  /// the model gets them (AdaptiveController::setSamples) and the law goes on to the next. A
+  /// waypoint's sample waits for a lost marker; on approach_timeout, or with degenerate
+  /// samples, the model keeps the ones it had. Steps shorter than 2 small_val: no partition.
   /// 1 = Algorithm 2 as printed.
   int waypoints = 1;
   Vec3 velocity_limits = Vec3::Constant(0.05);
@@ -357,8 +359,10 @@ class AdaptiveServoStepper {
   const ServoResult& result() const { return result_; }
   const std::vector<AdaptiveSample>& samples() const { return samples_; }
   const std::optional<AdaptiveController>& controller() const { return controller_; }
-  /// The law's target now: the current waypoint, s* on the last step (px).
-  const Vec2& goal() const { return segment_ < config_.waypoints ? waypoint_ : s_star_; }
+  /// The law's target now (px): the current waypoint, s* on the last step and before the servo.
+  const Vec2& goal() const {
+    return segment_ > 0 && segment_ < config_.waypoints ? waypoint_ : s_star_;
+  }
   /// Waypoints passed (each one re-sampled).
   int waypointsPassed() const { return segment_ > 0 ? segment_ - 1 : 0; }
 
