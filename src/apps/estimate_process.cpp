@@ -40,13 +40,7 @@ int runEstimateProcess(const ProcessArgs& args) {
         return proc.fromPeer("track", p.header.source, why) && estimate->accepts(p, why);
       });
   proc.waitForPeers({"sim", "track"});
-  proc.setState(ProcessState::kRunning, std::string("estimator ") + cfg.estimator);
-  while (!apps::g_stop) {
-    if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
-      throw std::runtime_error("LCM failed");
-  }
-  proc.setState(ProcessState::kStopping, "stopped");
-  return 0;
+  return proc.serve(std::string("estimator ") + cfg.estimator);
 }
 
 }  // namespace deformservo::apps

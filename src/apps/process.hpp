@@ -123,6 +123,18 @@ class Process {
     heartbeat(true);
   }
 
+  /// RUNNING with `detail`, then the bus handled (the subscribers' callbacks do the work) until
+  /// a stop signal; STOPPING. Returns the exit code.
+  int serve(const std::string& detail) {
+    setState(ProcessState::kRunning, detail);
+    while (!g_stop) {
+      if (handle(std::chrono::milliseconds(20)) < 0 && !g_stop)
+        throw std::runtime_error("LCM failed");
+    }
+    setState(ProcessState::kStopping, "stopped");
+    return 0;
+  }
+
  private:
   static constexpr std::chrono::milliseconds kBeat{100}, kBeatLatest{500};
 

@@ -44,13 +44,7 @@ int runTrackProcess(const ProcessArgs& args) {
         return proc.fromPeer("sim", m.header.source, why);
       });
   proc.waitForPeers({"sim"});
-  proc.setState(ProcessState::kRunning, std::string("tracker ") + cfg.tracker);
-  while (!apps::g_stop) {
-    if (proc.handle(std::chrono::milliseconds(20)) < 0 && !apps::g_stop)
-      throw std::runtime_error("LCM failed");
-  }
-  proc.setState(ProcessState::kStopping, "stopped");
-  return 0;
+  return proc.serve(std::string("tracker ") + cfg.tracker);
 }
 
 }  // namespace deformservo::apps
