@@ -441,11 +441,27 @@ bool AdaptiveServoStepper::servoEnds(double t) {
   return false;
 }
 
-void AdaptiveServoStepper::servoCommand() {
+void AdaptiveServoStepper::limit() {
   const auto lim = limiter_.apply(v_);
   if (lim.non_finite) result_.non_finite_command = true;
   tick_.saturated = lim.saturated;
   m_.noalias() = J_.lazyProduct(v_);
+}
+
+void AdaptiveServoStepper::startSampling(const Vec3& x) {
+  x0_ = x;
+  samples_.clear();
+  sample_ = 0;
+  approach_ticks_ = 0;
+  stage_ = Stage::kSampling;
+}
+
+Vec2 AdaptiveServoStepper::waypointAt(int segment) const {
+  return s_begin_ + (static_cast<double>(segment) / config_.waypoints) * (s_star_ - s_begin_);
+}
+
+void AdaptiveServoStepper::servoCommand() {
+  limit();
   result_.max_speed = std::max(result_.max_speed, v_.norm());
   ++result_.ticks;
   ++servo_tick_;
@@ -461,23 +477,15 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
   sense(s);
   if (stage_ == Stage::kStart) {
     // Algorithm 2 step 1: collect the P offline samples around x(0), then return to x(0).
-    x0_ = x;
-    samples_.clear();
-    stage_ = Stage::kSampling;
+    startSampling(x);
     sense(s);  // each approach starts with its own measurement (same x, same s)
   }
   if (stage_ == Stage::kServo && segment_ < config_.waypoints && markerValid(&valid, marker_) &&
       (y_ - waypoint_).norm() < config_.small_val) {
     // A waypoint of the partition: step 1 again around here, then on to the next one.
-    ++segment_;
-    waypoint_ =
-        s_begin_ + (static_cast<double>(segment_) / config_.waypoints) * (s_star_ - s_begin_);
-    x0_ = x;
-    samples_.clear();
-    sample_ = 0;
-    approach_ticks_ = 0;
+    waypoint_ = waypointAt(++segment_);
+    startSampling(x);
     resampling_ = true;
-    stage_ = Stage::kSampling;
   }
   while (stage_ == Stage::kSampling || stage_ == Stage::kReturning) {
     const bool sampling = stage_ == Stage::kSampling;
@@ -498,7 +506,7 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
           controller_.emplace(samples_, config_.controller);  // step 2: theta-hat(0) = i
           s_begin_ = y_;
           segment_ = 1;
-          waypoint_ = s_begin_ + (s_star_ - s_begin_) / config_.waypoints;
+          waypoint_ = waypointAt(1);
           // Steps shorter than twice small_val would each end as soon as they begin.
           if ((s_star_ - s_begin_).norm() < 2.0 * config_.small_val * config_.waypoints)
             segment_ = config_.waypoints;
@@ -537,10 +545,7 @@ const AdaptiveTick& AdaptiveServoStepper::step(const Vec3& x, const VecX& s,
     tick_.phase = ServoPhase::kInitialisation;
     tick_.t = static_cast<double>(result_.init_ticks) * dt;
     tick_.final = false;
-    const auto lim = limiter_.apply(v_);
-    if (lim.non_finite) result_.non_finite_command = true;
-    tick_.saturated = lim.saturated;
-    m_.noalias() = J_.lazyProduct(v_);
+    limit();
     ++result_.init_ticks;
     return tick_;
   }

@@ -423,7 +423,7 @@ runner::RunOutcome outputsFromChannels(const ExperimentSpec& e, const RunChannel
         std::any_of(c.v_saturated.begin(), c.v_saturated.end(), [](bool b) { return b; });
     // Algorithm 2's J is the command's own, never damped (AdaptiveServoLoop reports none).
     // The law's own J-hat (DEFORMATION): for Algorithm 2 its model's, not the estimate's.
-    const DeformationJacobian& J = d.J.rows() == h ? d.J : lt.jacobian.deformation;
+    const DeformationJacobian& J = d.J;
     const bool rank_deficient = servo && !adaptive && pinv.compute(J, Jplus).rank_deficient;
     const TickRecord r{t_phase,     servo ? ServoPhase::kServo : ServoPhase::kInitialisation,
                        lt.state.x,  c.v,

@@ -363,8 +363,6 @@ class AdaptiveServoStepper {
   const Vec2& goal() const {
     return segment_ > 0 && segment_ < config_.waypoints ? waypoint_ : s_star_;
   }
-  /// Waypoints passed (each one re-sampled).
-  int waypointsPassed() const { return segment_ > 0 ? segment_ - 1 : 0; }
 
  private:
   enum class Stage { kStart, kSampling, kReturning, kServo, kDone };
@@ -373,6 +371,12 @@ class AdaptiveServoStepper {
   bool servoEnds(double t);
   /// Eq 2 on v_ and the servo tick's bookkeeping.
   void servoCommand();
+  /// Eq 2 on v_ and m = J-hat v, for either phase.
+  void limit();
+  /// Step 1's sample visits around x (Algorithm 2's start, and each waypoint's).
+  void startSampling(const Vec3& x);
+  /// The partition's waypoint `segment` of `waypoints` on the straight pixel path (px).
+  Vec2 waypointAt(int segment) const;
 
   int marker_;
   Vec2 s_star_;
