@@ -82,6 +82,7 @@ int runSimProcess(const ProcessArgs& args, const SimProcessOptions& options) {
   for (long i = 0; i < ticks && !apps::g_stop; ++i) {
     const std::int64_t t = sim->tick();
     const std::int64_t utime = sim->state().header.utime;
+    if (i + 1 == ticks) sim->finishOracle();  // the last tick: nothing comes out later
     if (sim->image() != nullptr && !image_pub.publish(*sim->image(), &error))
       throw std::runtime_error(error);
     if (!truth_pub.publish(sim->truth(), &error) || !state_pub.publish(sim->state(), &error))
@@ -129,6 +130,10 @@ int runSimProcess(const ProcessArgs& args, const SimProcessOptions& options) {
                            std::to_string(sim->limitedCommands()) + " commands beyond eq 2";
     proc.heartbeat();
   }
+  // Ended by the law's FINAL: the oracle still being computed, for the record (after the last
+  // tick's step, or when stopped, one may be running for a tick never published: left out).
+  if (final_tick && sim->finishOracle() && !oracle_pub.publish(*sim->oracle(), &error))
+    throw std::runtime_error(error);
   proc.heartbeat(true);  // the final deadline_misses, into the record too
   // The last tick's answers (COMMAND, DEFORMATION, JACOBIAN) for the record.
   const auto drain = Clock::now() + std::chrono::milliseconds(100);

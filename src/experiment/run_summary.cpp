@@ -87,28 +87,32 @@ void RunSummaryAccumulator::add(const TickRecord& tick, const TickExtras& extras
       m_prev_ = tick.m;  // the first finite sample (allocates once)
     }
   }
-  if (extras.J_oracle != nullptr) {
-    const DeformationJacobian& Jo = *extras.J_oracle;
-    DS_REQUIRE(Jo.rows() == h && tick.J.rows() == h, "RunSummaryAccumulator::add",
-               describe("J and J_oracle must be ", h, " x 3, got ", tick.J.rows(), " and ",
-                        Jo.rows(), " rows"));
-    const double ref = Jo.norm();
-    const double rel = (tick.J - Jo).norm() / ref;
-    if (ref > 0 && std::isfinite(rel)) {
-      jac_rel_sum_ += rel;
-      ++jac_samples_;
+  if (extras.J_oracle != nullptr) addOracle(tick.J, *extras.J_oracle);
+}
+
+void RunSummaryAccumulator::addOracle(const DeformationJacobian& J,
+                                      const DeformationJacobian& J_oracle) {
+  const int h = config_.h;
+  const DeformationJacobian& Jo = J_oracle;
+  DS_REQUIRE(
+      Jo.rows() == h && J.rows() == h, "RunSummaryAccumulator::addOracle",
+      describe("J and J_oracle must be ", h, " x 3, got ", J.rows(), " and ", Jo.rows(), " rows"));
+  const double ref = Jo.norm();
+  const double rel = (J - Jo).norm() / ref;
+  if (ref > 0 && std::isfinite(rel)) {
+    jac_rel_sum_ += rel;
+    ++jac_samples_;
+  }
+  if (Jo.allFinite() && J.allFinite()) {
+    const PseudoInverseReport plant = singularReport(Jo, config_.singular_threshold);
+    const PseudoInverseReport est = singularReport(J, config_.singular_threshold);
+    ++oracle_samples_;
+    if (plant.sigma_max > 0) {
+      oracle_condition_min_ = std::min(oracle_condition_min_, plant.sigma_min / plant.sigma_max);
     }
-    if (Jo.allFinite() && tick.J.allFinite()) {
-      const PseudoInverseReport plant = singularReport(Jo, config_.singular_threshold);
-      const PseudoInverseReport est = singularReport(tick.J, config_.singular_threshold);
-      ++oracle_samples_;
-      if (plant.sigma_max > 0) {
-        oracle_condition_min_ = std::min(oracle_condition_min_, plant.sigma_min / plant.sigma_max);
-      }
-      if (est.rank_deficient) {
-        ++rank_loss_;
-        if (plant.rank_deficient) ++rank_loss_singular_;
-      }
+    if (est.rank_deficient) {
+      ++rank_loss_;
+      if (plant.rank_deficient) ++rank_loss_singular_;
     }
   }
 }

@@ -451,6 +451,8 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
     e.outputs.video = o->optional<bool>("video", true);
     e.outputs.video_fps = o->number("video_fps", 30.0, 0.0, 250.0, true);
     e.outputs.oracle_period = o->number("oracle_period", 1.0, 0.0, 3600.0);
+    e.outputs.oracle_settled =
+        o->choice("oracle_settle", "fixed", {"fixed", "settled"}) == "settled";
     parseImageLog(o->choice("log_images", "jpeg", {"jpeg", "png", "raw", "none"}),
                   &e.outputs.log_images);
     e.outputs.log_images.every = o->integer("log_image_every", 1, 1, 1000000);

@@ -90,7 +90,7 @@ void RunLog::add(long tick, double t, double dt, const TickRecord& r, const Poin
   put(utime, channels::kDeformation, deformation_, &deformation_msg_);
 }
 
-void RunLog::addOracle(long tick, double t, const PointJacobian& Js) {
+void RunLog::addOracle(long tick, double t, const PointJacobian& Js, double t_published) {
   const std::int64_t utime = std::llround(t * 1e6);
   oracle_.header = Header{utime, oracles_++};  // seq: the channel's own counter
   oracle_.tick = tick;
@@ -98,7 +98,7 @@ void RunLog::addOracle(long tick, double t, const PointJacobian& Js) {
   oracle_.estimator = "oracle";
   oracle_.point = Js;
   oracle_.deformation.resize(0, kDof);
-  put(utime, channels::kOracle, oracle_, &jacobian_msg_);
+  put(std::llround(t_published * 1e6), channels::kOracle, oracle_, &jacobian_msg_);
 }
 
 void RunLog::addFinal(long tick, double t, const VecX& dy) {

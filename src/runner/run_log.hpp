@@ -1,7 +1,7 @@
 #pragma once
 // The LCM log of an embedded run: per control tick the channels the processes would publish
 // (docs/channels.md: TICK, ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION, and
-// ORACLE at the ticks the run computes it),
+// ORACLE for the ticks the run computes it, written when it finishes),
 // stamped with simulated time so that two runs of one experiment give identical logs.
 
 #include <cstdint>
@@ -28,8 +28,9 @@ class RunLog {
            const std::string& estimator, const JointVector* q, const JointVector* qdot,
            const Vec3& xdot, const Vec3& tool_position, const Eigen::Quaterniond& tool_orientation,
            const JointVector* omega);
-  /// The plant's true point Jacobian (2k x 3, px/m) at `tick`'s measurement, on ORACLE.
-  void addOracle(long tick, double t, const PointJacobian& Js);
+  /// The plant's true point Jacobian (2k x 3, px/m) at `tick`'s measurement (time t), on
+  /// ORACLE, logged at t_published, when it finished (as the sim publishes it).
+  void addOracle(long tick, double t, const PointJacobian& Js, double t_published);
   /// The loop's last measurement at `tick` (simulated time t, s): a DEFORMATION with phase
   /// FINAL and no command after it, as the command process ends a run. dy: h; y is y* + dy
   /// and the flows are zero (the loops keep neither).

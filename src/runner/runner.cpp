@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 #include <opencv2/core/mat.hpp>
 
@@ -100,8 +101,10 @@ class ExperimentPlant final : public ServoPlant {
     if (!world_->healthy()) std::fill(valid.begin(), valid.end(), 0);
     // The oracle at the state this measurement (and the J-hat built on it) belongs to.
     if (oracle_requested_ && world_->healthy()) {
-      world_->oracle(Js_oracle_);
-      oracle_ready_ = true;
+      DS_REQUIRE(!oracle_pending_, "ExperimentPlant::measure",
+                 "an oracle was started before the last one was collected");
+      world_->startOracle();
+      oracle_pending_ = oracle_started_ = true;
     }
     oracle_requested_ = false;
   }
@@ -128,13 +131,18 @@ class ExperimentPlant final : public ServoPlant {
 
   double time() const { return t_; }
   World& world() { return *world_; }
-  /// Asks for the true pixel Jacobian at the next measurement (evaluation only).
+  /// Asks for the true pixel Jacobian at the next measurement (evaluation only). It is
+  /// computed while the run goes on, until collectOracle().
   void requestOracle() { oracle_requested_ = true; }
-  /// The oracle of the last measurement, or null; each is handed out once.
-  const PointJacobian* takeOracle() {
-    if (!oracle_ready_) return nullptr;
-    oracle_ready_ = false;
-    return &Js_oracle_;
+  /// Whether the last measurement started an oracle (once per start).
+  bool takeOracleStarted() { return std::exchange(oracle_started_, false); }
+  bool oraclePending() const { return oracle_pending_; }
+  /// Waits for the pending oracle: ds/dx (2k x 3, px/m) at the measurement that started it.
+  const PointJacobian& collectOracle() {
+    DS_REQUIRE(oracle_pending_, "ExperimentPlant::collectOracle", "no oracle was started");
+    oracle_pending_ = false;  // collected, also when it throws
+    world_->collectOracle(Js_oracle_);
+    return Js_oracle_;
   }
   /// The robot at the last measurement: x-dot of the step into it (m/s), the tool's position
   /// (m) and orientation in the TX-60 base frame (x + base_offset, level, for the ideal arm),
@@ -208,7 +216,7 @@ class ExperimentPlant final : public ServoPlant {
   std::unique_ptr<MarkerTracker> tracker_;
   MarkerMeasurement meas_;
   long rejected_ = 0;
-  bool oracle_requested_ = false, oracle_ready_ = false;
+  bool oracle_requested_ = false, oracle_pending_ = false, oracle_started_ = false;
   PointJacobian Js_oracle_;
 };
 
@@ -440,16 +448,30 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   long tick = 0;
   double last_report = -1.0;
   const int adaptive_marker = adaptive ? e.features[0].markers[0] : 0;
-  auto observer = [&](const TickRecord& r) {
-    TickExtras extras;
-    if (const PointJacobian* Js_oracle = plant.takeOracle()) {
-      features.evaluate(r.s, *Js_oracle, y_tmp, J_oracle);
-      extras.J_oracle = &J_oracle;
-      if (log) log->addOracle(tick, static_cast<double>(tick) * dt, *Js_oracle);
+  // An oracle is judged against the J-hat of the tick that started it. It comes out
+  // oracle_every - 1 ticks later (or at the run's end), as the sim publishes it.
+  VecX oracle_s(2 * k);
+  DeformationJacobian oracle_J_hat = DeformationJacobian::Zero(h, kDof);
+  long oracle_tick = 0;
+  auto addOracle = [&](const PointJacobian& Js) {
+    features.evaluate(oracle_s, Js, y_tmp, J_oracle);
+    acc.addOracle(oracle_J_hat, J_oracle);
+    if (log) {
+      log->addOracle(oracle_tick, static_cast<double>(oracle_tick) * dt, Js,
+                     static_cast<double>(tick) * dt);
     }
+  };
+  auto observer = [&](const TickRecord& r) {
+    if (plant.takeOracleStarted()) {
+      oracle_s = r.s;
+      oracle_J_hat = r.J;
+      oracle_tick = tick;
+    }
+    if (plant.oraclePending() && tick >= oracle_tick + oracle_every - 1)
+      addOracle(plant.collectOracle());
     if (r.phase == ServoPhase::kServo && !std::isfinite(servo_start))
       servo_start = plant.time() - dt;
-    acc.add(r, extras);
+    acc.add(r);
     if (trace) trace->add(r);
     const bool servo = r.phase == ServoPhase::kServo;
     plant.setCaption(servo ? "servo" : "init", servo ? r.dy.norm() : kNaN);
@@ -501,6 +523,12 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   } else {
     FlowServoLoop loop(features, y_star, *estimator, flowConfig(e, features));
     res = loop.run(plant, observer);
+  }
+  // One started at the final measurement (which no tick observes) has no J-hat to judge.
+  const bool unobserved = plant.takeOracleStarted();
+  if (plant.oraclePending()) {
+    const PointJacobian& Js = plant.collectOracle();
+    if (!unobserved) addOracle(Js);
   }
   acc.addFinalMeasurement(res);
   plant.closeVideo();

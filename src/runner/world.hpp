@@ -10,6 +10,7 @@
 #include <deformservo/config/scene.hpp>
 #include <deformservo/core/check.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
+#include <deformservo/plant/oracle_worker.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
 #include <deformservo/runner/builders.hpp>
 #include <deformservo/runner/experiment.hpp>
@@ -29,8 +30,12 @@ class World {
   /// One control tick with the end-effector at x (m, scene frame).
   virtual void step(const Vec3& x) = 0;
   virtual void markers(std::vector<Vec3>& r) const = 0;
-  /// True pixel Jacobian ds/dx (2k x 3, px/m) at the current state, for evaluation only.
-  virtual void oracle(PointJacobian& Js) = 0;
+  /// Starts the true pixel Jacobian ds/dx (2k x 3, px/m) at the current state, for evaluation
+  /// only: the Bullet plant's runs on a thread of its own (plant::OracleWorker) while the run
+  /// goes on. One at a time: collect it before the next start.
+  virtual void startOracle() = 0;
+  /// The oracle started last, waiting for it.
+  virtual void collectOracle(PointJacobian& Js) = 0;
   virtual bool healthy() const { return true; }
   /// What the camera sees of the object and the tool (sceneFacets); none for an analytic scene.
   virtual void facets(std::vector<Facet>& out) const { out.clear(); }
@@ -38,7 +43,8 @@ class World {
 
 class BulletWorld final : public World {
  public:
-  explicit BulletWorld(const config::SceneSpec& s) : plant_(s) {}
+  explicit BulletWorld(const config::SceneSpec& s, plant::OracleConfig oracle = {})
+      : plant_(s), oracle_(s, oracle) {}
   int markerCount() const override { return plant_.markerCount(); }
   Vec3 x() const override { return plant_.endEffector(); }
   void step(const Vec3& x) override { plant_.step(x); }
@@ -47,13 +53,15 @@ class BulletWorld final : public World {
     for (int i = 0; i < plant_.markerCount(); ++i)
       r[static_cast<std::size_t>(i)] = plant_.marker(i);
   }
-  void oracle(PointJacobian& Js) override { Js = plant_.oraclePixelJacobian(); }
+  void startOracle() override { oracle_.start(plant_); }
+  void collectOracle(PointJacobian& Js) override { Js = oracle_.collect(); }
   bool healthy() const override { return plant_.healthy(); }
   void facets(std::vector<Facet>& out) const override { sceneFacets(plant_, out); }
   plant::SoftBodyPlant& plant() { return plant_; }
 
  private:
   plant::SoftBodyPlant plant_;
+  plant::OracleWorker oracle_;
 };
 
 class AnalyticWorld final : public World {
@@ -67,15 +75,17 @@ class AnalyticWorld final : public World {
     for (int i = 0; i < markerCount(); ++i)
       r[static_cast<std::size_t>(i)] = scene_.plant.point(i, x_);
   }
-  void oracle(PointJacobian& Js) override { Js = scene_.plant.pointJacobian(x_); }
+  void startOracle() override { Js_ = scene_.plant.pointJacobian(x_); }
+  void collectOracle(PointJacobian& Js) override { Js = Js_; }
 
  private:
   AnalyticScene scene_;
   Vec3 x_;
+  PointJacobian Js_;
 };
 
 inline std::unique_ptr<World> makeWorld(const ExperimentSpec& e) {
-  if (e.plant == PlantKind::kBullet) return std::make_unique<BulletWorld>(e.scene);
+  if (e.plant == PlantKind::kBullet) return std::make_unique<BulletWorld>(e.scene, oracleConfig(e));
   return std::make_unique<AnalyticWorld>(makeAnalyticScene(e.scene.name));
 }
 

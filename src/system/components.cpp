@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include <deformservo/core/check.hpp>
 #include <deformservo/estimation/registry.hpp>
@@ -59,9 +60,9 @@ void AffineObject::step(const Vec3& x, const Pose&, double, Eigen::Matrix3Xd& r)
   for (int i = 0; i < markerCount(); ++i) r.col(i) = model_.point(i, x);
 }
 
-bool AffineObject::oracle(PointJacobian& Js) {
+bool AffineObject::startOracle() {
   if (!plant_) return false;
-  Js = plant_->pointJacobian(x_);
+  Js_oracle_ = plant_->pointJacobian(x_);
   return true;
 }
 
@@ -145,17 +146,16 @@ void Sim::observe() {
     points_[static_cast<std::size_t>(i)] = r;
   }
 
+  // An oracle comes out oracle_every - 1 ticks after its start, before the next starts: at
+  // most one per tick, also at the run's last (finishOracle).
   oracle_due_ = false;
   if (config_.oracle_every > 0 && (!config_.oracle_after_init || law_started_) &&
       tick_ >= config_.oracle_first && tick_ % config_.oracle_every == 0 &&
-      object_->oracle(oracle_.point)) {
-    oracle_.header.utime = utime;
-    oracle_.tick = tick_;
-    oracle_.capture_utime = utime;
-    oracle_.estimator = "oracle";
-    oracle_.deformation.resize(0, kDof);
-    oracle_due_ = true;
+      object_->startOracle()) {
+    oracle_pending_tick_ = tick_;
   }
+  if (oracle_pending_tick_ >= 0 && tick_ >= oracle_pending_tick_ + config_.oracle_every - 1)
+    finishOracle();
 
   image_due_ = false;
   if (renderer_ && clock_->due(static_cast<double>(tick_) * config_.period + 1e-9)) {
@@ -174,6 +174,20 @@ void Sim::observe() {
     }
     image_due_ = true;
   }
+}
+
+bool Sim::finishOracle() {
+  const std::int64_t tick = std::exchange(oracle_pending_tick_, -1);  // also when it throws
+  if (tick < 0) return false;
+  object_->collectOracle(oracle_.point);
+  const std::int64_t utime = utimeOf(tick, config_.period);
+  oracle_.header.utime = utime;
+  oracle_.tick = tick;
+  oracle_.capture_utime = utime;
+  oracle_.estimator = "oracle";
+  oracle_.deformation.resize(0, kDof);
+  oracle_due_ = true;
+  return true;
 }
 
 void Sim::lawPhase(RunPhase phase) {

@@ -97,6 +97,9 @@ EmbeddedResult runEmbedded(const SystemConfig& config, const EmbeddedObserver& o
     const std::int64_t t = sim.tick();
     utime = sim.state().header.utime;
     loop.compute();
+    // The run's last tick: the oracle still being computed comes out with it.
+    if (i + 1 == max_ticks || (config.stop_on_convergence && law.converged()))
+      loop.sim->finishOracle();
     if (rec) {
       tick.tick = t;
       tick.sim_utime = utime;

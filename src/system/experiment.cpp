@@ -26,7 +26,7 @@ namespace {
 /// The deformable object of the experiment and its x(0) (m, scene frame).
 std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) {
   if (e.plant == runner::PlantKind::kBullet) {
-    auto b = std::make_unique<BulletObject>(e.scene, e.hold, e.period);
+    auto b = std::make_unique<BulletObject>(e.scene, e.hold, e.period, runner::oracleConfig(e));
     *x0 = b->endEffector();
     return b;
   }
@@ -94,8 +94,9 @@ long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last, const
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-BulletObject::BulletObject(const config::SceneSpec& scene, double hold, double period)
-    : plant_(scene) {
+BulletObject::BulletObject(const config::SceneSpec& scene, double hold, double period,
+                           plant::OracleConfig oracle)
+    : plant_(scene), oracle_(scene, oracle) {
   DS_REQUIRE(std::isfinite(hold) && hold >= 0 && period > 0, "BulletObject",
              describe("needs hold >= 0 and period > 0, got ", hold, " and ", period));
   const Vec3 x = plant_.endEffector();
@@ -109,9 +110,9 @@ void BulletObject::step(const Vec3& x, const Pose&, double dt, Eigen::Matrix3Xd&
   for (int i = 0; i < markerCount(); ++i) r.col(i) = plant_.marker(i);
 }
 
-bool BulletObject::oracle(PointJacobian& Js) {
+bool BulletObject::startOracle() {
   if (!plant_.healthy()) return false;
-  Js = plant_.oraclePixelJacobian();
+  oracle_.start(plant_);
   return true;
 }
 
@@ -264,6 +265,8 @@ EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObse
   EmbeddedResult result;
   for (long i = 0; i < max_ticks; ++i) {
     loop.compute();
+    // The run's last tick: the oracle still being computed comes out with it.
+    if (law.phase() == RunPhase::kFinal || i + 1 == max_ticks) loop.sim->finishOracle();
     if (observer) observer(observedTick(loop));
     result.ticks = i + 1;
     if (law.phase() == RunPhase::kInit) {

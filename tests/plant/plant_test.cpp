@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <deformservo/plant/oracle_worker.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
 
 #include "plant_support.hpp"
@@ -286,6 +288,49 @@ TEST(SoftBodyPlant, OracleMatchesARealDisplacement) {
     // Stated tolerance: 3 % of the motion (second-order terms of a 2 mm step plus float noise).
     EXPECT_LT((J * dx - dr).norm(), 0.03 * dr.norm()) << (J * dx - dr).transpose();
     EXPECT_LT((Js * dx - ds).norm(), 0.03 * ds.norm()) << (Js * dx - ds).transpose();
+  }
+}
+
+// The oracle on its own thread (a second plant restored from the run's state) is the run's own
+// plant's oracle, while the run steps on; one at a time.
+TEST(OracleWorker, IsThePlantsOwnOracleWhileTheRunGoesOn) {
+  for (const char* name : {"beam", "foam"}) {
+    SCOPED_TRACE(name);
+    const config::SceneSpec s = paperScene(name);
+    SoftBodyPlant p(s), twin(s);
+    OracleWorker worker(s);
+    EXPECT_FALSE(worker.pending());
+    EXPECT_THROW(worker.collect(), std::logic_error);
+    for (int t = 0; t < 150; ++t) {
+      const Vec3 x = testing::slowPath(s.x0(), t * s.simulation.tick);
+      p.step(x);
+      twin.step(x);
+    }
+    worker.start(p);
+    EXPECT_TRUE(worker.pending());
+    EXPECT_THROW(worker.start(p), std::logic_error);
+    const PointJacobian own = p.oraclePixelJacobian();  // restores p after
+    for (int t = 150; t < 200; ++t) {
+      const Vec3 x = testing::slowPath(s.x0(), t * s.simulation.tick);
+      p.step(x);
+      twin.step(x);
+    }
+    const PointJacobian Js = worker.collect();
+    EXPECT_FALSE(worker.pending());
+    ASSERT_EQ(Js.rows(), own.rows());
+    EXPECT_LE((Js - own).cwiseAbs().maxCoeff(), 1e-9 * own.cwiseAbs().maxCoeff())
+        << "worker\n"
+        << Js << "\nplant\n"
+        << own;
+    EXPECT_EQ(worker.lastSettleTicks(), p.lastOracleSettleTicks());
+    // Neither oracle moved the run: it is its twin's, which had none.
+    EXPECT_TRUE(((p.markerPositions() - twin.markerPositions()).array() == 0.0).all());
+    // The worker's plant serves the next one, from the run's new state.
+    worker.start(p);
+    const PointJacobian again = worker.collect();
+    const PointJacobian own_again = p.oraclePixelJacobian();
+    EXPECT_LE((again - own_again).cwiseAbs().maxCoeff(), 1e-9 * own_again.cwiseAbs().maxCoeff());
+    EXPECT_GT((again - Js).cwiseAbs().maxCoeff(), 0.0) << "the state moved on";
   }
 }
 

@@ -74,21 +74,40 @@ TEST(MeshStudy, RefusesWhatHasNoMeshOrNoOrder) {
 // the scene's cap of 6 leaves the finer mesh creeping): the oracle Jacobian at rest changes by
 // less than 5 % (measured 2.3 %) and the target's deformation by less than 10 % (8.9 %),
 // docs/scenes.md "Mesh convergence".
-TEST(MeshStudy, TheBeamsJacobianAtRestIsConvergedAtItsMesh) {
-  ExperimentSpec e = loadExperiment(kConfigDir + "/beam_curvature_angle.yaml");
+/// An experiment's study at its scene's mesh and one twice as fine, the linear solves converged
+/// (a CG cap of 100); printed.
+MeshStudy studyAgainstTwiceAsFine(const std::string& file, const MeshStudyOptions& o) {
+  ExperimentSpec e = loadExperiment(kConfigDir + "/" + file);
   e.scene.simulation.cg_max_iterations = 100;
+  MeshStudy study = runMeshStudy(e, o);
+  std::printf("%s", meshStudyMarkdown(study, 0.05).c_str());
+  for (const MeshLevel& L : study.levels)
+    EXPECT_LT(L.oracle_settle_ticks, o.oracle.max_settle_ticks) << "the oracle did not settle";
+  return study;
+}
+
+TEST(MeshStudy, TheBeamsJacobianAtRestIsConvergedAtItsMesh) {
   MeshStudyOptions o;
   o.refinements = {1, 2};
-  const MeshStudy study = runMeshStudy(e, o);
+  const MeshStudy study = studyAgainstTwiceAsFine("beam_curvature_angle.yaml", o);
   ASSERT_EQ(study.changes.size(), 1u);
-  std::printf("%s", meshStudyMarkdown(study, 0.05).c_str());
-  for (const MeshLevel& L : study.levels) {
-    EXPECT_LT(L.oracle_settle_ticks, o.oracle.max_settle_ticks) << "the oracle did not settle";
+  for (const MeshLevel& L : study.levels)
     EXPECT_LT(L.target_creep_mm, 0.01) << "the target did not settle";
-  }
   EXPECT_LT(study.changes[0].J_rest, 0.05);
   EXPECT_LT(study.changes[0].dy_target, 0.10);
   EXPECT_GT(study.changes[0].dy_target, 0.0);
+}
+
+// The foam sheet's mesh against one twice as fine (CG cap 100): its oracle Jacobian at rest
+// changes by less than 5 % (measured 3.5 %). Its large deformations are not converged (the
+// target's y* - y(0) changes by 49 %, docs/scenes.md), so only the rest state is held to it.
+TEST(MeshStudy, TheFoamsJacobianAtRestIsConvergedAtItsMesh) {
+  MeshStudyOptions o;
+  o.refinements = {1, 2};
+  const MeshStudy study = studyAgainstTwiceAsFine("foam_three_angles.yaml", o);
+  ASSERT_EQ(study.changes.size(), 1u);
+  EXPECT_LT(study.changes[0].J_rest, 0.05);
+  EXPECT_GT(study.changes[0].J_rest, 0.0);
 }
 
 }  // namespace

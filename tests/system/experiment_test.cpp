@@ -53,6 +53,7 @@ struct Recorded {
   std::vector<VecX> dy, m, ydot;
   RunChannels channels;  ///< every tick's messages, as the processes would log them
   std::vector<long> oracle_ticks;
+  std::vector<long> oracle_out_ticks;  ///< the tick at which each came out
 };
 
 /// Frames of a video file, decoded.
@@ -85,12 +86,14 @@ Recorded runComponents(const runner::ExperimentSpec& spec, EmbeddedResult* resul
     lt.command = t.command;
     lt.deformation = t.deformation;
     lt.truth = t.truth;
-    if (t.oracle != nullptr) {
-      lt.oracle = *t.oracle;
-      lt.have_oracle = true;
-      rec.oracle_ticks.push_back(static_cast<long>(t.state.tick));
-    }
     rec.channels.ticks.push_back(lt);
+    if (t.oracle != nullptr) {  // the oracle of an earlier tick's state, finished now
+      LoggedTick& of = rec.channels.ticks.at(static_cast<std::size_t>(t.oracle->tick));
+      of.oracle = *t.oracle;
+      of.have_oracle = true;
+      rec.oracle_ticks.push_back(static_cast<long>(t.oracle->tick));
+      rec.oracle_out_ticks.push_back(static_cast<long>(t.state.tick));
+    }
   });
   return rec;
 }
@@ -426,6 +429,32 @@ TEST(ExperimentComponents, BulletOracleAndVideoAreRunSingle) {
   expectSameAsRunSingle("foam_three_angles.yaml", o);
 }
 
+// outputs.oracle_settle=settled holds each displaced state until the markers settle
+// (OracleConfig::settled), in runSingle and in the sim alike; on the foam, whose fixed 75 ticks
+// leave it creeping, it is another oracle than the fixed one, on the same trajectory.
+TEST(ExperimentComponents, SettledOracleIsRunSingleAndNotTheFixedOne) {
+  std::vector<std::string> o = shortRun("1");
+  o.push_back("controller.exploration.period=0.5");
+  o.push_back("outputs.oracle_period=0.5");
+  std::vector<std::string> settled = o;
+  settled.push_back("outputs.oracle_settle=settled");
+  const runner::ExperimentSpec spec =
+      runner::loadExperiment(configFile("foam_three_angles.yaml"), settled);
+  ASSERT_TRUE(spec.outputs.oracle_settled);
+  expectSameAsRunSingle(spec, "foam_three_angles.yaml (settled oracle)");
+  runner::RunOptions a, b;
+  a.out_dir = tempDir("fixed");
+  b.out_dir = tempDir("settled");
+  const runner::RunOutcome fixed =
+      runner::runSingle(runner::loadExperiment(configFile("foam_three_angles.yaml"), o), a);
+  const runner::RunOutcome held = runner::runSingle(spec, b);
+  ASSERT_TRUE(fixed.summary.jacobian_rel_error && held.summary.jacobian_rel_error);
+  EXPECT_EQ(fixed.summary.oracle_samples, held.summary.oracle_samples);
+  EXPECT_GT(held.summary.oracle_samples, 0);
+  EXPECT_NE(*fixed.summary.jacobian_rel_error, *held.summary.jacobian_rel_error);
+  EXPECT_EQ(fixed.summary.final_error_norm, held.summary.final_error_norm) << "same trajectory";
+}
+
 // With KLT the renderer also draws the tracker's noisy frames: the video's noise is the
 // embedded run's only if the two draw in the same order.
 TEST(ExperimentComponents, KltVideoIsRunSingle) {
@@ -435,9 +464,9 @@ TEST(ExperimentComponents, KltVideoIsRunSingle) {
   expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
 }
 
-// The oracle perturbs the Bullet plant and restores it: the run must be the one without it,
-// bit for bit, and the oracle must come at runSingle's ticks (multiples of oracle_period / dt
-// after the first servo tick).
+// The oracle (on a second plant, on its own thread) leaves the run as it is, bit for bit; it is
+// taken at runSingle's ticks (multiples of oracle_period / dt after the first servo tick) and
+// comes out oracle_period / dt - 1 ticks later, or with the run's last tick.
 TEST(ExperimentComponents, OracleLeavesTheTrajectoryAsItIs) {
   std::vector<std::string> o = shortRun("1");
   o.push_back("controller.exploration.period=0.5");
@@ -463,6 +492,10 @@ TEST(ExperimentComponents, OracleLeavesTheTrajectoryAsItIs) {
     if (t % every == 0) expected.push_back(t);
   EXPECT_FALSE(expected.empty());
   EXPECT_EQ(b.oracle_ticks, expected);
+  const long last = static_cast<long>(b.x.size()) - 1;
+  std::vector<long> out;
+  for (long t : expected) out.push_back(std::min(t + every - 1, last));
+  EXPECT_EQ(b.oracle_out_ticks, out);
 }
 
 // jacobian_rel_error against independent truth: on the analytic plant the deformation

@@ -92,6 +92,10 @@ class RunSummaryAccumulator {
   /// One control tick (usable as a TickObserver body). Throws std::invalid_argument when a
   /// vector's size differs from h.
   void add(const TickRecord& tick, const TickExtras& extras = {});
+  /// One oracle sample: J-hat (h x 3) of a servo tick against the plant's true dy/dx there
+  /// (same units), whenever the oracle finished (add() with TickExtras::J_oracle is the same
+  /// for an oracle of the tick itself). Throws std::invalid_argument on other sizes.
+  void addOracle(const DeformationJacobian& J, const DeformationJacobian& J_oracle);
   /// The servo loop's last measurement, taken at t (s since the servo phase started) and not
   /// followed by a command (FlowServoLoop and AdaptiveServoLoop stop there): it decides the
   /// final error and convergence. dy: h.

@@ -55,6 +55,10 @@ FeedForwardConfig feedForwardConfig(const ExperimentSpec& e);
 
 /// Ticks of Algorithm 1 step 1 (the exploratory motion).
 long explorationTicks(const ExperimentSpec& e);
+/// The Bullet oracle of outputs.oracle_settle (fixed: OracleConfig{}; settled).
+inline plant::OracleConfig oracleConfig(const ExperimentSpec& e) {
+  return e.outputs.oracle_settled ? plant::OracleConfig::settled() : plant::OracleConfig{};
+}
 
 /// The TX-60 model of the runs (no tool offset) and the resolver's joint limits (eq 2 on the
 /// joints: the drives' maxima capped by robot.joint_velocity_limit).

@@ -114,6 +114,9 @@ struct OutputSpec {
   /// s between two oracle Jacobians for jacobian_rel_error (Bullet: finite differences on a
   /// copy of the state, costly); 0 = none. The analytic plant's oracle is exact and cheap.
   double oracle_period = 1.0;
+  /// The Bullet oracle holds each displaced state its fixed 75 ticks (false, OracleConfig{}) or
+  /// until the markers settle (true, OracleConfig::settled(): up to 2000 ticks).
+  bool oracle_settled = false;
   /// The camera frames in run.lcmlog (log_images: jpeg | png | raw | none, log_image_every).
   ImageLogPolicy log_images;
 };

@@ -40,13 +40,12 @@ class DeformableObject {
   /// Advances the object by dt (s) with the end effector at x (m, scene frame) and tool pose
   /// (base frame); then fills r (3 x k, m, world frame). No allocation once r has k columns.
   virtual void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) = 0;
-  /// The true pixel Jacobian ds/dx (2k x 3, px/m, the scene's camera) at the state of the
-  /// last step, for evaluation only; the object's state is left as it was. False (Js
-  /// untouched) when the object has none.
-  virtual bool oracle(PointJacobian& Js) {
-    static_cast<void>(Js);
-    return false;
-  }
+  /// Starts the true pixel Jacobian ds/dx (2k x 3, px/m, the scene's camera) at the state of
+  /// the last step, for evaluation only; the object's state is left as it was. It may run
+  /// while the object steps on (the Bullet plant's does). False when the object has none.
+  virtual bool startOracle() { return false; }
+  /// The oracle started last, waiting for it (only after a startOracle() that returned true).
+  virtual void collectOracle(PointJacobian& Js) { static_cast<void>(Js); }
   /// What the camera sees of the object and the tool at the last step (world, m); none by
   /// default (the analytic objects have no surface).
   virtual void facets(std::vector<Facet>& out) const { out.clear(); }
@@ -60,12 +59,14 @@ class AffineObject final : public DeformableObject {
   explicit AffineObject(AnalyticPlant plant);
   int markerCount() const override { return model_.markerCount(); }
   void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) override;
-  bool oracle(PointJacobian& Js) override;
+  bool startOracle() override;
+  void collectOracle(PointJacobian& Js) override { Js = Js_oracle_; }
 
  private:
   AffineDeformation model_;
   std::optional<AnalyticPlant> plant_;
   Vec3 x_ = Vec3::Zero();
+  PointJacobian Js_oracle_;
 };
 
 struct SimConfig {
@@ -84,7 +85,8 @@ struct SimConfig {
   double camera_fps = 0.0;  ///< 0 = a frame every tick
   RenderConfig render;
   /// The object's oracle (evaluation only) at every tick t >= oracle_first with
-  /// t % oracle_every == 0; 0 = never.
+  /// t % oracle_every == 0; 0 = never. Each is computed while the sim steps on and comes out
+  /// (Sim::oracle) oracle_every - 1 ticks later, before the next starts, or at finishOracle().
   long oracle_every = 0;
   long oracle_first = 0;
   /// oracle_first is instead the tick after the law's first non-INIT phase (lawPhase()).
@@ -116,9 +118,13 @@ class Sim {
   const MarkersTruth& truth() const { return truth_; }
   /// The image of this tick, or nullptr when no frame is due (or images are off).
   const CameraImage* image() const { return image_due_ ? &image_ : nullptr; }
-  /// The oracle of this tick (ORACLE: point = ds/dx, 2k x 3 px/m, no deformation part,
-  /// estimator "oracle"), or nullptr when none is due or the object has none.
+  /// The oracle that finished at this tick (ORACLE: point = ds/dx, 2k x 3 px/m, no
+  /// deformation part, estimator "oracle"; its tick and stamps are those of the state it was
+  /// computed at, an earlier tick), or nullptr.
   const JacobianEstimate* oracle() const { return oracle_due_ ? &oracle_ : nullptr; }
+  /// At the run's last tick: waits for an oracle still being computed, which oracle() then
+  /// returns. False when none was.
+  bool finishOracle();
 
   /// The phase of this tick's DEFORMATION, when it came: with oracle_after_init the oracles
   /// start at the tick after the first SERVO (evaluation only; the law's timing is unaffected).
@@ -156,6 +162,7 @@ class Sim {
   bool image_due_ = false;
   JacobianEstimate oracle_;
   bool oracle_due_ = false;
+  std::int64_t oracle_pending_tick_ = -1;  // the tick of the oracle being computed, or -1
   std::optional<MarkerRenderer> renderer_;
   std::optional<FrameClock> clock_;
   std::vector<Vec3> points_;

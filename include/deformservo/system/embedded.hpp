@@ -30,7 +30,9 @@ struct EmbeddedTick {
   const Command& command;
   const DeformationState& deformation;
   const MarkersTruth& truth;
-  const JacobianEstimate* oracle;  ///< the sim's oracle of this tick, or nullptr (Sim::oracle)
+  /// The oracle that finished at this tick (its own tick is an earlier one), or nullptr
+  /// (Sim::oracle).
+  const JacobianEstimate* oracle;
 };
 using EmbeddedObserver = std::function<void(const EmbeddedTick&)>;
 

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include <deformservo/plant/oracle_worker.hpp>
 #include <deformservo/plant/soft_body_plant.hpp>
 #include <deformservo/runner/builders.hpp>
 #include <deformservo/runner/experiment.hpp>
@@ -33,22 +34,25 @@ class BulletObject final : public DeformableObject {
  public:
   /// Builds the plant of `scene` and holds it still for `hold` s (ticks of `period` s), as
   /// the embedded runner does before a run.
-  BulletObject(const config::SceneSpec& scene, double hold, double period);
+  BulletObject(const config::SceneSpec& scene, double hold, double period,
+               plant::OracleConfig oracle = {});
   int markerCount() const override { return plant_.markerCount(); }
   /// The end effector after the hold (m, scene frame): the run's x(0).
   const Vec3& endEffector() const { return plant_.endEffector(); }
   /// dt = 0 (the sim's first observation): no step; else one plant tick with the end
   /// effector at x. tool and dt are the plant's own (the scene's period).
   void step(const Vec3& x, const Pose& tool, double dt, Eigen::Matrix3Xd& r) override;
-  /// plant::SoftBodyPlant::oraclePixelJacobian (the plant restored after it); false once the
-  /// plant is unstable.
-  bool oracle(PointJacobian& Js) override;
+  /// plant::SoftBodyPlant::oraclePixelJacobian on a second plant of the scene, on a thread
+  /// of its own (plant::OracleWorker); false once the plant is unstable.
+  bool startOracle() override;
+  void collectOracle(PointJacobian& Js) override { Js = oracle_.collect(); }
   /// runner::sceneFacets of the plant.
   void facets(std::vector<Facet>& out) const override;
   bool healthy() const { return plant_.healthy(); }
 
  private:
   plant::SoftBodyPlant plant_;
+  plant::OracleWorker oracle_;
 };
 
 /// Throws std::invalid_argument naming the file and controller.law for a law the components do
