@@ -2,6 +2,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
+
 #include <deformservo/core/check.hpp>
 #include <deformservo/model/parameters.hpp>
 #include <deformservo/servo/loops.hpp>
@@ -79,6 +81,10 @@ const char* toString(ReexcitationConfig::Shape shape) {
   return shape == ReexcitationConfig::Shape::kExploration ? "explore" : "weak";
 }
 
+const char* toString(ReexcitationConfig::Trigger trigger) {
+  return trigger == ReexcitationConfig::Trigger::kExcitation ? "excitation" : "damped";
+}
+
 void ReexcitationConfig::validate() const {
   DS_REQUIRE(std::isfinite(after) && after >= 0, "ReexcitationConfig.after",
              describe("must be >= 0 s (0 = off), got ", after));
@@ -86,6 +92,11 @@ void ReexcitationConfig::validate() const {
              describe("must be positive (m/s), got ", speed));
   DS_REQUIRE(std::isfinite(period) && period > 0, "ReexcitationConfig.period",
              describe("must be positive (s), got ", period));
+  DS_REQUIRE(std::isfinite(window) && window > 0, "ReexcitationConfig.window",
+             describe("must be positive (s), got ", window));
+  DS_REQUIRE(std::isfinite(min_excitation) && min_excitation > 0 && min_excitation <= 1,
+             "ReexcitationConfig.min_excitation",
+             describe("must lie in (0, 1], got ", min_excitation));
 }
 
 void FlowServoConfig::validate(int h) const {
@@ -295,10 +306,19 @@ FlowServoStepper::FlowServoStepper(FeatureStack features, VecX y_star,
 Vec3 FlowServoStepper::reexcitation(const PseudoInverseReport& pinv, bool converged) {
   if (reexcite_after_ == 0) return Vec3::Zero();
   if (burst_tick_ < 0) {
-    damped_run_ = pinv.rank_deficient && !converged ? damped_run_ + 1 : 0;
-    if (damped_run_ <= reexcite_after_) return Vec3::Zero();  // this tick follows `after` s of them
+    bool poor = pinv.rank_deficient;
+    Vec3 weak = pinv.weak_direction;
+    if (reexcite_.trigger == ReexcitationConfig::Trigger::kExcitation) {
+      Eigen::SelfAdjointEigenSolver<Mat3> es;  // fixed size: no allocation
+      es.computeDirect(excitation_);
+      poor =
+          es.eigenvalues()(0) < reexcite_.min_excitation * 0.5 * reexcite_.speed * reexcite_.speed;
+      weak = es.eigenvectors().col(0);
+    }
+    poor_run_ = poor && !converged ? poor_run_ + 1 : 0;
+    if (poor_run_ <= reexcite_after_) return Vec3::Zero();  // this tick follows `after` s of them
     burst_tick_ = 0;
-    burst_direction_ = pinv.weak_direction;  // held: the estimate moves during the burst
+    burst_direction_ = weak;  // held: the estimate moves during the burst
     ++result_.reexcitations;
   }
   const long i = burst_tick_;
@@ -312,7 +332,7 @@ Vec3 FlowServoStepper::reexcitation(const PseudoInverseReport& pinv, bool conver
   }
   if (++burst_tick_ >= burst_ticks_) {  // x is back where the burst began, up to the law's motion
     burst_tick_ = -1;
-    damped_run_ = 0;
+    poor_run_ = 0;
   }
   return v;
 }
@@ -367,6 +387,11 @@ const FlowStep& FlowServoStepper::step(long tick, const VecX& s, const PointJaco
   const VelocityLimiter::Result lim = limiter_.apply(v_);  // eq 2
   st.saturated = lim.saturated;
   st.non_finite = lim.non_finite;
+  // v_ is finite here: the limiter zeroes a non-finite command.
+  if (reexcite_after_ > 0 && reexcite_.trigger == ReexcitationConfig::Trigger::kExcitation) {
+    const double a = std::min(1.0, dt_ / reexcite_.window);  // the motion the estimator sees
+    excitation_ = (1.0 - a) * excitation_ + a * (v_ * v_.transpose());
+  }
   if (!st.final) {
     if (st.phase == ServoPhase::kInitialisation) {
       ++result_.init_ticks;

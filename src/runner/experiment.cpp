@@ -180,6 +180,12 @@ void readController(const MapReader& r, ExperimentSpec& e) {
                    : ReexcitationConfig::Shape::kWeakDirection;
     re.speed = x->number("speed", re.speed, 0.0, 10.0, true);
     re.period = x->number("period", re.period, 0.0, 600.0, true);
+    re.trigger =
+        x->choice("trigger", toString(re.trigger), {"damped", "excitation"}) == "excitation"
+            ? ReexcitationConfig::Trigger::kExcitation
+            : ReexcitationConfig::Trigger::kDamped;
+    re.window = x->number("window", re.window, 0.0, 600.0, true);
+    re.min_excitation = x->number("min_excitation", re.min_excitation, 0.0, 1.0, true);
     x->finish();
   }
   c.ks = r.number("ks", c.ks, 0.0, 1.0, true);

@@ -2,8 +2,10 @@
 // known parameters: the identities the paper proves (eqs 24, 30) and convergence.
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include <deformservo/estimation/affine_estimator.hpp>
@@ -143,6 +145,48 @@ TEST(FlowEstimator, ReconstructsTheFlowUnderExcitingMotion) {
   EXPECT_LT(flow, 1e-2) << "J-hat xdot must reconstruct the flow";
   EXPECT_LT(jac, 5e-2) << "with persistent excitation J-hat tends to J";
   EXPECT_LT(est.flowError().norm(), 1.0);  // px * (depth units) per s
+}
+
+// Identifiability under persistent excitation, exact flows: the rates at which eq 27 learns
+// theta-hat are the eigenvalues of Gamma^1/2 (sum F^T K F dt / T) Gamma^1/2 over the motion
+// (eq 26's regressor F, the 9 entries it excites); they span many decades, so theta-hat stays
+// far from the plant's theta along the slow directions while J-hat_s, which the fast ones carry,
+// tends to the plant's. The same motion teaches the affine estimator about twice as fast, which
+// is why step 1's few seconds leave the perspective estimate off (README, Sweeps).
+TEST(FlowEstimator, PersistentExcitationIdentifiesJButNotTheta) {
+  const AnalyticPlant plant = makeSheetPlant(6);
+  const Excitation ex{Vec3(0.5, 0.15, -0.15), 0.01, 5.0};
+  FlowEstimator longer(6), brief(6);
+  AffineEstimator affine(6);
+  const double jac_long = runExcited(longer, plant, 60.0, ex).second;
+  const double jac_brief = runExcited(brief, plant, 6.0, ex).second;
+  const double jac_affine = runExcited(affine, plant, 6.0, ex).second;
+  const VecX theta = plant.trueTheta();
+  const double theta_err = (longer.theta() - theta).norm() / theta.norm();
+  // Marker 0's learning rates over the same 60 s (K_1 = I).
+  const double dt = 0.004, T = 60.0;
+  Eigen::Matrix<double, 9, 9> info = Eigen::Matrix<double, 9, 9>::Zero();
+  for (int i = 0; i < static_cast<int>(T / dt); ++i) {
+    const Vec3 x = ex.x(i * dt), xdot = ex.xdot(i * dt);
+    const VecX s = plant.pixels(x);
+    const VecX sdot = plant.pointJacobian(x) * xdot;
+    const Mat2x11 F = FlowEstimator::regressionBlock(x, xdot, s.head<2>(), sdot.head<2>());
+    info += F.leftCols<9>().transpose() * F.leftCols<9>() * (dt / T);
+  }
+  const Eigen::Matrix<double, 9, 1> g = FlowEstimatorConfig{}.gamma.head<9>().cwiseSqrt();
+  const Eigen::Matrix<double, 9, 9> scaled = g.asDiagonal() * info * g.asDiagonal();
+  const Eigen::Matrix<double, 9, 1> rates =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>>(scaled).eigenvalues();
+  std::printf(
+      "[  STATS   ] J-hat error: perspective %.3f at 6 s, %.3f at 60 s; affine %.3f at 6 s;"
+      " theta-hat error at 60 s %.2f; learning rates %.3g .. %.3g 1/s\n",
+      jac_brief, jac_long, jac_affine, theta_err, rates(0), rates(8));
+  EXPECT_LT(jac_long, 5e-2);
+  EXPECT_GT(theta_err, 0.5) << "theta is not identified by the flow";
+  EXPECT_LT(rates(0) * T, 1.0) << "some direction of theta is not learnt within the run";
+  EXPECT_GT(rates(8) * T, 100.0) << "others are learnt many times over";
+  // Measured 0.35 against 0.18.
+  EXPECT_GT(jac_brief, 1.5 * jac_affine) << "the affine estimator learns the same motion faster";
 }
 
 TEST(FlowEstimator, GuardsDepthEstimatesNearZero) {

@@ -3,7 +3,9 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include <deformservo/estimation/registry.hpp>
@@ -382,8 +384,9 @@ TEST(FlowServoStepper, DrivenByHandIsFlowServoLoopAndKeepsItsFirstConvergence) {
 // point Jacobian with one end-effector direction crushed), one with re-excitation: their
 // commands differ by exactly the burst, speed sin(2 pi (i + 1/2) / n) d along J-hat's weak
 // direction d, which starts after `after` s of damped ticks and repeats after as long again.
-TEST(FlowServoStepper, ReexcitesAlongTheWeakDirectionAfterDampedTicks) {
-  const AnalyticScene scene = makeFoamScene();
+/// The paper's dynamic law on `scene` without step 1 or eq 2 (off), and the same with weak-shaped
+/// re-excitation after 0.1 s (25 ticks) of 50-tick bursts at 0.004 m/s (on).
+std::pair<FlowServoConfig, FlowServoConfig> reexcitationPair(const AnalyticScene& scene) {
   FlowServoConfig off = paperFlowConfig(scene.features, LawKind::kDynamic);
   off.init_period = 0.0;
   off.velocity_limits = Vec3::Constant(100.0);  // eq 2 stays out of the comparison
@@ -392,6 +395,12 @@ TEST(FlowServoStepper, ReexcitesAlongTheWeakDirectionAfterDampedTicks) {
   on.reexcite.speed = 0.004;  // m/s
   on.reexcite.period = 0.2;   // 50 ticks
   on.reexcite.shape = ReexcitationConfig::Shape::kWeakDirection;
+  return {off, on};
+}
+
+TEST(FlowServoStepper, ReexcitesAlongTheWeakDirectionAfterDampedTicks) {
+  const AnalyticScene scene = makeFoamScene();
+  const auto [off, on] = reexcitationPair(scene);
   const Vec3 crushed = Vec3(1, -2, 0.5).normalized();
   const Mat3 P = Mat3::Identity() - 0.999 * crushed * crushed.transpose();
   const PointJacobian Js = scene.plant.pointJacobian(scene.x0) * P;
@@ -456,6 +465,78 @@ TEST(FlowServoStepper, ReexcitesAlongTheWeakDirectionAfterDampedTicks) {
   EXPECT_THROW(FlowServoStepper(scene.features, scene.y_star, bad), std::invalid_argument);
   bad = on;
   bad.reexcite.after = -1.0;
+  EXPECT_THROW(FlowServoStepper(scene.features, scene.y_star, bad), std::invalid_argument);
+}
+
+// The persistent-excitation trigger: on a full-rank J-hat (nothing damped) the law moves along
+// one direction, so E, the recent average of v v^T, has a null direction; after `after` s a
+// weak-shaped burst goes along it, orthogonal to the law's motion, and the next burst along the
+// direction neither the law nor the first burst excited. The damped trigger never fires here.
+// After step 1's motion, which excites every axis, the first burst waits for E to fade.
+TEST(FlowServoStepper, ExcitationMonitorReexcitesTheDirectionsTheMotionLeftOut) {
+  const AnalyticScene scene = makeFoamScene();
+  auto [off, on] = reexcitationPair(scene);
+  on.reexcite.trigger = ReexcitationConfig::Trigger::kExcitation;
+  on.reexcite.window = 0.2;
+  FlowServoConfig damped = on;
+  damped.reexcite.trigger = ReexcitationConfig::Trigger::kDamped;
+  const PointJacobian Js = scene.plant.pointJacobian(scene.x0);
+  const VecX s = scene.plant.pixels(scene.x0);
+  FlowServoStepper a(scene.features, scene.y_star, off), b(scene.features, scene.y_star, on),
+      c(scene.features, scene.y_star, damped);
+  const long after = 25, n = 50;
+  Vec3 law = Vec3::Zero(), first = Vec3::Zero(), second = Vec3::Zero();
+  for (long tick = 0; tick < 2 * (after + n) + 10; ++tick) {
+    a.measure(s, Vec3::Zero());
+    b.measure(s, Vec3::Zero());
+    c.measure(s, Vec3::Zero());
+    ASSERT_FALSE(a.step(tick, s, Js).rank_deficient);
+    const FlowStep& sb = b.step(tick, s, Js);
+    EXPECT_FALSE(c.step(tick, s, Js).reexciting);
+    const Vec3 burst = b.velocity() - a.velocity();  // the law's v is the same in both
+    if (a.velocity().norm() > 0) law = a.velocity().normalized();
+    const long cycle = tick % (after + n);
+    EXPECT_EQ(sb.reexciting, cycle >= after) << "tick " << tick;
+    if (cycle < after) {
+      EXPECT_LT(burst.norm(), 1e-15) << "tick " << tick;
+    }
+    if (cycle == after + n / 4) (tick < after + n ? first : second) = burst.normalized();
+  }
+  EXPECT_EQ(b.result().reexcitations, 2);
+  EXPECT_EQ(c.result().reexcitations, 0);
+  EXPECT_LT(std::abs(first.dot(law)), 1e-6) << "the first burst leaves the law's direction alone";
+  EXPECT_LT(std::abs(second.dot(law)), 1e-6);
+  EXPECT_LT(std::abs(second.dot(first)), 1e-6) << "the second goes where neither went";
+
+  // Step 1 excites every axis: the monitor is content until E, computed here from the commands
+  // applied, has had its smallest eigenvalue below min_excitation speed^2 / 2 for `after` s.
+  FlowServoConfig explored = on;
+  explored.init_period = 0.2;  // 150 ticks
+  FlowServoStepper d(scene.features, scene.y_star, explored);
+  const double w = explored.dt / explored.reexcite.window;
+  const double floor =
+      explored.reexcite.min_excitation * 0.5 * std::pow(explored.reexcite.speed, 2);
+  Mat3 E = Mat3::Zero();
+  long first_burst = -1, first_poor = -1;
+  for (long tick = 0; tick < 600 && first_burst < 0; ++tick) {
+    d.measure(s, Vec3::Zero());
+    const FlowStep& st = d.step(tick, s, Js);
+    if (st.phase == ServoPhase::kServo && first_poor < 0 &&
+        Eigen::SelfAdjointEigenSolver<Mat3>(E).eigenvalues()(0) < floor) {
+      first_poor = st.index;
+    }
+    if (st.reexciting) first_burst = st.index;
+    E = (1 - w) * E + w * d.velocity() * d.velocity().transpose();
+  }
+  ASSERT_GE(first_poor, 0);
+  EXPECT_GT(first_poor, 10) << "step 1 kept E up for a while";
+  EXPECT_EQ(first_burst, first_poor + after);
+
+  FlowServoConfig bad = on;
+  bad.reexcite.window = 0.0;
+  EXPECT_THROW(FlowServoStepper(scene.features, scene.y_star, bad), std::invalid_argument);
+  bad = on;
+  bad.reexcite.min_excitation = 0.0;
   EXPECT_THROW(FlowServoStepper(scene.features, scene.y_star, bad), std::invalid_argument);
 }
 

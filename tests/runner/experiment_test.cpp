@@ -153,6 +153,11 @@ TEST(ExperimentFiles, MissingWrongAndOutOfRangeValuesAreErrors) {
   EXPECT_EQ(loadError(point, {"controller.reexcite.after=-1"}).key(), "controller.reexcite.after");
   EXPECT_EQ(loadError(point, {"controller.reexcite.speed=0"}).key(), "controller.reexcite.speed");
   EXPECT_EQ(loadError(point, {"controller.reexcite.bogus=1"}).key(), "controller.reexcite.bogus");
+  EXPECT_EQ(loadError(point, {"controller.reexcite.trigger=often"}).key(),
+            "controller.reexcite.trigger");
+  EXPECT_EQ(loadError(point, {"controller.reexcite.window=0"}).key(), "controller.reexcite.window");
+  EXPECT_EQ(loadError(point, {"controller.reexcite.min_excitation=1.5"}).key(),
+            "controller.reexcite.min_excitation");
   const ConfigError hidden = loadError(
       point,
       {"tracker.occlusion.marker=1", "tracker.occlusion.start=1", "tracker.occlusion.duration=1"});
@@ -165,6 +170,14 @@ TEST(ExperimentFiles, MissingWrongAndOutOfRangeValuesAreErrors) {
                          "tracker.occlusion.start=3", "tracker.occlusion.duration=1"});
   EXPECT_EQ(ok.controller.reexcite.after, 2.0);
   EXPECT_EQ(ok.controller.reexcite.shape, ReexcitationConfig::Shape::kExploration);
+  EXPECT_EQ(ok.controller.reexcite.trigger, ReexcitationConfig::Trigger::kDamped);
+  const ExperimentSpec monitored =
+      loadExperiment(writeFile(point),
+                     {"controller.reexcite.after=2", "controller.reexcite.trigger=excitation",
+                      "controller.reexcite.window=3.5", "controller.reexcite.min_excitation=0.25"});
+  EXPECT_EQ(monitored.controller.reexcite.trigger, ReexcitationConfig::Trigger::kExcitation);
+  EXPECT_EQ(monitored.controller.reexcite.window, 3.5);
+  EXPECT_EQ(monitored.controller.reexcite.min_excitation, 0.25);
   EXPECT_TRUE(ok.tracker.occlusion.covers(0, 3.5));
   EXPECT_FALSE(ok.tracker.occlusion.covers(0, 4.0));
   // The adaptive law's Gamma_2 and theta-hat(0).

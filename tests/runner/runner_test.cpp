@@ -329,6 +329,35 @@ TEST(ExperimentRun, ReexcitationCuresADriftedJacobianThatTheOracleShowsIsNotTheP
   EXPECT_LT(on.summary.rank_loss_samples, off.summary.rank_loss_samples / 2);
 }
 
+// The paper's perspective estimator identifies J only along the motion it sees, and its model
+// (9 parameters per marker for 6 entries of J) learns slowly: on the analytic foam, whose model
+// is exactly the estimator's and whose oracle is exact, its J-hat is 0.75 off (mean over the
+// servo) after step 1's 6 s. The persistent-excitation monitor (reexcite.trigger: excitation)
+// re-excites the directions the servo leaves out and brings it within 0.3; the task still
+// converges.
+TEST(ExperimentRun, TheExcitationMonitorBringsThePerspectiveEstimateToThePlant) {
+  std::vector<std::string> o = quiet();
+  o.insert(o.end(), {"outputs.oracle_period=0.5", "outputs.log=false", "outputs.trace=false"});
+  const std::string file = kConfigDir + "/foam_three_angles_analytic.yaml";
+  const RunOutcome paper = runSingle(loadExperiment(file, o), options(outDir("_paper")));
+  // The damped trigger with the same bursts: nothing is damped here, so it never fires.
+  o.push_back("controller.reexcite.after=1");
+  const RunOutcome damped = runSingle(loadExperiment(file, o), options(outDir("_damped")));
+  o.push_back("controller.reexcite.trigger=excitation");
+  const RunOutcome monitored = runSingle(loadExperiment(file, o), options(outDir("_pe")));
+  ASSERT_TRUE(paper.summary.converged && monitored.summary.converged);
+  ASSERT_TRUE(paper.summary.jacobian_rel_error && monitored.summary.jacobian_rel_error &&
+              damped.summary.jacobian_rel_error);
+  std::printf(
+      "[  STATS   ] J-hat error: paper %.3f, damped trigger %.3f, excitation monitor %.3f\n",
+      *paper.summary.jacobian_rel_error, *damped.summary.jacobian_rel_error,
+      *monitored.summary.jacobian_rel_error);
+  EXPECT_EQ(paper.summary.rank_deficient_ticks, 0);
+  EXPECT_EQ(*damped.summary.jacobian_rel_error, *paper.summary.jacobian_rel_error);
+  EXPECT_GT(*paper.summary.jacobian_rel_error, 0.6);
+  EXPECT_LT(*monitored.summary.jacobian_rel_error, 0.4);
+}
+
 // Algorithm 2's model J (T-hat / z-hat) against the analytic plant's oracle (exact): from
 // section 5.4's small theta-hat(0) with the paper's Gamma_2 the point converges on a model
 // whose J is far off; started from the samples' fit (Remark 8) the model is the plant's.

@@ -83,17 +83,30 @@ class ExplorationMotion {
 /// together), or one sine period along J-hat's weak direction at the burst's start
 /// (kWeakDirection). kExploration is the default: on 100 random targets per Bullet scene it
 /// succeeded more often (beam 96 % against 90 %, foam 97 % against 95 %; README, Sweeps).
+///
+/// The trigger may instead be the estimator's excitation (kExcitation, a persistent-excitation
+/// monitor): E = the exponential average of v v^T with time constant `window` s (v the applied
+/// command, m^2/s^2); a burst follows `after` s with its smallest eigenvalue below
+/// min_excitation times a burst's own level (speed^2 / 2). The estimate is then kept excited
+/// in every direction, not only where the law stalls; kWeakDirection bursts go along E's
+/// weakest eigenvector.
 struct ReexcitationConfig {
   enum class Shape { kWeakDirection, kExploration };
-  double after = 0.0;  ///< s of consecutive damped servo ticks; 0 = never
+  enum class Trigger { kDamped, kExcitation };
+  double after = 0.0;  ///< s of consecutive triggering servo ticks; 0 = never
   Shape shape = Shape::kExploration;
-  double speed = 0.01;  ///< m/s: the sine's amplitude, or step 1's v_slow on each axis
-  double period = 1.0;  ///< s: the sine's period, or step 1's period (3 per burst)
+  Trigger trigger = Trigger::kDamped;
+  double speed = 0.01;          ///< m/s: the sine's amplitude, or step 1's v_slow on each axis
+  double period = 1.0;          ///< s: the sine's period, or step 1's period (3 per burst)
+  double window = 2.0;          ///< s: kExcitation's memory
+  double min_excitation = 0.1;  ///< kExcitation: the fraction of speed^2 / 2, in (0, 1]
   bool enabled() const { return after > 0; }
   void validate() const;
 };
 /// "weak" or "explore".
 const char* toString(ReexcitationConfig::Shape shape);
+/// "damped" or "excitation".
+const char* toString(ReexcitationConfig::Trigger trigger);
 
 /// The control law of a run: Algorithm 1's two laws, Algorithm 2, or no feedback.
 enum class LawKind {
@@ -294,10 +307,11 @@ class FlowServoStepper {
   std::optional<StaticStateController> static_;
   long max_servo_ = 0;
   ReexcitationConfig reexcite_;
-  long reexcite_after_ = 0;  ///< ticks; 0 = off
-  long damped_run_ = 0;      ///< consecutive damped servo ticks outside a burst
-  long burst_tick_ = -1;     ///< tick within the running burst; -1 = none
-  long burst_ticks_ = 0;     ///< ticks of one burst
+  long reexcite_after_ = 0;         ///< ticks; 0 = off
+  long poor_run_ = 0;               ///< consecutive triggering servo ticks outside a burst
+  Mat3 excitation_ = Mat3::Zero();  ///< kExcitation: E, m^2/s^2
+  long burst_tick_ = -1;            ///< tick within the running burst; -1 = none
+  long burst_ticks_ = 0;            ///< ticks of one burst
   Vec3 burst_direction_ = Vec3::Zero();
   std::optional<ExplorationMotion> burst_explore_;
   Vec3 v_ = Vec3::Zero();
