@@ -10,6 +10,7 @@ add_library(deformservo_core
   controllers.cpp
   estimator.cpp
   feature.cpp
+  feature_registry.cpp
   filter.cpp
   flow_estimator.cpp
   geometry.cpp

@@ -1,4 +1,5 @@
 #include <deformservo/core/check.hpp>
+#include <deformservo/features/registry.hpp>
 #include <deformservo/servo/paper_setups.hpp>
 
 namespace deformservo {
@@ -7,10 +8,9 @@ VecX paperSaturationBounds(const FeatureStack& features) {
   VecX alpha(features.dimension());
   for (int j = 0; j < features.featureCount(); ++j) {
     const Feature& f = features.feature(j);
-    const bool point = dynamic_cast<const PointFeature*>(&f) != nullptr;
-    for (int r = 0; r < f.dimension(); ++r) {
-      alpha(features.row(j) + r) = f.isAngle(r) ? 0.15 : (point ? 20.0 : 0.25);
-    }
+    const std::vector<double>& bound = findFeature(f.type()).saturation;
+    for (int r = 0; r < f.dimension(); ++r)
+      alpha(features.row(j) + r) = bound[static_cast<std::size_t>(r)];
   }
   return alpha;
 }
@@ -18,7 +18,7 @@ VecX paperSaturationBounds(const FeatureStack& features) {
 FlowServoConfig paperFlowConfig(const FeatureStack& features, LawKind law) {
   const int h = features.dimension();
   const bool point_task =
-      features.featureCount() == 1 && dynamic_cast<const PointFeature*>(&features.feature(0));
+      features.featureCount() == 1 && std::string(features.feature(0).type()) == "point";
   FlowServoConfig c;
   c.law = law;
   c.dynamic.potential.Ky = 3.0;

@@ -68,21 +68,10 @@ const std::vector<EstimatorEntry>& estimatorRegistry() {
   return registry;
 }
 
-std::string estimatorNames() {
-  const auto& r = estimatorRegistry();
-  std::string s;
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    if (i > 0) s += i + 1 == r.size() ? " or " : ", ";
-    s += r[i].name;
-  }
-  return s;
-}
+std::string estimatorNames() { return joinNames(estimatorRegistry()); }
 
 const EstimatorEntry& findEstimator(const std::string& name) {
-  for (const EstimatorEntry& e : estimatorRegistry())
-    if (e.name == name) return e;
-  throw std::invalid_argument(
-      describe("unknown estimator '", name, "' (expected ", estimatorNames(), ")"));
+  return findByName(estimatorRegistry(), name, "estimator");
 }
 
 std::string EstimatorEntry::gammaError(const std::vector<double>& gamma) const {

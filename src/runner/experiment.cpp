@@ -9,6 +9,7 @@
 
 #include <deformservo/core/check.hpp>
 #include <deformservo/estimation/registry.hpp>
+#include <deformservo/features/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/runner/experiment.hpp>
 #include <deformservo/transport/translation.hpp>
@@ -94,25 +95,18 @@ Vec3 positiveVec3(const MapReader& r, const std::string& key, const Vec3& fallba
 
 FeatureSpec readFeature(const MapReader& r, int k) {
   FeatureSpec f;
-  const std::string type = r.choice("type", {"point", "angle", "curvature"});
-  if (type == "point") {
-    f.type = FeatureType::kPoint;
-    f.markers = {r.integer("marker", 0, 1 << 20)};
+  std::vector<std::string> types;
+  for (const FeatureEntry& x : featureRegistry()) types.push_back(x.name);
+  f.type = r.choice("type", types);
+  const FeatureEntry& entry = findFeature(f.type);
+  const char* key = entry.markers == 1 ? "marker" : "markers";
+  if (entry.markers == 1) {
+    f.markers = {r.integer(key, 0, 1 << 20)};
   } else {
-    f.type = type == "angle" ? FeatureType::kAngle : FeatureType::kCurvature;
-    f.markers = readIntList(r, "markers");
-    const std::size_t need = type == "angle" ? 2 : 3;
-    r.check(f.markers.size() == need, "markers",
-            describe("a ", type, " needs ", need, " marker ids, got ", f.markers.size()));
-    if (type == "angle") {
-      f.reference = r.choice("reference", "vertical", {"vertical", "horizontal"}) == "vertical"
-                        ? AngleReference::kVertical
-                        : AngleReference::kHorizontal;
-    } else {
-      f.sign = r.choice("sign", "signed", {"signed", "unsigned"}) == "signed"
-                   ? CurvatureSign::kSigned
-                   : CurvatureSign::kUnsigned;
-    }
+    f.markers = readIntList(r, key);
+    const auto need = static_cast<std::size_t>(entry.markers);
+    r.check(f.markers.size() == need, key,
+            describe("a ", f.type, " needs ", need, " marker ids, got ", f.markers.size()));
     std::vector<int> sorted = f.markers;
     std::sort(sorted.begin(), sorted.end());
     r.check(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), "markers",
@@ -120,16 +114,18 @@ FeatureSpec readFeature(const MapReader& r, int k) {
   }
   for (int m : f.markers) {
     r.check(
-        m < k, type == "point" ? "marker" : "markers",
+        m < k, key,
         describe("marker ", m, " does not exist: the scene has ", k, " markers (0..", k - 1, ")"));
   }
+  for (const FeatureOption& o : entry.options)
+    f.options.push_back(r.choice(o.key, o.values.front(), o.values));
   r.finish();
   return f;
 }
 
 int dimensionOf(const std::vector<FeatureSpec>& fs) {
   int h = 0;
-  for (const FeatureSpec& f : fs) h += f.type == FeatureType::kPoint ? 2 : 1;
+  for (const FeatureSpec& f : fs) h += findFeature(f.type).dimension;
   return h;
 }
 
@@ -239,7 +235,7 @@ void readController(const MapReader& r, ExperimentSpec& e) {
     p->finish();
   }
   if (c.law == LawKind::kAdaptive) {
-    r.check(e.features.size() == 1 && e.features[0].type == FeatureType::kPoint, "law",
+    r.check(e.features.size() == 1 && e.features[0].type == "point", "law",
             "the adaptive law (Algorithm 2) servoes a single point feature (eq 42)");
     r.check(c.samples.size() >= 6, "samples",
             describe("the adaptive law needs P >= 6 offline samples (Assumption 5.1), got ",
@@ -259,19 +255,7 @@ int ExperimentSpec::featureDimension() const { return dimensionOf(features); }
 
 FeatureStack ExperimentSpec::featureStack() const {
   FeatureStack f(scene.markerCount());
-  for (const FeatureSpec& s : features) {
-    switch (s.type) {
-      case FeatureType::kPoint:
-        f.emplace<PointFeature>(s.markers[0]);
-        break;
-      case FeatureType::kAngle:
-        f.emplace<LineAngleFeature>(s.markers[0], s.markers[1], s.reference);
-        break;
-      case FeatureType::kCurvature:
-        f.emplace<CurvatureFeature>(s.markers[0], s.markers[1], s.markers[2], s.sign);
-        break;
-    }
-  }
+  for (const FeatureSpec& s : features) f.add(findFeature(s.type).make(s.markers, s.options));
   return f;
 }
 

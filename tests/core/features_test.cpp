@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <deformservo/features/feature.hpp>
+#include <deformservo/features/registry.hpp>
+#include <deformservo/servo/paper_setups.hpp>
 
 #include "support/alloc_counter.hpp"
 #include "support/numerical_gradient.hpp"
@@ -322,6 +324,67 @@ TEST(FeatureStack, EvaluateDoesNotAllocate) {
   stack.flow(s, sdot, ydot);
   stack.error(y, ys, dy);
   EXPECT_EQ(counter.count(), 0);
+}
+
+// Every registered type, with every value of its options, builds the feature it names over the
+// ids it is given, and its analytic dy/ds matches central differences: a new registration is
+// checked like the shipped ones.
+TEST(FeatureRegistry, EveryTypeBuildsWhatItNamesAndItsGradientIsRight) {
+  DS_SEEDED_RNG(rng);
+  for (const FeatureEntry& e : featureRegistry()) {
+    SCOPED_TRACE(e.name);
+    ASSERT_EQ(e.saturation.size(), static_cast<std::size_t>(e.dimension));
+    for (double a : e.saturation) EXPECT_GT(a, 0.0);
+    std::vector<std::vector<std::string>> choices = {{}};
+    for (const FeatureOption& o : e.options) {
+      ASSERT_FALSE(o.values.empty()) << o.key;
+      std::vector<std::vector<std::string>> next;
+      for (const auto& c : choices) {
+        for (const std::string& v : o.values) {
+          next.push_back(c);
+          next.back().push_back(v);
+        }
+      }
+      choices = next;
+    }
+    std::vector<int> ids;
+    for (int m = 0; m < e.markers; ++m) ids.push_back(5 - 2 * m);  // distinct, not in order
+    for (const auto& c : choices) {
+      FeatureStack stack(6);
+      stack.add(e.make(ids, c));
+      const Feature& f = stack.feature(0);
+      EXPECT_STREQ(f.type(), e.name.c_str());
+      EXPECT_EQ(f.dimension(), e.dimension);
+      EXPECT_EQ(f.markers(), ids);
+      for (int i = 0; i < testing::testCases(20); ++i) {
+        VecX s(12);
+        for (int m = 0; m < 6; ++m) s.segment<2>(2 * m) = randomPixel(rng);
+        auto y = [&](const Eigen::VectorXd& q) { return stack.value(q); };
+        const Eigen::MatrixXd num = centralDifference(y, s, 1e-7);
+        EXPECT_LT(relativeError(stack.dyds(s), num), 1e-5) << f.name();
+      }
+    }
+    EXPECT_EQ(&findFeature(e.name), &e);
+  }
+  try {
+    findFeature("torsion");
+    ADD_FAILURE() << "an unknown type was found";
+  } catch (const std::invalid_argument& x) {
+    EXPECT_NE(std::string(x.what()).find("point, angle or curvature"), std::string::npos)
+        << x.what();
+  }
+}
+
+// Section 6.3: alpha = 0.25 for a curvature and 0.15 rad for an angle (Fig 6a's task), and
+// [20, 20] px for the point of section 6.5.
+TEST(FeatureRegistry, TheSaturationBoundsAreThePapers) {
+  FeatureStack fig6a(3);
+  fig6a.emplace<CurvatureFeature>(0, 1, 2, CurvatureSign::kSigned);
+  fig6a.emplace<LineAngleFeature>(1, 2, AngleReference::kVertical);
+  EXPECT_EQ(paperSaturationBounds(fig6a), Eigen::Vector2d(0.25, 0.15));
+  FeatureStack point(1);
+  point.emplace<PointFeature>(0);
+  EXPECT_EQ(paperSaturationBounds(point), Eigen::Vector2d(20.0, 20.0));
 }
 
 }  // namespace

@@ -21,6 +21,29 @@ std::string describe(const Args&... args) {
   return os.str();
 }
 
+/// "a, b or c" from the `name` of each entry: a registry's names, for messages.
+template <typename Entries>
+std::string joinNames(const Entries& entries) {
+  std::string s;
+  std::size_t i = 0;
+  for (const auto& e : entries) {
+    if (i > 0) s += i + 1 == entries.size() ? " or " : ", ";
+    s += e.name;
+    ++i;
+  }
+  return s;
+}
+
+/// The entry of `entries` whose `name` is `name`; throws std::invalid_argument("unknown
+/// <what> '<name>' (expected a, b or c)").
+template <typename Entries>
+const auto& findByName(const Entries& entries, const std::string& name, const char* what) {
+  for (const auto& e : entries)
+    if (e.name == name) return e;
+  throw std::invalid_argument(
+      describe("unknown ", what, " '", name, "' (expected ", joinNames(entries), ")"));
+}
+
 }  // namespace deformservo
 
 /// Throws std::invalid_argument("<where>: <what>") unless cond holds; `what` (often a

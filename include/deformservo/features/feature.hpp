@@ -25,6 +25,8 @@ class Feature {
   virtual const std::vector<int>& markers() const = 0;
   /// Whether coordinate r is an angle (its error is wrapped into (-pi, pi]).
   virtual bool isAngle(int r) const = 0;
+  /// Its type's name in the feature registry (features/registry.hpp), e.g. "angle".
+  virtual const char* type() const = 0;
   /// Short name for logs and plots, e.g. "angle(1,2,vertical)".
   virtual std::string name() const = 0;
   /// Name of coordinate r of y_j for legends and summary.json: "u(3)", "v(3)" (a marker's
@@ -42,6 +44,7 @@ class Feature {
 class PointFeature final : public Feature {
  public:
   explicit PointFeature(int marker);
+  const char* type() const override { return "point"; }
   int dimension() const override { return 2; }
   const std::vector<int>& markers() const override { return markers_; }
   bool isAngle(int) const override { return false; }
@@ -59,6 +62,7 @@ class PointFeature final : public Feature {
 class LineAngleFeature final : public Feature {
  public:
   LineAngleFeature(int a, int b, AngleReference ref);
+  const char* type() const override { return "angle"; }
   int dimension() const override { return 1; }
   const std::vector<int>& markers() const override { return markers_; }
   bool isAngle(int) const override { return true; }
@@ -80,6 +84,7 @@ class LineAngleFeature final : public Feature {
 class CurvatureFeature final : public Feature {
  public:
   CurvatureFeature(int m1, int m2, int m3, CurvatureSign sign);
+  const char* type() const override { return "curvature"; }
   int dimension() const override { return 1; }
   const std::vector<int>& markers() const override { return markers_; }
   bool isAngle(int) const override { return false; }

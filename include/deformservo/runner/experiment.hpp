@@ -29,13 +29,11 @@ enum class PlantKind {
   kAnalytic,  ///< core's analytic stand-in of the scene (eqs 3, 6), named by the scene's name
 };
 
-enum class FeatureType { kPoint, kAngle, kCurvature };
-
+/// One entry of `features`: a type of the feature registry (features/registry.hpp).
 struct FeatureSpec {
-  FeatureType type = FeatureType::kPoint;
-  std::vector<int> markers;  ///< 1 (point), 2 (angle, from the first to the second), 3 (curvature)
-  AngleReference reference = AngleReference::kVertical;
-  CurvatureSign sign = CurvatureSign::kSigned;
+  std::string type = "point";  ///< FeatureEntry::name
+  std::vector<int> markers;    ///< FeatureEntry::markers ids, e.g. an angle's from first to second
+  std::vector<std::string> options;  ///< one value per FeatureEntry::options, in its order
 };
 
 /// Exactly one of the three ways of giving y*.
