@@ -31,6 +31,7 @@
 #include <deformservo/runner/child_process.hpp>
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/servo/loops.hpp>
+#include <deformservo/servo/oracle_schedule.hpp>
 #include <deformservo/servo/paper_setups.hpp>
 #include <deformservo/tracking/factory.hpp>
 
@@ -439,7 +440,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
 
   // Oracle, in the servo phase: for the adaptive law its model's J (T-hat / z-hat) is judged.
   const bool use_oracle = e.outputs.oracle_period > 0;
-  const long oracle_every = use_oracle ? std::max(1L, ticksFor(e.outputs.oracle_period, dt)) : 0;
+  OracleSchedule oracles(use_oracle ? std::max(1L, ticksFor(e.outputs.oracle_period, dt)) : 0);
   DeformationJacobian J_oracle = DeformationJacobian::Zero(h, kDof);
   const std::string estimator_name = estimator ? e.estimator.type : std::string("none");
   VecX y_tmp(h);
@@ -448,12 +449,12 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
   long tick = 0;
   double last_report = -1.0;
   const int adaptive_marker = adaptive ? e.features[0].markers[0] : 0;
-  // An oracle is judged against the J-hat of the tick that started it. It comes out
-  // oracle_every - 1 ticks later (or at the run's end), as the sim publishes it.
+  // An oracle is judged against the J-hat of the tick that started it; it comes out as the
+  // sim publishes it (OracleSchedule).
   VecX oracle_s(2 * k);
   DeformationJacobian oracle_J_hat = DeformationJacobian::Zero(h, kDof);
-  long oracle_tick = 0;
   auto addOracle = [&](const PointJacobian& Js) {
+    const long oracle_tick = oracles.take();
     features.evaluate(oracle_s, Js, y_tmp, J_oracle);
     acc.addOracle(oracle_J_hat, J_oracle);
     if (log) {
@@ -465,10 +466,9 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
     if (plant.takeOracleStarted()) {
       oracle_s = r.s;
       oracle_J_hat = r.J;
-      oracle_tick = tick;
+      oracles.started(tick);
     }
-    if (plant.oraclePending() && tick >= oracle_tick + oracle_every - 1)
-      addOracle(plant.collectOracle());
+    if (oracles.dueAt(tick)) addOracle(plant.collectOracle());
     if (r.phase == ServoPhase::kServo && !std::isfinite(servo_start))
       servo_start = plant.time() - dt;
     acc.add(r);
@@ -503,9 +503,7 @@ RunOutcome runSingle(const ExperimentSpec& e, const RunOptions& o) {
                                  "hold the ticks until then"));
     }
     ++tick;
-    if (use_oracle && r.phase == ServoPhase::kServo && tick % oracle_every == 0) {
-      plant.requestOracle();
-    }
+    if (r.phase == ServoPhase::kServo && oracles.startsAt(tick)) plant.requestOracle();
     if (plant.time() - last_report >= 0.25) {
       last_report = plant.time();
       report(r.phase == ServoPhase::kServo ? "servo" : "init", plant.time(),

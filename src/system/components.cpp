@@ -93,6 +93,7 @@ Sim::Sim(std::unique_ptr<DeformableObject> object, const PerspectiveCamera& came
   DS_REQUIRE(object_ != nullptr, "Sim", "needs a deformable object");
   DS_REQUIRE(x0.allFinite(), "Sim", "x0 must be finite");
   config_.validate();
+  oracles_ = OracleSchedule(config_.oracle_every);
   v_limiter_.emplace(config_.velocity_limits);
   omega_limiter_.emplace(config_.joint_velocity_limits);
   xdot_.setZero();
@@ -146,16 +147,13 @@ void Sim::observe() {
     points_[static_cast<std::size_t>(i)] = r;
   }
 
-  // An oracle comes out oracle_every - 1 ticks after its start, before the next starts: at
-  // most one per tick, also at the run's last (finishOracle).
+  // At most one oracle comes out per tick, also at the run's last (finishOracle).
   oracle_due_ = false;
-  if (config_.oracle_every > 0 && (!config_.oracle_after_init || law_started_) &&
-      tick_ >= config_.oracle_first && tick_ % config_.oracle_every == 0 &&
-      object_->startOracle()) {
-    oracle_pending_tick_ = tick_;
+  if ((!config_.oracle_after_init || law_started_) && tick_ >= config_.oracle_first &&
+      oracles_.startsAt(tick_) && object_->startOracle()) {
+    oracles_.started(tick_);
   }
-  if (oracle_pending_tick_ >= 0 && tick_ >= oracle_pending_tick_ + config_.oracle_every - 1)
-    finishOracle();
+  if (oracles_.dueAt(tick_)) finishOracle();
 
   image_due_ = false;
   if (renderer_ && clock_->due(static_cast<double>(tick_) * config_.period + 1e-9)) {
@@ -177,7 +175,7 @@ void Sim::observe() {
 }
 
 bool Sim::finishOracle() {
-  const std::int64_t tick = std::exchange(oracle_pending_tick_, -1);  // also when it throws
+  const std::int64_t tick = oracles_.take();  // no longer pending, also when it throws
   if (tick < 0) return false;
   object_->collectOracle(oracle_.point);
   const std::int64_t utime = utimeOf(tick, config_.period);

@@ -25,6 +25,7 @@
 #include <deformservo/model/analytic_plant.hpp>
 #include <deformservo/robot/arm.hpp>
 #include <deformservo/servo/loops.hpp>
+#include <deformservo/servo/oracle_schedule.hpp>
 #include <deformservo/system/config.hpp>
 #include <deformservo/tracking/factory.hpp>
 #include <deformservo/transport/messages.hpp>
@@ -162,7 +163,7 @@ class Sim {
   bool image_due_ = false;
   JacobianEstimate oracle_;
   bool oracle_due_ = false;
-  std::int64_t oracle_pending_tick_ = -1;  // the tick of the oracle being computed, or -1
+  OracleSchedule oracles_;  // from config_.oracle_every
   std::optional<MarkerRenderer> renderer_;
   std::optional<FrameClock> clock_;
   std::vector<Vec3> points_;
