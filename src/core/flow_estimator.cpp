@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Dense>
@@ -28,6 +29,10 @@ void FlowEstimatorConfig::validate(int k) const {
              describe("must be finite and non-zero, got ", a_fixed));
   DS_REQUIRE(min_depth > 0 && std::isfinite(min_depth), "FlowEstimatorConfig.min_depth",
              describe("must be positive, got ", min_depth));
+  DS_REQUIRE(memory > 0 && std::isfinite(memory), "FlowEstimatorConfig.memory",
+             describe("must be positive (s), got ", memory));
+  DS_REQUIRE(filter_time > 0 && std::isfinite(filter_time), "FlowEstimatorConfig.filter_time",
+             describe("must be positive (s), got ", filter_time));
 }
 
 FlowEstimator::FlowEstimator(int k, FlowEstimatorConfig config)
@@ -37,6 +42,18 @@ FlowEstimator::FlowEstimator(int k, FlowEstimatorConfig config)
   theta_ = VecX::Ones(kParamsPerPoint * k);  // section 6.3: theta-hat(0) = 1
   e_ = VecX::Zero(2 * k);
   z_ = VecX::Zero(k);
+  if (config_.adaptation == FlowEstimatorConfig::Adaptation::kLeastSquares) {
+    const Mat11 P0 = config_.gamma.asDiagonal();
+    P_.assign(static_cast<std::size_t>(k), P0);
+  }
+  if (config_.regressor == FlowEstimatorConfig::Regressor::kFiltered)
+    filters_.assign(static_cast<std::size_t>(k), RegressorFilter{});
+}
+
+Mat11 FlowEstimator::gain(int i) const {
+  DS_REQUIRE(i >= 0 && i < k_, "FlowEstimator::gain", describe("marker ", i, " of ", k_));
+  if (P_.empty()) return config_.gamma.asDiagonal();
+  return P_[static_cast<std::size_t>(i)];
 }
 
 Mat2x11 FlowEstimator::regressionBlock(const Vec3& x, const Vec3& xdot, const Vec2& s,
@@ -67,16 +84,52 @@ void FlowEstimator::update(const EstimatorInput& in) {
   for (int i = 0; i < k_; ++i) {
     const Vec2 s = in.s.segment<2>(2 * i);
     const Vec2 sdot = in.sdot.segment<2>(2 * i);
-    if (!markerValid(in.valid, i) || !s.allFinite() || !sdot.allFinite() || !in.x.allFinite() ||
-        !in.xdot.allFinite()) {
+    const bool filtered = !filters_.empty();
+    if (!markerValid(in.valid, i) || !s.allFinite() || !in.x.allFinite() ||
+        (!filtered && (!sdot.allFinite() || !in.xdot.allFinite()))) {
+      if (filtered) filters_[static_cast<std::size_t>(i)].started = false;
       continue;  // no measurement: hold theta_i and the last J-hat block
     }
     auto th = theta_.segment<kParamsPerPoint>(kParamsPerPoint * i);
-    const Mat2x11 F = regressionBlock(in.x, in.xdot, s, sdot);
-    const Vec2 e = F * th - a * sdot;  // eq 23 = F_i theta_i - a_i sdot_i exactly
+    Mat2x11 F;
+    Vec2 flow;  // a_i's factor: sdot_i, or its filtered derivative
+    if (filtered) {
+      RegressorFilter& f = filters_[static_cast<std::size_t>(i)];
+      const Mat23 sx = s * in.x.transpose();
+      if (!f.started) f = {true, in.x, s, sx};  // every filtered derivative starts at 0
+      const double b = std::min(1.0, in.dt / config_.filter_time);
+      f.x += b * (in.x - f.x);
+      f.s += b * (s - f.s);
+      f.sx += b * (sx - f.sx);
+      const double w = 1.0 / config_.filter_time;
+      const Vec3 xdot_f = w * (in.x - f.x);
+      const Mat23 sxdot_f = w * (sx - f.sx);  // filtered d/dt(s_i x^T)
+      flow = w * (s - f.s);
+      F.setZero();
+      F.block<1, 3>(0, 0) = xdot_f.transpose();
+      F.block<1, 3>(1, 3) = xdot_f.transpose();
+      F.block<2, 3>(0, 6) = -sxdot_f;
+    } else {
+      F = regressionBlock(in.x, in.xdot, s, sdot);
+      flow = sdot;
+    }
+    const Vec2 e = F * th - a * flow;  // eq 23 = F_i theta_i - a_i sdot_i exactly
     e_.segment<2>(2 * i) = e;
     const Mat2& K = config_.K1[static_cast<std::size_t>(i)];
-    if (config_.integration == Integration::kExplicit) {
+    if (!P_.empty()) {
+      // Recursive least squares on F theta = a sdot, weight K dt: with P = Gamma_1 the step is
+      // the backward Euler one below; P then shrinks by what this measurement taught and
+      // relaxes back toward its prior.
+      Mat11& P = P_[static_cast<std::size_t>(i)];
+      const Eigen::Matrix<double, kParamsPerPoint, 2> PFt = P * F.transpose();
+      const Mat2 S = K.inverse() / in.dt + F * PFt;
+      const Eigen::Matrix<double, kParamsPerPoint, 2> G = PFt * S.inverse();
+      th -= G * e;
+      P.noalias() -= G * PFt.transpose();
+      const double r = std::min(1.0, in.dt / config_.memory);
+      P = (1.0 - r) * (0.5 * (P + P.transpose())).eval();
+      P.diagonal() += r * config_.gamma;
+    } else if (config_.integration == Integration::kExplicit) {
       th -= in.dt * config_.gamma.cwiseProduct(F.transpose() * (K * e));  // eq 27
     } else {
       // Backward Euler of eq 27: theta+ = theta - Gamma F^T ((dt K)^-1 + F Gamma F^T)^-1 e.

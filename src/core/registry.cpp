@@ -34,6 +34,27 @@ std::vector<EstimatorEntry> makeRegistry() {
                  return std::unique_ptr<PointJacobianEstimator>(
                      std::make_unique<FlowEstimator>(k, c));
                }});
+  // The paper's model, identified by least squares from the filtered regression (no measured
+  // velocity): on the analytic sheet after step 1's motion, J-hat is within 10 % of the plant's
+  // with 0.3 px of pixel noise, where eq 27 on the eq 70 flow is 45 times off
+  // (FlowEstimator.FilteredLeastSquaresIsRobustToPixelNoise).
+  r.push_back({"perspective_ls",
+               {3},
+               "3 values: the prior covariance as a multiple of eq 68's N_j (100), the "
+               "least-squares memory in s (10) and the regression's filter time in s (0.5)",
+               positive,
+               [](int k, const std::vector<double>& g) {
+                 FlowEstimatorConfig c;
+                 c.adaptation = FlowEstimatorConfig::Adaptation::kLeastSquares;
+                 c.regressor = FlowEstimatorConfig::Regressor::kFiltered;
+                 const std::vector<double> v =
+                     g.empty() ? std::vector<double>{100.0, c.memory, c.filter_time} : g;
+                 c.gamma *= v[0];
+                 c.memory = v[1];
+                 c.filter_time = v[2];
+                 return std::unique_ptr<PointJacobianEstimator>(
+                     std::make_unique<FlowEstimator>(k, c));
+               }});
   r.push_back({"broyden",
                {1},
                "Gamma_B (section 6.6), one number in (0, 2)",

@@ -421,7 +421,7 @@ ExperimentSpec parseExperiment(const YAML::Node& root, const config::Source& sou
   const bool adaptive = e.controller.law == LawKind::kAdaptive;
   r.check(adaptive == (e.estimator.type == "none"), "estimator",
           adaptive ? "the adaptive law adapts its own model: use estimator.type none"
-                   : "the flow-based laws need an estimator (perspective, broyden or affine)");
+                   : "the flow-based laws need an estimator (" + estimatorNames() + ")");
 
   if (auto b = r.optionalMap("robot")) {
     e.robot.arm =

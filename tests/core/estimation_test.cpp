@@ -1,9 +1,12 @@
 // Estimators of ds/dx (section 4, section 6.6) and the filter of eq 70, on analytic plants with
 // known parameters: the identities the paper proves (eqs 24, 30) and convergence.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
+#include <random>
 
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
@@ -15,6 +18,7 @@
 #include <deformservo/estimation/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/model/parameters.hpp>
+#include <deformservo/servo/loops.hpp>
 
 #include "support/alloc_counter.hpp"
 #include "support/seeded.hpp"
@@ -117,8 +121,11 @@ INSTANTIATE_TEST_SUITE_P(BothIntegrations, FlowLyapunov,
 // J-hat xdot against the true sdot over the last second, and the relative Jacobian error.
 template <typename E>
 std::pair<double, double> runExcited(E& est, const AnalyticPlant& plant, double duration,
-                                     Excitation ex = {Vec3(0.5, 0.15, -0.15)}) {
+                                     Excitation ex = {Vec3(0.5, 0.15, -0.15)},
+                                     double flow_noise = 0.0) {
   const double dt = 0.004;
+  std::mt19937_64 rng(7);  // fixed: the noise is part of the set-up, not a random test
+  std::normal_distribution<double> noise(0.0, flow_noise > 0 ? flow_noise : 1.0);
   double num = 0, den = 0, jac = 0;
   int tail = 0;
   for (int i = 0; i < static_cast<int>(duration / dt); ++i) {
@@ -127,7 +134,10 @@ std::pair<double, double> runExcited(E& est, const AnalyticPlant& plant, double 
     const VecX s = plant.pixels(x);
     const PointJacobian Jtrue = plant.pointJacobian(x);
     const VecX sdot = Jtrue * xdot;
-    est.update({dt, x, xdot, s, sdot});
+    VecX measured = sdot;
+    if (flow_noise > 0)
+      for (Eigen::Index j = 0; j < measured.size(); ++j) measured(j) += noise(rng);
+    est.update({dt, x, xdot, s, measured});
     if (t > duration - 1.0) {
       num += (est.pointJacobian() * xdot - sdot).squaredNorm();
       den += sdot.squaredNorm();
@@ -187,6 +197,125 @@ TEST(FlowEstimator, PersistentExcitationIdentifiesJButNotTheta) {
   EXPECT_GT(rates(8) * T, 100.0) << "others are learnt many times over";
   // Measured 0.35 against 0.18.
   EXPECT_GT(jac_brief, 1.5 * jac_affine) << "the affine estimator learns the same motion faster";
+}
+
+// The least-squares adaptation (perspective_ls) on the same persistent excitation, against the
+// analytic plant's J: every excited direction is learnt at once, so J-hat is within 10 % after
+// 2 s where eq 27's gradient is still 0.4 off; with 2 px/s of noise on the measured flow the
+// gradient's J-hat drifts (the flow is in its regressor), the least-squares one stays close.
+TEST(FlowEstimator, LeastSquaresLearnsEveryExcitedDirectionAtOnce) {
+  const AnalyticPlant plant = makeSheetPlant(6);
+  const Excitation ex{Vec3(0.5, 0.15, -0.15), 0.01, 5.0};
+  FlowEstimatorConfig ls;
+  ls.adaptation = FlowEstimatorConfig::Adaptation::kLeastSquares;
+  FlowEstimator gradient(6), least_squares(6, ls);
+  const double jac_gradient = runExcited(gradient, plant, 2.0, ex).second;
+  const double jac_ls = runExcited(least_squares, plant, 2.0, ex).second;
+  FlowEstimator noisy_gradient(6), noisy_ls(6, ls);
+  const double noisy_jac_gradient = runExcited(noisy_gradient, plant, 20.0, ex, 2.0).second;
+  const double noisy_jac_ls = runExcited(noisy_ls, plant, 20.0, ex, 2.0).second;
+  std::printf(
+      "[  STATS   ] J-hat error after 2 s: gradient %.3f, least squares %.3f; after 20 s with "
+      "2 px/s of flow noise: gradient %.3f, least squares %.3f\n",
+      jac_gradient, jac_ls, noisy_jac_gradient, noisy_jac_ls);
+  EXPECT_GT(jac_gradient, 0.3);
+  EXPECT_LT(jac_ls, 0.1);
+  EXPECT_GT(noisy_jac_gradient, 0.3);
+  EXPECT_LT(noisy_jac_ls, 0.1);
+  // P stays between 0 and its prior (no wind-up), symmetric.
+  for (int i = 0; i < 6; ++i) {
+    const Mat11 P = noisy_ls.gain(i);
+    const Mat11 prior = FlowEstimatorConfig{}.gamma.asDiagonal();
+    EXPECT_LT((P - P.transpose()).norm(), 1e-9 * P.norm());
+    const Eigen::SelfAdjointEigenSolver<Mat11> below(prior - P), above(P);
+    EXPECT_GT(below.eigenvalues().minCoeff(), -1e-9 * prior.norm()) << "marker " << i;
+    EXPECT_GT(above.eigenvalues().minCoeff(), 0.0) << "marker " << i;
+  }
+}
+
+// Its first step, from P = Gamma_1, is eq 27's backward Euler step exactly.
+TEST(FlowEstimator, LeastSquaresStartsAsTheImplicitGradientStep) {
+  const AnalyticPlant plant = makeSheetPlant(3);
+  FlowEstimatorConfig ls;
+  ls.adaptation = FlowEstimatorConfig::Adaptation::kLeastSquares;
+  FlowEstimator gradient(3), least_squares(3, ls);
+  const Vec3 x(0.5, 0.15, -0.15), xdot(0.01, -0.02, 0.005);
+  const VecX s = plant.pixels(x), sdot = plant.pointJacobian(x) * xdot;
+  gradient.update({0.004, x, xdot, s, sdot});
+  least_squares.update({0.004, x, xdot, s, sdot});
+  EXPECT_GT((gradient.theta() - VecX::Ones(33)).norm(), 1e-6) << "the step moved theta";
+  EXPECT_LT((least_squares.theta() - gradient.theta()).norm(), 1e-12);
+  EXPECT_LT((least_squares.gain(0) - gradient.gain(0)).norm(), FlowEstimatorConfig{}.gamma.norm())
+      << "P moved away from Gamma_1 only by one measurement";
+  EXPECT_GT((least_squares.gain(0) - gradient.gain(0)).norm(), 0.0);
+}
+
+// Eq 23 through the filter (FlowEstimatorConfig::kFiltered) is an identity of the plant: at the
+// plant's theta its error is zero along any motion, also after a marker's gap (the filter
+// restarts), so theta-hat stays there; no velocity is given to it.
+TEST(FlowEstimator, TheFilteredRegressionHoldsExactlyOnThePlant) {
+  const AnalyticPlant plant = makeSheetPlant(3);
+  FlowEstimatorConfig c;
+  c.regressor = FlowEstimatorConfig::Regressor::kFiltered;
+  c.adaptation = FlowEstimatorConfig::Adaptation::kLeastSquares;
+  FlowEstimator est(3, c);
+  const Excitation ex{Vec3(0.5, 0.15, -0.15), 0.02, 2.0};
+  const VecX theta = plant.trueTheta();
+  est.setTheta(theta, ex.x(0), plant.pixels(ex.x(0)));
+  const Vec3 nan = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  const VecX no_flow = VecX::Constant(6, std::numeric_limits<double>::quiet_NaN());
+  MarkerMask valid(3, 1);
+  double worst = 0.0, scale = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 x = ex.x(i * 0.004);
+    valid[1] = i >= 300 && i < 400 ? 0 : 1;  // a gap of 0.4 s
+    est.update({0.004, x, nan, plant.pixels(x), no_flow, &valid});
+    worst = std::max(worst, est.flowError().norm());
+    scale = std::max(scale, (plant.pointJacobian(x) * ex.xdot(i * 0.004)).norm());
+  }
+  EXPECT_LT(worst, 1e-9 * scale) << "the filtered eq 23 at the plant's theta";
+  EXPECT_LT((est.theta() - theta).norm(), 1e-9 * theta.norm());
+  EXPECT_GT(scale, 1.0) << "the motion moved the markers";
+}
+
+// Algorithm 1 step 1 on the analytic sheet with the paper's speeds, pixels with 0.3 px of
+// noise at 30 fps and s-dot from eq 70's filter: eq 27 on that flow ends its 6 s far off the
+// plant's J (the flow's noise is in its regressor); perspective_ls (the filtered regression,
+// least squares, 10 s memory) is within 15 %, like the affine estimator, and within 5 % without
+// noise. Measured 0.096 and 0.027 (0.038 with 100 s of memory).
+TEST(FlowEstimator, FilteredLeastSquaresIsRobustToPixelNoise) {
+  const AnalyticPlant plant = makeSheetPlant(6);
+  auto run = [&](const std::string& type, double sigma) {
+    const std::unique_ptr<PointJacobianEstimator> est = makeEstimator(type, 6);
+    std::mt19937_64 rng(11);  // fixed: the noise is part of the set-up
+    std::normal_distribution<double> noise(0.0, 1.0);
+    const double dt = 0.004;
+    const ExplorationMotion step1(Vec3::Constant(0.01), 2.0, dt);
+    FilteredDifferentiator diff(12, 30.0);
+    Vec3 x(0.5, 0.15, -0.15);
+    VecX s;
+    for (long i = 0; i < step1.ticks(); ++i) {
+      if (i % 8 == 0) {  // a frame every 32 ms: the last one held in between
+        s = plant.pixels(x);
+        for (Eigen::Index j = 0; j < s.size(); ++j) s(j) += sigma * noise(rng);
+      }
+      const Vec3 v = step1.velocity(i);
+      est->update({dt, x, v, s, diff.update(s, dt)});
+      x += dt * v;
+    }
+    const PointJacobian J = plant.pointJacobian(x);
+    return (est->pointJacobian() - J).norm() / J.norm();
+  };
+  const double paper = run("perspective", 0.3), ls = run("perspective_ls", 0.3);
+  const double affine = run("affine", 0.3), clean = run("perspective_ls", 0.0);
+  std::printf(
+      "[  STATS   ] J-hat error after step 1, 0.3 px noise: perspective %.3f, perspective_ls "
+      "%.3f, affine %.3f; perspective_ls without noise %.3f\n",
+      paper, ls, affine, clean);
+  EXPECT_GT(paper, 1.0);
+  EXPECT_LT(ls, 0.15);
+  EXPECT_LT(affine, 0.15);
+  EXPECT_LT(clean, 0.05);
 }
 
 TEST(FlowEstimator, GuardsDepthEstimatesNearZero) {
@@ -380,6 +509,7 @@ TEST(Estimators, UpdatesDoNotAllocate) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocation counting off";
   const AnalyticPlant plant = makeSheetPlant(6);
   FlowEstimator flow(6);
+  const auto flow_ls = makeEstimator("perspective_ls", 6);
   BroydenEstimator broyden(6);
   AffineEstimator affine(6);
   FilteredDifferentiator diff(12, 30.0);
@@ -391,6 +521,7 @@ TEST(Estimators, UpdatesDoNotAllocate) {
   for (int i = 0; i < 10; ++i) {
     diff.update(s, 0.004);
     flow.update({0.004, x, xdot, s, sdot, &valid});
+    flow_ls->update({0.004, x, xdot, s, sdot, &valid});
     broyden.update({0.004, x, xdot, s, sdot, &valid});
     affine.update({0.004, x, xdot, s, sdot, &valid});
   }
@@ -535,8 +666,8 @@ namespace {
 // with its own gamma, the names are unique, and what it refuses names the accepted values.
 TEST(EstimatorRegistry, EveryEntryBuildsAndBadNamesOrGainsAreRefused) {
   const auto& r = estimatorRegistry();
-  ASSERT_EQ(r.size(), 3u);
-  EXPECT_EQ(estimatorNames(), "perspective, broyden or affine");
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(estimatorNames(), "perspective, perspective_ls, broyden or affine");
   for (std::size_t i = 0; i < r.size(); ++i) {
     SCOPED_TRACE(r[i].name);
     for (std::size_t j = 0; j < i; ++j) EXPECT_NE(r[i].name, r[j].name);
@@ -557,7 +688,8 @@ TEST(EstimatorRegistry, EveryEntryBuildsAndBadNamesOrGainsAreRefused) {
     findEstimator("kalman");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("perspective, broyden or affine"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("perspective, perspective_ls, broyden or affine"),
+              std::string::npos);
   }
   // The gains reach the estimator: affine with Gamma_A = 2e4 differs from the paper's 1e4
   // after the same update.
