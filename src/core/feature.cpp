@@ -37,6 +37,8 @@ std::string LineAngleFeature::name() const {
   return describe("angle(", markers_[0], ",", markers_[1], ",", referenceName(ref_), ")");
 }
 
+std::vector<std::string> LineAngleFeature::options() const { return {referenceName(ref_)}; }
+
 std::string LineAngleFeature::coordinateName(int) const {
   return describe("theta(", markers_[0], ",", markers_[1], ")");
 }
@@ -59,6 +61,10 @@ CurvatureFeature::CurvatureFeature(int m1, int m2, int m3, CurvatureSign sign)
 std::string CurvatureFeature::name() const {
   return describe(sign_ == CurvatureSign::kSigned ? "signed_curvature(" : "curvature(", markers_[0],
                   ",", markers_[1], ",", markers_[2], ")");
+}
+
+std::vector<std::string> CurvatureFeature::options() const {
+  return {sign_ == CurvatureSign::kSigned ? "signed" : "unsigned"};
 }
 
 std::string CurvatureFeature::coordinateName(int) const {

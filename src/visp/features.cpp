@@ -1,6 +1,4 @@
-#include <stdexcept>
-
-#include <deformservo/core/check.hpp>
+#include <deformservo/features/registry.hpp>
 #include <deformservo/visp/features.hpp>
 
 namespace deformservo::visp {
@@ -47,26 +45,39 @@ std::string FeatureCurvature::qualifier() const {
   return sign_ == CurvatureSign::kSigned ? "signed" : "unsigned";
 }
 
-}  // namespace deformservo::visp
+namespace {
 
-namespace deformservo::visp {
+// f's type over local markers 0..m-1, from the registry: the one place that builds features.
+std::unique_ptr<Feature> localCore(const Feature& f) {
+  std::vector<int> local(f.markers().size());
+  for (std::size_t i = 0; i < local.size(); ++i) local[i] = static_cast<int>(i);
+  return findFeature(f.type()).make(local, f.options());
+}
+
+}  // namespace
+
+RegisteredFeature::RegisteredFeature(const Feature& f)
+    : DeformationFeature(*localCore(f), f.markers(), f.type()), options_(f.options()) {}
+
+std::vector<std::string> RegisteredFeature::coordinateNames() const {
+  std::vector<std::string> names;
+  for (int r = 0; r < coreFeature().dimension(); ++r) {
+    const std::string n = coreFeature().coordinateName(r);  // e.g. "theta(0,1)"
+    names.push_back(n.substr(0, n.find('(')));
+  }
+  return names;
+}
+
+std::string RegisteredFeature::qualifier() const {
+  std::string q;
+  for (const std::string& o : options_) q += (q.empty() ? "" : ",") + o;
+  return q;
+}
 
 std::vector<std::unique_ptr<DeformationFeature>> makeVispFeatures(const FeatureStack& stack) {
   std::vector<std::unique_ptr<DeformationFeature>> out;
-  for (int j = 0; j < stack.featureCount(); ++j) {
-    const Feature& f = stack.feature(j);
-    const std::vector<int>& ids = f.markers();
-    if (dynamic_cast<const PointFeature*>(&f) != nullptr) {
-      out.push_back(std::make_unique<FeatureMarkerPoint>(ids[0]));
-    } else if (const auto* a = dynamic_cast<const LineAngleFeature*>(&f)) {
-      out.push_back(std::make_unique<FeatureLineAngle>(ids[0], ids[1], a->reference()));
-    } else if (const auto* c = dynamic_cast<const CurvatureFeature*>(&f)) {
-      out.push_back(std::make_unique<FeatureCurvature>(ids[0], ids[1], ids[2], c->sign()));
-    } else {
-      throw std::invalid_argument(
-          describe("makeVispFeatures: no ViSP feature for ", f.name(), " (feature ", j, ")"));
-    }
-  }
+  for (int j = 0; j < stack.featureCount(); ++j)
+    out.push_back(std::make_unique<RegisteredFeature>(stack.feature(j)));
   return out;
 }
 

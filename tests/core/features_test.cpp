@@ -356,6 +356,7 @@ TEST(FeatureRegistry, EveryTypeBuildsWhatItNamesAndItsGradientIsRight) {
       EXPECT_STREQ(f.type(), e.name.c_str());
       EXPECT_EQ(f.dimension(), e.dimension);
       EXPECT_EQ(f.markers(), ids);
+      EXPECT_EQ(f.options(), c) << "options() must give back what built it";
       for (int i = 0; i < testing::testCases(20); ++i) {
         VecX s(12);
         for (int m = 0; m < 6; ++m) s.segment<2>(2 * m) = randomPixel(rng);

@@ -13,6 +13,7 @@
 #include <visp3/visual_features/vpFeatureException.h>
 #include <visp3/vs/vpServo.h>
 
+#include <deformservo/features/registry.hpp>
 #include <deformservo/model/analytic_scenes.hpp>
 #include <deformservo/visp/deformation_servo.hpp>
 #include <deformservo/visp/features.hpp>
@@ -71,6 +72,70 @@ TEST(VispFeatures, ValueAndFeatureJacobianComeFromTheCoreOnEveryScene) {
       ASSERT_EQ(L.cols(), 6);
       EXPECT_LT(testing::relativeError(L.leftCols(3), J.middleRows(r, h)), 1e-14);
       EXPECT_EQ(L.rightCols(3), MatX::Zero(h, 3)) << "3-DOF Jacobian: columns 4-6 are zero";
+    }
+  }
+}
+
+// Every registered core type is a ViSP feature through the registry alone: its state and
+// dy/ds are the core's, its name carries the type, the ids and the options, a duplicate is of
+// the same kind, and error() refuses a feature with other options.
+TEST(VispFeatures, EveryRegisteredTypeBecomesAVispFeature) {
+  DS_SEEDED_RNG(rng);
+  std::uniform_real_distribution<double> px(50.0, 600.0);
+  std::normal_distribution<double> jac(0.0, 300.0);
+  for (const FeatureEntry& e : featureRegistry()) {
+    SCOPED_TRACE(e.name);
+    std::vector<std::vector<std::string>> choices = {{}};
+    for (const FeatureOption& o : e.options) {
+      std::vector<std::vector<std::string>> next;
+      for (const auto& c : choices) {
+        for (const std::string& v : o.values) {
+          next.push_back(c);
+          next.back().push_back(v);
+        }
+      }
+      choices = next;
+    }
+    std::vector<int> ids;
+    std::string expected = e.name + "(";
+    for (int m = 0; m < e.markers; ++m) {
+      ids.push_back(4 - m);
+      expected += (m ? "," : "") + std::to_string(4 - m);
+    }
+    std::vector<std::unique_ptr<DeformationFeature>> made;
+    for (const auto& c : choices) {
+      std::string name = expected;
+      for (const std::string& v : c) name += "," + v;
+      name += ")";
+      FeatureStack stack(5);
+      stack.add(e.make(ids, c));
+      auto fs = makeVispFeatures(stack);
+      ASSERT_EQ(fs.size(), 1u);
+      DeformationFeature& f = *fs[0];
+      EXPECT_EQ(f.name(), name);
+      VecX s(10);
+      for (Eigen::Index i = 0; i < s.size(); ++i) s(i) = px(rng);
+      MatX Js(10, 3);
+      for (Eigen::Index i = 0; i < Js.size(); ++i) Js(i) = jac(rng);
+      f.buildFrom(s, Js);
+      EXPECT_EQ(toEigen(f.get_s()), stack.value(s));
+      const MatX dyds = stack.dyds(s);
+      for (int m = 0; m < e.markers; ++m) {
+        EXPECT_EQ(MatX(f.featureJacobian().middleCols(2 * m, 2)),
+                  MatX(dyds.middleCols(2 * ids[static_cast<std::size_t>(m)], 2)));
+      }
+      std::unique_ptr<DeformationFeature> d(f.duplicate());
+      EXPECT_EQ(d->name(), name);
+      EXPECT_NO_THROW(f.error(*d));
+      ::testing::internal::CaptureStdout();
+      f.print();
+      const std::string out = ::testing::internal::GetCapturedStdout();
+      EXPECT_EQ(out.rfind(name + ": ", 0), 0u) << out;
+      EXPECT_EQ(out.find('(', name.size()), std::string::npos) << "row names without ids: " << out;
+      made.push_back(std::move(fs[0]));
+    }
+    for (std::size_t i = 1; i < made.size(); ++i) {
+      EXPECT_THROW(made[0]->error(*made[i]), vpFeatureException) << made[i]->name();
     }
   }
 }

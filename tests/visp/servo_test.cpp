@@ -39,15 +39,10 @@ MatX fromVp(const vpMatrix& m) {
 // Every select mask of a feature with h rows: all, each row alone, and for h = 2 both by bits.
 std::vector<unsigned int> masksOf(const DeformationFeature& f) {
   std::vector<unsigned int> masks = {vpBasicFeature::FEATURE_ALL};
-  if (dynamic_cast<const FeatureMarkerPoint*>(&f) != nullptr) {
-    masks.push_back(FeatureMarkerPoint::selectU());
-    masks.push_back(FeatureMarkerPoint::selectV());
-    masks.push_back(FeatureMarkerPoint::selectU() | FeatureMarkerPoint::selectV());
-  } else if (dynamic_cast<const FeatureLineAngle*>(&f) != nullptr) {
-    masks.push_back(FeatureLineAngle::selectAngle());
-  } else {
-    masks.push_back(FeatureCurvature::selectCurvature());
-  }
+  for (unsigned int r = 0; r < f.getDimension(); ++r)
+    masks.push_back(vpBasicFeature::FEATURE_LINE[r]);
+  if (f.getDimension() == 2)
+    masks.push_back(vpBasicFeature::FEATURE_LINE[0] | vpBasicFeature::FEATURE_LINE[1]);
   return masks;
 }
 

@@ -38,6 +38,9 @@ class Feature {
   virtual void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y,
                         LocalJacobian* jac) const = 0;
   virtual std::unique_ptr<Feature> clone() const = 0;
+  /// Its option values, one per option of its registry entry and in that order (e.g.
+  /// {"vertical"}): findFeature(type()).make(ids, options()) is this feature over other ids.
+  virtual std::vector<std::string> options() const { return {}; }
 };
 
 /// y = s_i (eq 42), px; h = 2.
@@ -70,6 +73,7 @@ class LineAngleFeature final : public Feature {
   std::string coordinateName(int r) const override;
   const char* unit(int) const override { return "rad"; }
   AngleReference reference() const { return ref_; }
+  std::vector<std::string> options() const override;
   void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y, LocalJacobian* jac) const override;
   std::unique_ptr<Feature> clone() const override {
     return std::make_unique<LineAngleFeature>(*this);
@@ -92,6 +96,7 @@ class CurvatureFeature final : public Feature {
   std::string coordinateName(int r) const override;
   const char* unit(int) const override { return ""; }
   CurvatureSign sign() const { return sign_; }
+  std::vector<std::string> options() const override;
   void evaluate(const Eigen::Ref<const VecX>& s, LocalValue& y, LocalJacobian* jac) const override;
   std::unique_ptr<Feature> clone() const override {
     return std::make_unique<CurvatureFeature>(*this);

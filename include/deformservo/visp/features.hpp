@@ -1,8 +1,9 @@
 #pragma once
-// The three deformation features as ViSP visual features, and their construction from a core
-// FeatureStack.
+// The deformation features as ViSP visual features: the three typed classes, any registered
+// core feature type, and their construction from a core FeatureStack.
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <deformservo/features/feature.hpp>
@@ -12,9 +13,28 @@
 
 namespace deformservo::visp {
 
-/// One ViSP feature per core feature of `stack`, in order, with the same markers, angle
-/// reference and curvature sign, so that stacking their states gives stack.value(s). Throws
-/// std::invalid_argument for a core feature of another kind.
+/// Any feature type of the core registry (features/registry.hpp) as a ViSP feature: the core
+/// feature `f` (over stacked marker ids) rebuilt by its registry entry over local markers
+/// 0..m-1 with f.options(). name() is f's type with the ids and options, e.g.
+/// "angle(0,2,vertical)"; print() names the rows after the core's coordinate names ("u",
+/// "theta", "kappa"). A new core type needs nothing here; the typed classes above add typed
+/// buildFrom overloads for hand-written ViSP code.
+class RegisteredFeature final : public DeformationFeature {
+ public:
+  /// Throws std::invalid_argument when f's type is not registered.
+  explicit RegisteredFeature(const Feature& f);
+  RegisteredFeature* duplicate() const override { return new RegisteredFeature(*this); }
+
+ protected:
+  std::vector<std::string> coordinateNames() const override;
+  std::string qualifier() const override;
+
+ private:
+  std::vector<std::string> options_;
+};
+
+/// One RegisteredFeature per core feature of `stack`, in order, with the same markers and
+/// options, so that stacking their states gives stack.value(s).
 std::vector<std::unique_ptr<DeformationFeature>> makeVispFeatures(const FeatureStack& stack);
 
 }  // namespace deformservo::visp
