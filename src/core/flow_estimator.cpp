@@ -50,6 +50,21 @@ FlowEstimator::FlowEstimator(int k, FlowEstimatorConfig config)
     filters_.assign(static_cast<std::size_t>(k), RegressorFilter{});
 }
 
+void FlowEstimator::filterRegressor(int i, double dt, const Vec3& x, const Vec2& s) {
+  RegressorFilter& f = filters_[static_cast<std::size_t>(i)];
+  const Mat23 sx = s * x.transpose();
+  if (!f.started) {  // every filtered derivative starts at 0
+    f.started = true;
+    f.x = x;
+    f.s = s;
+    f.sx = sx;
+  }
+  const double b = std::min(1.0, dt / config_.filter_time);
+  f.x += b * (x - f.x);
+  f.s += b * (s - f.s);
+  f.sx += b * (sx - f.sx);
+}
+
 Mat11 FlowEstimator::gain(int i) const {
   DS_REQUIRE(i >= 0 && i < k_, "FlowEstimator::gain", describe("marker ", i, " of ", k_));
   if (P_.empty()) return config_.gamma.asDiagonal();
@@ -87,7 +102,15 @@ void FlowEstimator::update(const EstimatorInput& in) {
     const bool filtered = !filters_.empty();
     if (!markerValid(in.valid, i) || !s.allFinite() || !in.x.allFinite() ||
         (!filtered && (!sdot.allFinite() || !in.xdot.allFinite()))) {
-      if (filtered) filters_[static_cast<std::size_t>(i)].started = false;
+      if (filtered) {  // bridge a short gap on the last pixel, restart after a long one
+        RegressorFilter& f = filters_[static_cast<std::size_t>(i)];
+        f.gap += in.dt;
+        if (!f.started || f.gap > 0.2 * config_.filter_time || !in.x.allFinite()) {
+          f.started = false;
+        } else {
+          filterRegressor(i, in.dt, in.x, f.last);
+        }
+      }
       continue;  // no measurement: hold theta_i and the last J-hat block
     }
     auto th = theta_.segment<kParamsPerPoint>(kParamsPerPoint * i);
@@ -95,15 +118,12 @@ void FlowEstimator::update(const EstimatorInput& in) {
     Vec2 flow;  // a_i's factor: sdot_i, or its filtered derivative
     if (filtered) {
       RegressorFilter& f = filters_[static_cast<std::size_t>(i)];
-      const Mat23 sx = s * in.x.transpose();
-      if (!f.started) f = {true, in.x, s, sx};  // every filtered derivative starts at 0
-      const double b = std::min(1.0, in.dt / config_.filter_time);
-      f.x += b * (in.x - f.x);
-      f.s += b * (s - f.s);
-      f.sx += b * (sx - f.sx);
+      f.gap = 0.0;
+      f.last = s;
+      filterRegressor(i, in.dt, in.x, s);
       const double w = 1.0 / config_.filter_time;
       const Vec3 xdot_f = w * (in.x - f.x);
-      const Mat23 sxdot_f = w * (sx - f.sx);  // filtered d/dt(s_i x^T)
+      const Mat23 sxdot_f = w * (s * in.x.transpose() - f.sx);  // filtered d/dt(s_i x^T)
       flow = w * (s - f.s);
       F.setZero();
       F.block<1, 3>(0, 0) = xdot_f.transpose();

@@ -278,6 +278,56 @@ TEST(FlowEstimator, TheFilteredRegressionHoldsExactlyOnThePlant) {
   EXPECT_GT(scale, 1.0) << "the motion moved the markers";
 }
 
+// Lost frames: a gap of one or two frames at 30 fps is bridged on the last pixel (the filtered
+// eq 23 then errs by a few percent of the flow, and J-hat learns on), a longer one restarts the
+// filters (exact, as above). With 30 % of the frames of every marker lost, J-hat after step 1
+// is within 15 % of the plant's (measured 0.041; 0.027 with none lost).
+TEST(FlowEstimator, FilteredRegressionBridgesLostFrames) {
+  const AnalyticPlant plant = makeSheetPlant(6);
+  auto run = [&](double dropout, double filter_time, double* worst_share) {
+    FlowEstimatorConfig c;
+    c.regressor = FlowEstimatorConfig::Regressor::kFiltered;
+    c.adaptation = FlowEstimatorConfig::Adaptation::kLeastSquares;
+    c.gamma *= 100.0;
+    c.filter_time = filter_time;
+    FlowEstimator est(6, c);
+    std::mt19937_64 rng(5);  // fixed: the lost frames are part of the set-up
+    std::bernoulli_distribution lost(dropout);
+    const double dt = 0.004;
+    const ExplorationMotion step1(Vec3::Constant(0.01), 2.0, dt);
+    Vec3 x(0.5, 0.15, -0.15);
+    if (worst_share != nullptr) est.setTheta(plant.trueTheta(), x, plant.pixels(x));
+    MarkerMask valid(6, 1);
+    VecX s = plant.pixels(x);
+    const VecX no_flow = VecX::Constant(12, std::numeric_limits<double>::quiet_NaN());
+    double worst = 0.0, scale = 0.0;
+    for (long i = 0; i < step1.ticks(); ++i) {
+      if (i % 8 == 0) {  // a frame every 32 ms, each marker lost with probability `dropout`
+        s = plant.pixels(x);
+        for (int m = 0; m < 6; ++m) valid[static_cast<std::size_t>(m)] = lost(rng) ? 0 : 1;
+      }
+      const Vec3 v = step1.velocity(i);
+      est.update({dt, x, v, s, no_flow, &valid});
+      worst = std::max(worst, est.flowError().norm());
+      scale = std::max(scale, (plant.pointJacobian(x) * v).norm());
+      x += dt * v;
+    }
+    if (worst_share != nullptr) *worst_share = worst / scale;
+    const PointJacobian J = plant.pointJacobian(x);
+    return (est.pointJacobian() - J).norm() / J.norm();
+  };
+  double share = 0.0;
+  run(0.3, 0.5, &share);  // at the plant's theta: the bridged regression's own error
+  const double bridged = run(0.3, 0.5, nullptr), clean = run(0.0, 0.5, nullptr);
+  std::printf(
+      "[  STATS   ] 30 %% of frames lost: filtered eq 23 at the true theta within %.3g of the "
+      "largest flow; J-hat error after step 1 %.3f (no frame lost: %.3f)\n",
+      share, bridged, clean);
+  EXPECT_LT(share, 0.05);
+  EXPECT_LT(bridged, 0.15);
+  EXPECT_LT(clean, 0.05);
+}
+
 // Algorithm 1 step 1 on the analytic sheet with the paper's speeds, pixels with 0.3 px of
 // noise at 30 fps and s-dot from eq 70's filter: eq 27 on that flow ends its 6 s far off the
 // plant's J (the flow's noise is in its regressor); perspective_ls (the filtered regression,

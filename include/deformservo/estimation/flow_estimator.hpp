@@ -86,13 +86,20 @@ class FlowEstimator final : public PointJacobianEstimator {
   VecX z_;
   std::vector<Mat11> P_;  ///< kLeastSquares: P_i per marker
   /// kFiltered, per marker: the filtered x, s_i and s_i x^T, and whether they hold a sample
-  /// (not before the marker's first, nor after a gap: restarted there, which is exact).
+  /// (not before the marker's first). A gap of at most a fifth of filter_time (a few lost
+  /// frames) is bridged by filtering the last pixel held, which errs by about the gap's
+  /// share of filter_time in the filtered flow; a longer one restarts the filters, which is
+  /// exact but needs filter_time to build up again.
   struct RegressorFilter {
     bool started = false;
+    double gap = 0.0;  ///< s since the last valid pixel
     Vec3 x = Vec3::Zero();
     Vec2 s = Vec2::Zero();
+    Vec2 last = Vec2::Zero();  ///< the last valid pixel
     Mat23 sx = Mat23::Zero();
   };
+  /// Advances marker i's filters by dt with pixel s at x (started at the sample if not yet).
+  void filterRegressor(int i, double dt, const Vec3& x, const Vec2& s);
   std::vector<RegressorFilter> filters_;
   int guarded_ = 0;
 };
