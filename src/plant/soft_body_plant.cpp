@@ -9,6 +9,7 @@
 #include <BulletSoftBody/btDeformableNeoHookeanForce.h>
 #include <BulletSoftBody/btSoftBody.h>
 #include <BulletSoftBody/btSoftBodyRigidBodyCollisionConfiguration.h>
+#include <Eigen/Geometry>
 #include <btBulletDynamicsCommon.h>
 
 #include <deformservo/core/check.hpp>
@@ -176,38 +177,56 @@ SoftBodyPlant::~SoftBodyPlant() = default;
 
 int SoftBodyPlant::nodeCount() const { return static_cast<int>(mesh_.nodes.size()); }
 
-void SoftBodyPlant::setToolNodes(const Vec3& x_tool, double h) {
+Vec3 SoftBodyPlant::toolNode(std::size_t j, const Vec3& x_tool, const Mat3& R) const {
+  // Unturned, the translation alone, in the arithmetic every translating run has used.
+  if (R == Mat3::Identity()) return tool_rest_[j] + (x_tool - scene_.x0());
+  return x_tool + R * (tool_rest_[j] - scene_.x0());
+}
+
+void SoftBodyPlant::setToolNodes(const Vec3& x_tool, const Mat3& R, double h) {
   btSoftBody& sb = *bt_->body;
-  const Vec3 d = x_tool - scene_.x0();
   for (std::size_t j = 0; j < tool_.size(); ++j) {
     btSoftBody::Node& n = sb.m_nodes[tool_[j]];
     // The velocity that lands the node on its target at the end of the substep; Bullet's
     // implicit solve keeps v_n for zero-inverse-mass nodes, so both are set.
-    const btVector3 v = (toBt(tool_rest_[j] + d) - n.m_x) / static_cast<btScalar>(h);
+    const btVector3 v = (toBt(toolNode(j, x_tool, R)) - n.m_x) / static_cast<btScalar>(h);
     n.m_v = v;
     n.m_vn = v;
   }
 }
 
-bool SoftBodyPlant::step(const Vec3& x_target) {
+bool SoftBodyPlant::step(const Vec3& x_target) { return stepPose(x_target, R_); }
+
+bool SoftBodyPlant::stepPose(const Vec3& x_target, const Mat3& R_target) {
   DS_REQUIRE(x_target.allFinite(), "SoftBodyPlant::step", "non-finite end-effector target");
+  DS_REQUIRE(R_target.allFinite() &&
+                 (R_target.transpose() * R_target - Mat3::Identity()).norm() < 1e-9 &&
+                 R_target.determinant() > 0,
+             "SoftBodyPlant::stepPose", "the tool orientation must be a rotation matrix");
   btSoftBody& sb = *bt_->body;
   const int n = scene_.simulation.substeps;
   const double h = tick() / n;
   const Vec3 x_start = x_;
+  const Mat3 R_start = R_;
+  const bool turning = R_target != R_start;
+  Eigen::AngleAxisd turn(0.0, Vec3::UnitX());  // R_start^T R_target, in the start's frame
+  if (turning) turn = Eigen::AngleAxisd(R_start.transpose() * R_target);
   for (int s = 1; s <= n; ++s) {
-    const Vec3 x_sub = x_start + (x_target - x_start) * (static_cast<double>(s) / n);
-    setToolNodes(x_sub, h);
+    const double f = static_cast<double>(s) / n;
+    const Vec3 x_sub = x_start + (x_target - x_start) * f;
+    const Mat3 R_sub =
+        turning ? Mat3(R_start * Eigen::AngleAxisd(f * turn.angle(), turn.axis())) : R_start;
+    setToolNodes(x_sub, R_sub, h);
     bt_->world->stepSimulation(static_cast<btScalar>(h), 0, static_cast<btScalar>(h));
     // Snap the tool nodes onto their targets (the step lands there up to rounding).
-    const Vec3 d = x_sub - scene_.x0();
     for (std::size_t j = 0; j < tool_.size(); ++j) {
       btSoftBody::Node& nd = sb.m_nodes[tool_[j]];
-      nd.m_x = toBt(tool_rest_[j] + d);
+      nd.m_x = toBt(toolNode(j, x_sub, R_sub));
       nd.m_q = nd.m_x;
     }
   }
   x_ = x_target;
+  R_ = R_target;
   target_ = x_target;
   ++ticks_;
   for (int i = 0; i < sb.m_nodes.size() && healthy_; ++i) {
@@ -283,6 +302,7 @@ PlantState SoftBodyPlant::saveState() const {
   const btSoftBody& sb = *bt_->body;
   PlantState s;
   s.x = x_;
+  s.R = R_;
   s.ticks = ticks_;
   s.positions.resize(3 * static_cast<std::size_t>(sb.m_nodes.size()));
   s.velocities.resize(s.positions.size());
@@ -311,63 +331,97 @@ void SoftBodyPlant::restoreState(const PlantState& s) {
     n.m_vn = n.m_v;
   }
   x_ = s.x;
+  R_ = s.R;
   target_ = s.x;
   ticks_ = s.ticks;
   healthy_ = true;
 }
 
-PointJacobian3D SoftBodyPlant::oracleMarkerJacobian(const OracleConfig& c) {
+void SoftBodyPlant::oracleColumns(const OracleConfig& c, int columns, Eigen::Ref<MatX> J) {
   DS_REQUIRE(c.step > 0 && c.ramp_ticks >= 1 && c.settle_ticks >= 0 && c.settle_block >= 1 &&
-                 c.max_settle_ticks >= c.settle_ticks && c.settle_tolerance >= 0,
+                 c.max_settle_ticks >= c.settle_ticks && c.settle_tolerance >= 0 &&
+                 c.rotation_step > 0,
              "oracleMarkerJacobian",
              "need step > 0, ramp_ticks >= 1, settle_ticks >= 0, settle_block >= 1, "
-             "max_settle_ticks >= settle_ticks, settle_tolerance >= 0");
+             "max_settle_ticks >= settle_ticks, settle_tolerance >= 0, rotation_step > 0");
   const PlantState saved = saveState();
   const int k = markerCount();
-  PointJacobian3D J(3 * k, kDof);
   MarkerPoints rp(k, 3), rm(k, 3), before(k, 3);
   oracle_settle_ticks_ = 0;
-  for (int j = 0; j < kDof; ++j) {
+  for (int j = 0; j < columns; ++j) {
+    const bool turn = j >= kDof;  // columns 4-6: a rotation about world axis j - 3 through x
+    const double step_j = turn ? c.rotation_step : c.step;
     for (int sign : {1, -1}) {
       restoreState(saved);
-      const Vec3 x_goal = saved.x + sign * c.step * Vec3::Unit(j);
-      for (int t = 1; t <= c.ramp_ticks; ++t) {
-        step(saved.x + (x_goal - saved.x) * (static_cast<double>(t) / c.ramp_ticks));
-      }
+      const Vec3 x_goal = turn ? saved.x : Vec3(saved.x + sign * c.step * Vec3::Unit(j));
+      const Eigen::AngleAxisd by(turn ? sign * c.rotation_step : 0.0,
+                                 Vec3::Unit(turn ? j - kDof : 0));
+      const Mat3 R_goal = turn ? Mat3(by.toRotationMatrix() * saved.R) : saved.R;
+      auto toward = [&](double f) {
+        if (!turn) return step(saved.x + (x_goal - saved.x) * f);
+        return stepPose(x_goal, Eigen::AngleAxisd(f * by.angle(), by.axis()) * saved.R);
+      };
+      for (int t = 1; t <= c.ramp_ticks; ++t) toward(static_cast<double>(t) / c.ramp_ticks);
       int held = 0;
-      for (; held < c.settle_ticks; ++held) step(x_goal);
+      for (; held < c.settle_ticks; ++held) stepPose(x_goal, R_goal);
       MarkerPoints& r = sign > 0 ? rp : rm;
       markerPositions(r);
       while (held < c.max_settle_ticks) {
         before = r;
         const int block = std::min(c.settle_block, c.max_settle_ticks - held);
-        for (int t = 0; t < block; ++t) step(x_goal);
+        for (int t = 0; t < block; ++t) stepPose(x_goal, R_goal);
         held += block;
         markerPositions(r);
-        if ((r - before).rowwise().norm().maxCoeff() <= c.settle_tolerance * c.step) break;
+        if ((r - before).rowwise().norm().maxCoeff() <= c.settle_tolerance * step_j) break;
       }
       oracle_settle_ticks_ = std::max(oracle_settle_ticks_, held);
     }
     for (int i = 0; i < k; ++i) {
-      J.block<3, 1>(3 * i, j) = (rp.row(i) - rm.row(i)).transpose() / (2.0 * c.step);
+      J.block<3, 1>(3 * i, j) = (rp.row(i) - rm.row(i)).transpose() / (2.0 * step_j);
     }
   }
   restoreState(saved);
+}
+
+PointJacobian3D SoftBodyPlant::oracleMarkerJacobian(const OracleConfig& c) {
+  PointJacobian3D J(3 * markerCount(), kDof);
+  oracleColumns(c, kDof, J);
   return J;
 }
 
-PointJacobian SoftBodyPlant::oraclePixelJacobian(const OracleConfig& c) {
-  const PerspectiveCamera cam = scene_.camera.camera();
-  const PointJacobian3D Jr = oracleMarkerJacobian(c);
-  const int k = markerCount();
-  PointJacobian Js(2 * k, kDof);
-  for (int i = 0; i < k; ++i) {
-    const Vec3 r = marker(i);
+TwistJacobian3D SoftBodyPlant::oracleMarkerTwistJacobian(const OracleConfig& c) {
+  TwistJacobian3D J(3 * markerCount(), 6);
+  oracleColumns(c, 6, J);
+  return J;
+}
+
+namespace {
+
+// ds_i/dr_i (eq 10) times the rows of marker i of a marker Jacobian (3k x n into 2k x n).
+template <class Out, class In>
+void toPixels(const PerspectiveCamera& cam, const SoftBodyPlant& p, const In& Jr, Out& Js) {
+  for (int i = 0; i < p.markerCount(); ++i) {
+    const Vec3 r = p.marker(i);
     const double z = cam.depth(r);
     const Vec2 s = cam.project(r);
-    const Mat23 dsdr = (cam.G() - s * cam.g3().transpose()) / z;  // eq 10
-    Js.block<2, kDof>(2 * i, 0) = dsdr * Jr.block<3, kDof>(3 * i, 0);
+    const Mat23 dsdr = (cam.G() - s * cam.g3().transpose()) / z;
+    Js.middleRows(2 * i, 2) = dsdr * Jr.middleRows(3 * i, 3);
   }
+}
+
+}  // namespace
+
+PointJacobian SoftBodyPlant::oraclePixelJacobian(const OracleConfig& c) {
+  const PointJacobian3D Jr = oracleMarkerJacobian(c);
+  PointJacobian Js(2 * markerCount(), kDof);
+  toPixels(scene_.camera.camera(), *this, Jr, Js);
+  return Js;
+}
+
+PixelTwistJacobian SoftBodyPlant::oraclePixelTwistJacobian(const OracleConfig& c) {
+  const TwistJacobian3D Jr = oracleMarkerTwistJacobian(c);
+  PixelTwistJacobian Js(2 * markerCount(), 6);
+  toPixels(scene_.camera.camera(), *this, Jr, Js);
   return Js;
 }
 

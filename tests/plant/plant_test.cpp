@@ -3,10 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <deformservo/plant/oracle_worker.hpp>
@@ -288,6 +290,82 @@ TEST(SoftBodyPlant, OracleMatchesARealDisplacement) {
     // Stated tolerance: 3 % of the motion (second-order terms of a 2 mm step plus float noise).
     EXPECT_LT((J * dx - dr).norm(), 0.03 * dr.norm()) << (J * dx - dr).transpose();
     EXPECT_LT((Js * dx - ds).norm(), 0.03 * ds.norm()) << (Js * dx - ds).transpose();
+  }
+}
+
+// A turned tool: its held nodes sit at x + R (p_rest - x_rest), the fixtures stay, and the
+// orientation is part of the saved state and kept by later translations.
+TEST(SoftBodyPlant, ToolTurnsItsHeldNodesAboutX) {
+  const config::SceneSpec s = paperScene("beam");
+  SoftBodyPlant p(s);
+  hold(p, 100);
+  const Vec3 dx(0.005, -0.01, 0.0);
+  const Eigen::AngleAxisd turn(0.15, Vec3(1.0, -2.0, 0.5).normalized());
+  const Mat3 R = turn.toRotationMatrix();
+  for (int t = 1; t <= 50; ++t) {
+    const double f = t / 50.0;
+    EXPECT_TRUE(p.stepPose(s.x0() + f * dx,
+                           Eigen::AngleAxisd(f * turn.angle(), turn.axis()).toRotationMatrix()));
+  }
+  EXPECT_LT((p.toolOrientation() - R).norm(), 1e-12);
+  const Vec3 x = s.x0() + dx;
+  const std::vector<Vec3> nodes = p.nodePositions();
+  for (int n : p.toolNodes()) {
+    EXPECT_LT((nodes[n] - (x + R * (p.mesh().nodes[n] - s.x0()))).norm(), 1e-6);
+  }
+  for (int n : p.fixedNodes()) EXPECT_LT((nodes[n] - p.mesh().nodes[n]).norm(), 1e-6);
+  const PlantState turned = p.saveState();
+  hold(p, 10);  // step(x) keeps the orientation
+  EXPECT_EQ(p.toolOrientation(), turned.R);
+  SoftBodyPlant q(s);
+  q.restoreState(turned);
+  EXPECT_EQ(q.toolOrientation(), turned.R);
+  EXPECT_THROW(p.stepPose(x, 2.0 * R), std::invalid_argument) << "not a rotation";
+}
+
+// The twist oracle against the real thing: a separate small twist of the tool (2 mm, 0.02 rad
+// about a random axis) moves the markers by J (dx, dphi); its first three columns are the
+// translation oracle's, bit for bit.
+TEST(SoftBodyPlant, TwistOracleMatchesARealTwist) {
+  DS_SEEDED_RNG(rng);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (const char* name : {"beam", "foam"}) {
+    SCOPED_TRACE(name);
+    SoftBodyPlant p(paperScene(name));
+    hold(p, 250);
+    const MarkerPoints r0 = p.markerPositions();
+    const TwistJacobian3D J = p.oracleMarkerTwistJacobian();
+    EXPECT_TRUE(((p.markerPositions() - r0).array() == 0.0).all()) << "state restored";
+    EXPECT_EQ(MatX(J.leftCols(3)), MatX(p.oracleMarkerJacobian()));
+    const PixelTwistJacobian Js = p.oraclePixelTwistJacobian();
+    Vec3 dx(n01(rng), n01(rng), n01(rng)), dphi(n01(rng), n01(rng), n01(rng));
+    dx *= 0.002 / dx.norm();
+    dphi *= 0.02 / dphi.norm();
+    const PerspectiveCamera cam = p.scene().camera.camera();
+    VecX s0(2 * p.markerCount());
+    for (int i = 0; i < p.markerCount(); ++i) s0.segment<2>(2 * i) = cam.project(p.marker(i));
+    const Vec3 x0 = p.endEffector();
+    for (int t = 1; t <= 25; ++t) {
+      const double f = t / 25.0;
+      p.stepPose(x0 + f * dx,
+                 Eigen::AngleAxisd(f * dphi.norm(), dphi.normalized()).toRotationMatrix());
+    }
+    hold(p, 75);
+    Eigen::Matrix<double, 6, 1> twist;
+    twist << dx, dphi;
+    VecX dr(3 * p.markerCount()), ds(2 * p.markerCount());
+    for (int i = 0; i < p.markerCount(); ++i) {
+      dr.segment<3>(3 * i) = p.marker(i) - r0.row(i).transpose();
+      ds.segment<2>(2 * i) = cam.project(p.marker(i)) - s0.segment<2>(2 * i);
+    }
+    const VecX rotation_only = J.rightCols(3) * dphi;
+    std::printf("[  STATS   ] %s: |dr| %.3g mm, of it by the rotation %.3g mm; J error %.3g\n",
+                name, 1e3 * dr.norm(), 1e3 * rotation_only.norm(),
+                (J * twist - dr).norm() / dr.norm());
+    EXPECT_GT(rotation_only.norm(), 0.2 * dr.norm()) << "the rotation moves the markers";
+    // Stated tolerance: 5 % of the motion (second-order terms of the twist plus float noise).
+    EXPECT_LT((J * twist - dr).norm(), 0.05 * dr.norm()) << (J * twist - dr).transpose();
+    EXPECT_LT((Js * twist - ds).norm(), 0.05 * ds.norm()) << (Js * twist - ds).transpose();
   }
 }
 

@@ -17,10 +17,16 @@ namespace deformservo::plant {
 using MarkerPoints = Eigen::Matrix<double, Eigen::Dynamic, 3>;
 /// 3k x 3 point Jacobian dr/dx (dimensionless), marker i in rows 3i..3i+2.
 using PointJacobian3D = Eigen::Matrix<double, Eigen::Dynamic, kDof>;
+/// 3k x 6 dr/d(x, phi): columns 1-3 as PointJacobian3D, 4-6 per rad of a tool rotation about
+/// the world axes through x (m/rad), marker i in rows 3i..3i+2.
+using TwistJacobian3D = Eigen::Matrix<double, Eigen::Dynamic, 6>;
+/// 2k x 6 ds/d(x, phi) through the scene camera: px/m, then px/rad.
+using PixelTwistJacobian = Eigen::Matrix<double, Eigen::Dynamic, 6>;
 
 /// Everything needed to continue a run exactly: end-effector, node positions and velocities.
 struct PlantState {
   Vec3 x = Vec3::Zero();
+  Mat3 R = Mat3::Identity();      ///< tool orientation (toolOrientation())
   std::vector<float> positions;   ///< 3 per node, Bullet's single precision
   std::vector<float> velocities;  ///< 3 per node
   long ticks = 0;
@@ -39,6 +45,7 @@ struct OracleConfig {
   int settle_block = 25;           ///< ticks between two settling checks (>= 1)
   int max_settle_ticks = 75;       ///< the most ticks held (>= settle_ticks)
   double settle_tolerance = 2e-3;  ///< marker motion per block, as a fraction of step
+  double rotation_step = 1e-2;     ///< rad, the twist oracle's rotation (1 mm at 10 cm)
   /// Held until settled, up to 2000 ticks (8 s at 4 ms).
   static OracleConfig settled() {
     OracleConfig c;
@@ -65,6 +72,10 @@ class SoftBodyPlant {
   /// nodes are set kinematically before every substep). Returns false, and leaves the state
   /// marked unhealthy, if any node position or velocity became non-finite.
   bool step(const Vec3& x_target);
+  /// One tick towards a tool pose: x as step() does, and the tool's orientation R (rotation
+  /// from the rest pose, world frame, about x) along the geodesic from the current one. The
+  /// held nodes sit at x + R (p_rest - x_rest); with R = I this is step() exactly.
+  bool stepPose(const Vec3& x_target, const Mat3& R_target);
   /// The same in two calls: set the target of the next tick, then step() towards it.
   void setEndEffectorTarget(const Vec3& x_target) { target_ = x_target; }
   bool step() { return step(target_); }
@@ -74,6 +85,8 @@ class SoftBodyPlant {
 
   /// End-effector position x (world, m).
   const Vec3& endEffector() const { return x_; }
+  /// The tool's rotation from its rest pose (world frame); I unless stepPose turned it.
+  const Mat3& toolOrientation() const { return R_; }
   /// x at rest (world, m).
   Vec3 restEndEffector() const { return scene_.x0(); }
   double time() const { return static_cast<double>(ticks_) * tick(); }
@@ -113,10 +126,19 @@ class SoftBodyPlant {
   int lastOracleSettleTicks() const { return oracle_settle_ticks_; }
   /// ds/dx (2k x 3, px/m) through the scene camera: ds_i/dr_i (eq 10) times dr_i/dx.
   PointJacobian oraclePixelJacobian(const OracleConfig& c = {});
+  /// dr/d(x, phi) (3k x 6): oracleMarkerJacobian's three columns, then three more by central
+  /// differences of tool rotations of +-c.rotation_step about the world axes through x (the
+  /// end-effector rotations the paper names as future work).
+  TwistJacobian3D oracleMarkerTwistJacobian(const OracleConfig& c = {});
+  /// ds/d(x, phi) (2k x 6, px/m and px/rad) through the scene camera (eq 10).
+  PixelTwistJacobian oraclePixelTwistJacobian(const OracleConfig& c = {});
 
  private:
   struct Bullet;
-  void setToolNodes(const Vec3& x_tool, double h);
+  void setToolNodes(const Vec3& x_tool, const Mat3& R, double h);
+  Vec3 toolNode(std::size_t j, const Vec3& x_tool, const Mat3& R) const;
+  /// The first `columns` (3 or 6) columns of the twist oracle into J (3k x columns).
+  void oracleColumns(const OracleConfig& c, int columns, Eigen::Ref<MatX> J);
 
   config::SceneSpec scene_;
   TetMesh mesh_;
@@ -125,6 +147,7 @@ class SoftBodyPlant {
   std::vector<Embedding> markers_;
   std::vector<double> mass_;
   Vec3 x_;
+  Mat3 R_ = Mat3::Identity();
   Vec3 target_;
   long ticks_ = 0;
   int oracle_settle_ticks_ = 0;
