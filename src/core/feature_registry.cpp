@@ -1,3 +1,5 @@
+#include <utility>
+
 #include <deformservo/core/check.hpp>
 #include <deformservo/features/registry.hpp>
 
@@ -45,6 +47,21 @@ std::unique_ptr<Feature> FeatureEntry::makeDefault(const std::vector<int>& ids) 
   std::vector<std::string> values;
   for (const FeatureOption& o : options) values.push_back(o.values.front());
   return make(ids, values);
+}
+
+std::vector<std::vector<std::string>> FeatureEntry::optionChoices() const {
+  std::vector<std::vector<std::string>> choices = {{}};
+  for (const FeatureOption& o : options) {
+    std::vector<std::vector<std::string>> next;
+    for (const auto& c : choices) {
+      for (const std::string& v : o.values) {
+        next.push_back(c);
+        next.back().push_back(v);
+      }
+    }
+    choices = std::move(next);
+  }
+  return choices;
 }
 
 const std::vector<FeatureEntry>& featureRegistry() {

@@ -335,18 +335,11 @@ TEST(FeatureRegistry, EveryTypeBuildsWhatItNamesAndItsGradientIsRight) {
     SCOPED_TRACE(e.name);
     ASSERT_EQ(e.saturation.size(), static_cast<std::size_t>(e.dimension));
     for (double a : e.saturation) EXPECT_GT(a, 0.0);
-    std::vector<std::vector<std::string>> choices = {{}};
-    for (const FeatureOption& o : e.options) {
-      ASSERT_FALSE(o.values.empty()) << o.key;
-      std::vector<std::vector<std::string>> next;
-      for (const auto& c : choices) {
-        for (const std::string& v : o.values) {
-          next.push_back(c);
-          next.back().push_back(v);
-        }
-      }
-      choices = next;
-    }
+    for (const FeatureOption& o : e.options) ASSERT_FALSE(o.values.empty()) << o.key;
+    const std::vector<std::vector<std::string>> choices = e.optionChoices();
+    std::size_t combinations = 1;
+    for (const FeatureOption& o : e.options) combinations *= o.values.size();
+    EXPECT_EQ(choices.size(), combinations);
     std::vector<int> ids;
     for (int m = 0; m < e.markers; ++m) ids.push_back(5 - 2 * m);  // distinct, not in order
     for (const auto& c : choices) {

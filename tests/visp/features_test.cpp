@@ -85,17 +85,7 @@ TEST(VispFeatures, EveryRegisteredTypeBecomesAVispFeature) {
   std::normal_distribution<double> jac(0.0, 300.0);
   for (const FeatureEntry& e : featureRegistry()) {
     SCOPED_TRACE(e.name);
-    std::vector<std::vector<std::string>> choices = {{}};
-    for (const FeatureOption& o : e.options) {
-      std::vector<std::vector<std::string>> next;
-      for (const auto& c : choices) {
-        for (const std::string& v : o.values) {
-          next.push_back(c);
-          next.back().push_back(v);
-        }
-      }
-      choices = next;
-    }
+    const std::vector<std::vector<std::string>> choices = e.optionChoices();
     std::vector<int> ids;
     std::string expected = e.name + "(";
     for (int m = 0; m < e.markers; ++m) {

@@ -33,6 +33,9 @@ struct FeatureEntry {
       make;
   /// make() with every option at its default.
   std::unique_ptr<Feature> makeDefault(const std::vector<int>& ids) const;
+  /// Every combination of option values (one value per option, in the order of `options`):
+  /// {{}} for a type without options.
+  std::vector<std::vector<std::string>> optionChoices() const;
 };
 
 /// Every feature type, in the order the docs list them.
