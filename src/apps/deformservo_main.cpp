@@ -6,6 +6,7 @@
 //   deformservo check EXPERIMENT.yaml [--set KEY=VALUE]...
 //   deformservo sweep SWEEP.yaml ...   (tools/sweep.py)
 //   deformservo mesh-study EXPERIMENT.yaml [--levels 1,2,4] [--tolerance 0.05] [--json FILE]
+//   deformservo twist-study EXPERIMENT.yaml [--targets N] [--points P] [--lever L] [--json FILE]
 // Without a file, `run` runs config/default.yaml. Exit status: 0 when every run converged (or
 // ran its course, for a feed-forward run) or the mesh study is within its tolerance, 1 when a
 // run failed or the mesh is not converged, 2 on bad input.
@@ -28,6 +29,7 @@
 #include <deformservo/runner/child_process.hpp>
 #include <deformservo/runner/mesh_study.hpp>
 #include <deformservo/runner/runner.hpp>
+#include <deformservo/runner/twist_study.hpp>
 #include <deformservo/system/experiment.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/view/live_view.hpp>
@@ -67,6 +69,8 @@ struct Options {
   bool view = false;            ///< run: a live view (X display)
   std::string view_screenshot;  ///< run --view: the windows as PNG files at the end
   MeshStudyOptions study;
+  TwistStudyOptions twist;
+  bool twist_threshold_given = false;
   double tolerance = 0.05;
   std::string json;
 };
@@ -182,6 +186,23 @@ int meshStudy(const Options& o) {
   return 0;
 }
 
+/// `deformservo twist-study`: the oracle's rank with and without tool rotations along paths to
+/// random targets (runner/twist_study).
+int twistStudy(const Options& o) {
+  const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
+  TwistStudyOptions to = o.twist;
+  if (!o.twist_threshold_given) to.threshold = spec.controller.pinv.singular_threshold;
+  try {
+    checkTwistStudy(spec, to);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const TwistStudy study = runTwistStudy(spec, to);
+  std::printf("%s", twistStudyMarkdown(study).c_str());
+  if (!o.json.empty()) saveTextFile(o.json, twistStudyJson(study));
+  return 0;
+}
+
 /// The run options every command shares: the directory and the plotting tools.
 RunOptions runOptions(const Options& o, const std::string& dir) {
   RunOptions ro;
@@ -245,6 +266,7 @@ int report(const Options& o);
 
 int run(const Options& o) {
   if (o.command == "mesh-study") return meshStudy(o);
+  if (o.command == "twist-study") return twistStudy(o);
   if (o.command == "report") return report(o);
   const ExperimentSpec spec = loadExperiment(o.file, o.overrides);
   if (o.multiprocess) {
@@ -438,12 +460,41 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   study_cmd->add_option("--json", o.json, "also writes every level's values to FILE");
+  CLI::App* twist_cmd = app.add_subcommand(
+      "twist-study",
+      "compares the oracle deformation Jacobian's rank with the tool translating and with it "
+      "turning too, along paths to random targets (docs/scenes.md)");
+  twist_cmd->add_option("experiment", o.file, "EXPERIMENT.yaml (plant: bullet)")->required();
+  twist_cmd->add_option("--set", o.overrides, "KEY=VALUE: overrides a key by its dotted path")
+      ->allow_extra_args(false);
+  twist_cmd->add_option("--targets", o.twist.targets, "random reachable targets")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  twist_cmd->add_option("--points", o.twist.points, "samples along each straight path")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  twist_cmd->add_option("--min-norm", o.twist.min_norm, "m, the shortest tool displacement")
+      ->capture_default_str();
+  twist_cmd->add_option("--max-norm", o.twist.max_norm, "m, the longest tool displacement")
+      ->capture_default_str();
+  twist_cmd
+      ->add_option("--lever", o.twist.lever,
+                   "m/rad: a tool rotation of 1 rad weighs as this much translation")
+      ->capture_default_str();
+  twist_cmd->add_option("--seed", o.twist.seed, "of the targets")->capture_default_str();
+  twist_cmd
+      ->add_option("--threshold", o.twist.threshold,
+                   "sigma_min / sigma_max below which J counts as rank-deficient (default: the "
+                   "experiment's controller.pinv.singular_threshold)")
+      ->each([&](const std::string&) { o.twist_threshold_given = true; });
+  twist_cmd->add_option("--json", o.json, "also writes every sample to FILE");
   sweep_cmd->prefix_command();
   if (const std::optional<int> code = apps::parseCommandLine(app, argc, argv)) return *code;
   if (sweep_cmd->parsed()) return sweep(sweep_cmd->remaining());
   o.command = run_cmd->parsed()      ? "run"
               : report_cmd->parsed() ? "report"
               : study_cmd->parsed()  ? "mesh-study"
+              : twist_cmd->parsed()  ? "twist-study"
                                      : "check";
   try {
     finish(o);

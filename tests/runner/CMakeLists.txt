@@ -4,8 +4,10 @@ deformservo_add_gtest(test_runner SOURCES experiment_test.cpp runner_test.cpp ch
 target_compile_definitions(test_runner PRIVATE
   DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
   DEFORMSERVO_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
-# The mesh study refines the beam to 3321 nodes: its own suite, so it runs beside the others.
-deformservo_add_gtest(test_mesh_study SOURCES mesh_study_test.cpp LIBS deformservo::runner)
+# The mesh study refines the beam to 3321 nodes: its own suite (with the twist study), so it
+# runs beside the others.
+deformservo_add_gtest(test_mesh_study SOURCES mesh_study_test.cpp twist_study_test.cpp
+                      LIBS deformservo::runner)
 target_compile_definitions(test_mesh_study PRIVATE
   DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
@@ -132,6 +134,19 @@ add_test(NAME cli_deformservo_mesh_study_needs_bullet
 add_test(NAME cli_deformservo_mesh_study_levels_increase
   COMMAND ${_cli} 2 --stderr "--levels" --stderr "increasing" --
           mesh-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle.yaml --levels 2,1)
+# The twist study: one target of the beam (its table and JSON), and its input errors.
+add_test(NAME runner_cli_twist_study
+  COMMAND ${_cli} 0 --stdout "| translation and rotation (h x 6) | 1 |"
+          --files ${_out}/twist_study twist.json --
+          twist-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle.yaml --targets 1
+          --points 1 --json ${_out}/twist_study/twist.json)
+file(MAKE_DIRECTORY ${_out}/twist_study)
+add_test(NAME cli_deformservo_twist_study_needs_bullet
+  COMMAND ${_cli} 2 --stderr "needs plant: bullet" --
+          twist-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle_analytic.yaml)
+add_test(NAME cli_deformservo_twist_study_lever_positive
+  COMMAND ${_cli} 2 --stderr "--lever" --stderr "positive" --
+          twist-study ${PROJECT_SOURCE_DIR}/config/beam_curvature_angle.yaml --lever 0)
 add_test(NAME cli_process_bad_value_names_the_flag
   COMMAND ${DEFORMSERVO_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py
           $<TARGET_FILE:deformservo-sim> 2 --stderr "--period" --stderr "4ms" -- --period 4ms)
