@@ -666,7 +666,9 @@ def stall(bin_dir, port):
     """SIGSTOP of one process for 1.5 s: the launcher names it, and again when it is back; the
     run then goes on to its end (lockstep: the sim holds the arm while it waits)."""
     lcm_or_skip(port)
-    run = launcher(bin_dir, port, ["--scene", "point", "--duration", "3",
+    # Long enough to outlast the stall and the heartbeat timeout: a 3 s run of this scene is
+    # over in about a second, before the stall could be seen.
+    run = launcher(bin_dir, port, ["--scene", "point", "--duration", "30",
                                    "--stop-on-convergence", "0"])
     try:
         pids = children_alive(run)
