@@ -71,14 +71,25 @@ Mat11 FlowEstimator::gain(int i) const {
   return P_[static_cast<std::size_t>(i)];
 }
 
-Mat2x11 FlowEstimator::regressionBlock(const Vec3& x, const Vec3& xdot, const Vec2& s,
-                                       const Vec2& sdot) {
+namespace {
+
+// F_i of eq 26 from x-dot and d/dt(s_i x^T), measured (eq 26) or filtered (kFiltered).
+Mat2x11 regressionOf(const Vec3& xdot, const Mat23& sxdot) {
   Mat2x11 F = Mat2x11::Zero();
   F.block<1, 3>(0, 0) = xdot.transpose();
   F.block<1, 3>(1, 3) = xdot.transpose();
-  F.block<1, 3>(0, 6) = -(sdot.x() * x + s.x() * xdot).transpose();  // -d/dt(mu x^T)
-  F.block<1, 3>(1, 6) = -(sdot.y() * x + s.y() * xdot).transpose();  // -d/dt(nu x^T)
+  F.block<2, 3>(0, 6) = -sxdot;  // -d/dt(mu x^T), -d/dt(nu x^T)
   return F;
+}
+
+}  // namespace
+
+Mat2x11 FlowEstimator::regressionBlock(const Vec3& x, const Vec3& xdot, const Vec2& s,
+                                       const Vec2& sdot) {
+  Mat23 sxdot;
+  sxdot.row(0) = (sdot.x() * x + s.x() * xdot).transpose();
+  sxdot.row(1) = (sdot.y() * x + s.y() * xdot).transpose();
+  return regressionOf(xdot, sxdot);
 }
 
 void FlowEstimator::refreshJacobian(int i, const Vec2& s, const Vec3& x) {
@@ -122,13 +133,8 @@ void FlowEstimator::update(const EstimatorInput& in) {
       f.last = s;
       filterRegressor(i, in.dt, in.x, s);
       const double w = 1.0 / config_.filter_time;
-      const Vec3 xdot_f = w * (in.x - f.x);
-      const Mat23 sxdot_f = w * (s * in.x.transpose() - f.sx);  // filtered d/dt(s_i x^T)
+      F = regressionOf(w * (in.x - f.x), w * (s * in.x.transpose() - f.sx));
       flow = w * (s - f.s);
-      F.setZero();
-      F.block<1, 3>(0, 0) = xdot_f.transpose();
-      F.block<1, 3>(1, 3) = xdot_f.transpose();
-      F.block<2, 3>(0, 6) = -sxdot_f;
     } else {
       F = regressionBlock(in.x, in.xdot, s, sdot);
       flow = sdot;
