@@ -1,6 +1,7 @@
 # The four loop components (sim, track, estimate, command), their configuration and the
 # embedded runner: core + robot + camera + tracking, and transport for the messages and logs.
-add_library(deformservo_system config.cpp components.cpp embedded.cpp replay.cpp image_log.cpp)
+add_library(deformservo_system config.cpp components.cpp embedded.cpp recorder.cpp replay.cpp
+            image_log.cpp)
 add_library(deformservo::system ALIAS deformservo_system)
 set_target_properties(deformservo_system PROPERTIES EXPORT_NAME system POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(deformservo_system PUBLIC deformservo::core deformservo::robot

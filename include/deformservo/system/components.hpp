@@ -50,6 +50,8 @@ class DeformableObject {
   /// What the camera sees of the object and the tool at the last step (world, m); none by
   /// default (the analytic objects have no surface).
   virtual void facets(std::vector<Facet>& out) const { out.clear(); }
+  /// False once the object's simulation has become unstable (its markers mean nothing then).
+  virtual bool healthy() const { return true; }
 };
 
 /// r_i = C_i x + o_i (eq 3): the analytic model of core, quasi-static.
@@ -140,6 +142,8 @@ class Sim {
   /// Commands taken so far that were beyond eq 2 (SimConfig's limits) and scaled into it.
   std::int64_t limitedCommands() const { return limited_; }
   const SimConfig& config() const { return config_; }
+  /// The deformable object, at this tick's state.
+  const DeformableObject& object() const { return *object_; }
 
  private:
   void observe();
@@ -179,7 +183,7 @@ class Track {
   explicit Track(TrackerSettings settings);
   int markerCount() const { return k_; }
   /// truth: needed by the ideal tracker every tick (measured only when a camera frame is due
-  /// at the truth's time, TrackerSettings::frame_rate, as runSingle does); image: the frame of
+  /// at the truth's time, TrackerSettings::frame_rate); image: the frame of
   /// this tick or nullptr. Returns false (out untouched) when the tracker has no measurement
   /// yet.
   bool step(std::int64_t tick, const MarkersTruth* truth, const CameraImage* image,
