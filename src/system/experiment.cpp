@@ -35,65 +35,64 @@ std::unique_ptr<DeformableObject> makeObject(const ExperimentSpec& e, Vec3* x0) 
   return std::make_unique<AffineObject>(scene.plant);
 }
 
-/// video.avi of a logged run: runSingle's frames, from the markers of ticks 0..last, over the
-/// object and the tool of a copy of the plant driven through the logged x (the plant is a
-/// function of its x sequence, so it is the sim's). Returns the frames written.
+/// video.avi of a logged run: from the markers of ticks 0..last, over the object and the tool
+/// of a copy of the plant driven through the logged x (the plant is a function of its x
+/// sequence, so it is the sim's). Returns the frames written.
 long writeVideo(const ExperimentSpec& e, const RunChannels& ch, long last, const std::string& path,
                 bool gaps) {
   VecX target_pixels;
   runner::computeTarget(e, &target_pixels);
-  runner::RunImages images(e, runner::makeRig(e), target_pixels, path);
+  RunVideo video(e, target_pixels, path);
   Vec3 x0;
   const std::unique_ptr<DeformableObject> object = makeObject(e, &x0);
   Eigen::Matrix3Xd r;
-  std::vector<Vec3> markers;
-  std::vector<Facet> facets;
-  double t = 0.0;  // summed as runSingle's plant sums its time
+  double t = 0.0;  // summed per tick, as runExperiment sums it
   Vec3 x = x0;
-  const LoggedTick* seen = nullptr;  // kGaps: the last tick with points and truth
   for (long i = 0; i <= last; ++i, t += e.period) {
     const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(i)];
-    if (!lt.have_state && !gaps) {
-      throw std::runtime_error(
-          describe(e.name, ": the run's log has no ROBOT_STATE for tick ", i, " (the video)"));
+    if (!gaps && !(lt.have_state && lt.have_truth)) {
+      throw std::runtime_error(describe(e.name, ": the run's log has no ",
+                                        lt.have_state ? "MARKERS_TRUTH" : "ROBOT_STATE",
+                                        " for tick ", i, " (the video)"));
     }
     if (lt.have_state) x = lt.state.x;
     object->step(x, Pose::Identity(), i == 0 ? 0.0 : e.period, r);
-    if (lt.have_truth && lt.have_points) seen = &lt;
-    const runner::RunImages::Due due = images.due(t + 1e-9);
-    if (!due.any()) continue;
-    if (!lt.have_truth && !gaps) {
-      throw std::runtime_error(
-          describe(e.name, ": the run's log has no MARKERS_TRUTH for tick ", i, " (the video)"));
-    }
-    if (seen == nullptr) continue;
-    const LoggedTick& shown = *seen;  // this tick's, or (kGaps) the last one's
-    markers.resize(static_cast<std::size_t>(shown.truth.r.cols()));
-    for (Eigen::Index j = 0; j < shown.truth.r.cols(); ++j)
-      markers[static_cast<std::size_t>(j)] = shown.truth.r.col(j);
-    if (images.needsImage(due)) object->facets(facets);
-    images.render(due, markers, &facets);
-    if (due.video) {
-      // runSingle's caption: it renders frame i while commanding tick i - 1, whose record it
-      // sees after; the last one seen is tick i - 2's.
-      VideoCaption caption;
-      caption.time = t;
-      const LoggedTick* before = i >= 2 ? &ch.ticks[static_cast<std::size_t>(i - 2)] : nullptr;
-      if (before && before->have_deformation) {
-        const bool servo = before->deformation.phase != RunPhase::kInit;
-        caption.phase = servo ? "servo" : "init";
-        if (servo) caption.error_norm = before->deformation.dy.norm();
-      }
-      images.writeVideo(shown.points.s, shown.points.valid, caption);
-    }
+    video.add(ch, i, t, *object);
   }
-  images.closeVideo();
-  return images.videoFrames();
+  video.close();
+  return video.frames();
 }
 
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
+RunVideo::RunVideo(const ExperimentSpec& e, const VecX& target_pixels, const std::string& path)
+    : images_(e, runner::makeRig(e), target_pixels, path) {}
+
+void RunVideo::add(const RunChannels& ch, long i, double t, const DeformableObject& object) {
+  const LoggedTick& lt = ch.ticks[static_cast<std::size_t>(i)];
+  if (lt.have_truth && lt.have_points) seen_ = i;
+  const runner::RunImages::Due due = images_.due(t + 1e-9);
+  if (!due.any() || seen_ < 0) return;
+  const LoggedTick& shown = ch.ticks[static_cast<std::size_t>(seen_)];
+  const Eigen::Matrix3Xd& r = shown.truth.r;
+  markers_.resize(static_cast<std::size_t>(r.cols()));
+  for (Eigen::Index j = 0; j < r.cols(); ++j) markers_[static_cast<std::size_t>(j)] = r.col(j);
+  if (images_.needsImage(due)) object.facets(facets_);
+  images_.render(due, markers_, &facets_);
+  if (due.video) {
+    VideoCaption c;
+    c.time = t;
+    const LoggedTick* before = i >= 2 ? &ch.ticks[static_cast<std::size_t>(i - 2)] : nullptr;
+    if (before && before->have_deformation) {
+      const bool servo = before->deformation.phase != RunPhase::kInit;
+      c.phase = servo ? "servo" : "init";
+      if (servo) c.error_norm = before->deformation.dy.norm();
+    }
+    images_.writeVideo(shown.points.s, shown.points.valid, c);
+  }
+}
+
 BulletObject::BulletObject(const config::SceneSpec& scene, double hold, double period,
                            plant::OracleConfig oracle)
     : plant_(scene), oracle_(scene, oracle) {
@@ -148,7 +147,7 @@ SystemConfig systemConfigFor(const ExperimentSpec& e, SystemConfig c) {
   c.pixel_noise = e.tracker.noise;
   c.seed = e.seed;
   c.log_images = e.outputs.log_images;
-  c.stop_on_convergence = true;  // as runSingle: Algorithm 1 step 10 always stops
+  c.stop_on_convergence = true;  // Algorithm 1 step 10 always stops an experiment
   return c;
 }
 
@@ -181,8 +180,8 @@ std::unique_ptr<Sim> makeSim(const ExperimentSpec& e, const SystemConfig& flags)
   sc.render.noise_seed = e.seed;
   sc.render.frame_rate = rig.frame_rate;
   if (e.outputs.oracle_period > 0) {
-    // runSingle asks after each servo tick t for the next measurement when (t + 1) is a
-    // multiple: the first servo tick's successor is the first candidate. Algorithm 2's servo
+    // An oracle starts at each multiple after the first servo tick (the first servo tick's
+    // successor is the first candidate). Algorithm 2's servo
     // start is known only when its sampling ends: the law's first SERVO DEFORMATION says it.
     sc.oracle_every = std::max(1L, std::lround(e.outputs.oracle_period / e.period));
     sc.oracle_after_init = e.controller.law == LawKind::kAdaptive;
@@ -283,55 +282,63 @@ EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObse
 }
 
 // ---------------------------------------------------------------------------------------------
+LoggedTick* RunChannels::slot(std::int64_t tick) {
+  constexpr std::int64_t kMaxTicks = 100'000'000;
+  if (tick < 0 || tick >= kMaxTicks) return nullptr;
+  const auto n = static_cast<std::size_t>(tick);
+  if (ticks.size() <= n) ticks.resize(n + 1);
+  return &ticks[n];
+}
+
+void RunChannels::add(const ComponentLoop& loop) {
+  const Sim& sim = *loop.sim;
+  keep(sim.state(), &LoggedTick::have_state, &LoggedTick::state);
+  keep(sim.truth(), &LoggedTick::have_truth, &LoggedTick::truth);
+  if (const FeaturePoints* p = loop.pointsOrNull())
+    keep(*p, &LoggedTick::have_points, &LoggedTick::points);
+  if (const JacobianEstimate* J = loop.jacobianOrNull())
+    keep(*J, &LoggedTick::have_jacobian, &LoggedTick::jacobian);
+  keep(loop.command, &LoggedTick::have_command, &LoggedTick::command);
+  if (loop.status == CommandStatus::kOk)
+    keep(loop.deformation, &LoggedTick::have_deformation, &LoggedTick::deformation);
+  if (const JacobianEstimate* o = sim.oracle())
+    keep(*o, &LoggedTick::have_oracle, &LoggedTick::oracle);
+}
+
+void RunChannels::presize(std::size_t count) {
+  if (ticks.empty() || count <= ticks.size()) return;
+  LoggedTick shape = ticks.front();
+  shape.have_state = shape.have_points = shape.have_jacobian = shape.have_command =
+      shape.have_deformation = shape.have_truth = shape.have_oracle = false;
+  // An oracle has the point Jacobian's shape.
+  shape.oracle = shape.jacobian;
+  ticks.resize(count, shape);
+}
+
 RunChannels readRunChannels(const std::string& path) {
   LogReplayBus bus(path);
   RunChannels out;
-  constexpr std::int64_t kMaxTicks = 100'000'000;
-  auto slot = [&](std::int64_t tick) -> LoggedTick* {
-    if (tick < 0 || tick >= kMaxTicks) return nullptr;
-    const auto n = static_cast<std::size_t>(tick);
-    if (out.ticks.size() <= n) out.ticks.resize(n + 1);
-    return &out.ticks[n];
-  };
   Subscriber<Tick> ticks(bus, std::string(channels::kTick), [&](const Tick& m) {
     if (m.mode == TimingMode::kRealtime) out.realtime = true;
   });
-  Subscriber<RobotState> states(bus, std::string(channels::kRobotState), [&](const RobotState& m) {
-    LoggedTick* s = slot(m.tick);
-    if (s && !s->have_state) s->state = m, s->have_state = true;
-  });
+  auto on = [&](auto have, auto field) {
+    return [&out, have, field](const auto& m) { out.keep(m, have, field); };
+  };
+  Subscriber<RobotState> states(bus, std::string(channels::kRobotState),
+                                on(&LoggedTick::have_state, &LoggedTick::state));
   Subscriber<FeaturePoints> points(bus, std::string(channels::kFeaturePoints),
-                                   [&](const FeaturePoints& m) {
-                                     LoggedTick* s = slot(m.tick);
-                                     if (s && !s->have_points) s->points = m, s->have_points = true;
-                                   });
+                                   on(&LoggedTick::have_points, &LoggedTick::points));
   Subscriber<JacobianEstimate> jacobians(bus, std::string(channels::kJacobian),
-                                         [&](const JacobianEstimate& m) {
-                                           LoggedTick* s = slot(m.tick);
-                                           if (s && !s->have_jacobian)
-                                             s->jacobian = m, s->have_jacobian = true;
-                                         });
-  Subscriber<Command> commands(bus, std::string(channels::kCommand), [&](const Command& m) {
-    LoggedTick* s = slot(m.tick);
-    if (s && !s->have_command) s->command = m, s->have_command = true;
-  });
-  Subscriber<DeformationState> deformations(bus, std::string(channels::kDeformation),
-                                            [&](const DeformationState& m) {
-                                              LoggedTick* s = slot(m.tick);
-                                              if (s && !s->have_deformation)
-                                                s->deformation = m, s->have_deformation = true;
-                                            });
+                                         on(&LoggedTick::have_jacobian, &LoggedTick::jacobian));
+  Subscriber<Command> commands(bus, std::string(channels::kCommand),
+                               on(&LoggedTick::have_command, &LoggedTick::command));
+  Subscriber<DeformationState> deformations(
+      bus, std::string(channels::kDeformation),
+      on(&LoggedTick::have_deformation, &LoggedTick::deformation));
   Subscriber<MarkersTruth> truths(bus, std::string(channels::kMarkersTruth),
-                                  [&](const MarkersTruth& m) {
-                                    LoggedTick* s = slot(m.tick);
-                                    if (s && !s->have_truth) s->truth = m, s->have_truth = true;
-                                  });
+                                  on(&LoggedTick::have_truth, &LoggedTick::truth));
   Subscriber<JacobianEstimate> oracles(bus, std::string(channels::kOracle),
-                                       [&](const JacobianEstimate& m) {
-                                         LoggedTick* s = slot(m.tick);
-                                         if (s && !s->have_oracle)
-                                           s->oracle = m, s->have_oracle = true;
-                                       });
+                                       on(&LoggedTick::have_oracle, &LoggedTick::oracle));
   Subscriber<ProcessStatus> status(
       bus, std::string(channels::kStatus),
       [&](const ProcessStatus& m) {

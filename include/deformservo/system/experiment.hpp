@@ -4,14 +4,10 @@
 // experiment's tracker, estimator, gains and target. Every law runs as components: the flow
 // laws (dynamic, static), the feed-forward path and Algorithm 2 (adaptive).
 //
-// Per tick the components run the law as the embedded runner (runSingle) does, with one
-// convention apart: runSingle senses once more after its last command (the final measurement,
-// the loops' break) and commands nothing there, while the components answer every tick
-// with a command. A run of the components therefore has one tick more (the last, or the one
-// where ||dy|| < small_val): its COMMAND is not applied by runSingle, and outputsFromChannels
-// takes that tick as the final measurement only. With the ideal arm the trajectories are
-// otherwise the same; with the TX-60 the estimator's x-dot differs (runSingle: the previous
-// command, section 4.4; the components: ROBOT_STATE's measured x-dot).
+// The components answer every tick with a command, the last too (FINAL, or the one where the
+// duration ends); that command is never applied, and outputsFromChannels takes its tick as
+// the final measurement (Algorithm 1 step 10). The estimator's x-dot is ROBOT_STATE's measured
+// one (section 4.4), the command itself for the ideal arm.
 
 #include <functional>
 #include <memory>
@@ -48,11 +44,37 @@ class BulletObject final : public DeformableObject {
   void collectOracle(PointJacobian& Js) override { Js = oracle_.collect(); }
   /// runner::sceneFacets of the plant.
   void facets(std::vector<Facet>& out) const override;
-  bool healthy() const { return plant_.healthy(); }
+  bool healthy() const override { return plant_.healthy(); }
 
  private:
   plant::SoftBodyPlant plant_;
   plant::OracleWorker oracle_;
+};
+
+struct RunChannels;
+
+/// video.avi of a run of the components, frame by frame from its ticks, with the renderer,
+/// overlays and frame clock of runner::RunImages: written live by runExperiment and from a log
+/// by outputsFromChannels, the same frames either way.
+class RunVideo {
+ public:
+  RunVideo(const runner::ExperimentSpec& spec, const VecX& target_pixels, const std::string& path);
+  /// Tick i of `channels`, at t = i period (summed), with the object at that tick: takes
+  /// the frames due; renders the markers of the last tick so far with MARKERS_TRUTH and
+  /// FEATURE_POINTS over the object's surface, and writes a video frame with those points
+  /// and a caption (tick i - 2's DEFORMATION, the convention of the earlier runner's videos)
+  /// when one is due. Before any such tick the frames due pass unrendered.
+  void add(const RunChannels& channels, long i, double t, const DeformableObject& object);
+  /// The last frame rendered, or null.
+  const cv::Mat* image() const { return images_.image().empty() ? nullptr : &images_.image(); }
+  long frames() const { return images_.videoFrames(); }
+  void close() { images_.closeVideo(); }
+
+ private:
+  runner::RunImages images_;
+  std::vector<Vec3> markers_;
+  std::vector<Facet> facets_;
+  long seen_ = -1;  // the last tick with MARKERS_TRUTH and FEATURE_POINTS
 };
 
 /// Throws std::invalid_argument naming the file and controller.law for a law the components do
@@ -69,8 +91,8 @@ SystemConfig systemConfigFor(const runner::ExperimentSpec& spec, SystemConfig fl
 long runTicks(const runner::ExperimentSpec& spec);
 
 /// The components of `spec`; `flags` gives stale_ticks and hold_ticks. The sim computes the
-/// oracle when outputs.oracle_period > 0, at the ticks where runSingle does: every
-/// oracle_period / period ticks counted from tick 0, after the first servo tick. Throw
+/// oracle when outputs.oracle_period > 0: every oracle_period / period ticks counted from
+/// tick 0, after the first servo tick (OracleSchedule). Throw
 /// std::invalid_argument (requireComponentLaw, or a spec the components reject).
 std::unique_ptr<Sim> makeSim(const runner::ExperimentSpec& spec, const SystemConfig& flags = {});
 std::unique_ptr<Track> makeTrack(const runner::ExperimentSpec& spec);
@@ -107,6 +129,24 @@ struct RunChannels {
   long deadline_misses = 0;       ///< the sim's last STATUS (0 without one)
   long dropped = 0;               ///< events that did not decode
   bool realtime = false;          ///< a TICK said TimingMode::kRealtime
+
+  /// The entry of `tick` (grown to it), or null for a tick no run reaches (negative, >= 1e8).
+  LoggedTick* slot(std::int64_t tick);
+  /// Keeps m as the message of its tick on that channel unless one came first.
+  template <class Message>
+  void keep(const Message& m, bool LoggedTick::*have, Message LoggedTick::*field) {
+    if (LoggedTick* s = slot(m.tick); s && !(s->*have)) {
+      s->*field = m;
+      s->*have = true;
+    }
+  }
+  /// The computed tick of `loop` (before advance()), as a Recorder logs it.
+  void add(const ComponentLoop& loop);
+  /// Sizes entries up to `count` ticks like tick 0's messages (after its add()), with nothing
+  /// kept in them, so that add() does not allocate for those ticks; trim() ends the entries at
+  /// the ticks actually added.
+  void presize(std::size_t count);
+  void trim(std::size_t count) { ticks.resize(std::min(count, ticks.size())); }
 };
 
 /// Reads TICK, ROBOT_STATE, FEATURE_POINTS, JACOBIAN, COMMAND, DEFORMATION, MARKERS_TRUTH,
@@ -114,14 +154,14 @@ struct RunChannels {
 /// be read.
 RunChannels readRunChannels(const std::string& path);
 
-/// Turns the channels of a run of `spec` into the outputs of an embedded run in options.out_dir:
+/// Turns the channels of a run of `spec` into its outputs in options.out_dir, the one rule for
+/// every run (embedded, on the processes, reported from a log):
 /// summary.json, trace.csv (outputs.trace) and the plots (outputs.plots), with the ticks before
 /// the end of the exploration as the initialisation phase. The run ends at the first servo
 /// tick with ||dy|| < small_val, or after duration: that tick is the final measurement (see
 /// the convention above). jacobian_rel_error: J-hat against each ORACLE, mapped to the
-/// deformation Jacobian at the tick's FEATURE_POINTS, as runSingle does. video.avi
-/// (outputs.video): rendered from MARKERS_TRUTH and FEATURE_POINTS at runSingle's frame
-/// times with its renderer and overlays (runner::RunImages), the same frames as runSingle's.
+/// deformation Jacobian at the tick's FEATURE_POINTS. video.avi (outputs.video): RunVideo
+/// over a replayed plant, the frames runExperiment writes live.
 /// A FINAL DEFORMATION is the final measurement whatever else its tick carries.
 /// kEveryTick (lockstep logs): throws std::runtime_error when the channels miss a tick of the
 /// run (MARKERS_TRUTH for the video). kGaps (real-time logs, where lcm-logger or a late process
