@@ -31,6 +31,7 @@
 #include <deformservo/runner/runner.hpp>
 #include <deformservo/runner/twist_study.hpp>
 #include <deformservo/system/experiment.hpp>
+#include <deformservo/system/run.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/view/live_view.hpp>
 
@@ -334,9 +335,9 @@ int run(const Options& o) {
   } else if (o.multiprocess) {
     outs.push_back(runMultiprocess(spec, ro, executableDir()));
   } else if (spec.isComparison()) {
-    outs = runComparison(spec, ro, &files);
+    outs = runComparison(spec, ro, &files, runExperiment);
   } else {
-    outs.push_back(runSingle(spec, ro));
+    outs.push_back(runExperiment(spec, ro));
   }
   if (!spec.isComparison()) {
     // The run alone, reproducible with `deformservo run DIR/experiment.yaml`.

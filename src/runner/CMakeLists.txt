@@ -1,5 +1,6 @@
-# Experiment files and the embedded experiment runner (the main job): every layer below it.
-add_library(deformservo_runner experiment.cpp builders.cpp runner.cpp run_log.cpp child_process.cpp
+# Experiment files, what a run is built from (builders), targets, output directories,
+# comparisons, the mesh and twist studies: every layer below the components.
+add_library(deformservo_runner experiment.cpp builders.cpp runner.cpp child_process.cpp
             mesh_study.cpp twist_study.cpp)
 add_library(deformservo::runner ALIAS deformservo_runner)
 set_target_properties(deformservo_runner PROPERTIES EXPORT_NAME runner POSITION_INDEPENDENT_CODE ON)

@@ -11,7 +11,7 @@ deformservo_strict(deformservo_system)
 
 # The components built from an experiment file, and a run's log turned into the experiment
 # outputs: system + runner (the runner itself does not depend on the system).
-add_library(deformservo_system_experiment experiment.cpp replay_experiment.cpp)
+add_library(deformservo_system_experiment experiment.cpp replay_experiment.cpp run.cpp)
 add_library(deformservo::system_experiment ALIAS deformservo_system_experiment)
 set_target_properties(deformservo_system_experiment PROPERTIES EXPORT_NAME system_experiment
                       POSITION_INDEPENDENT_CODE ON)

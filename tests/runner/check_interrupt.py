@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Ctrl-C (SIGINT) or SIGTERM to an embedded `deformservo run`: it stops within a second of
 the signal, exits 130, and leaves run.lcmlog and trace.csv whole up to the tick it stopped at
-(every log event decodes, every trace row has every column).
+(every log event decodes, every trace row has every column, the stopped tick is the summary's
+final measurement).
 
 usage: check_interrupt.py DEFORMSERVO EXPERIMENT OUT_DIR SIGINT|SIGTERM [--set K=V]...
 """
@@ -60,6 +61,7 @@ def main():
         rows = list(csv.reader(f))
     if len(rows) < 100 or any(len(r) != len(rows[0]) for r in rows):
         fail(f"trace.csv: {len(rows)} rows, not all of {len(rows[0])} columns")
+    # The stopped tick has its command in the log: a trace row, and the final measurement too.
     if len(rows) - 1 != len(ticks):
         fail(f"trace.csv has {len(rows) - 1} ticks, the log {len(ticks)}")
     print(f"{sig}: exit 130 after {stopped:.2f} s; log of {events} events ({len(ticks)} ticks) "

@@ -1,6 +1,7 @@
-# The loop components, the embedded runner, the processes and the launcher; the components
-# built from experiment files against the experiment runner (runSingle).
+# The loop components, the embedded runners, the processes and the launcher; the components
+# built from experiment files and `deformservo run` over them (runExperiment).
 deformservo_add_gtest(test_system SOURCES embedded_test.cpp experiment_test.cpp image_log_test.cpp
+                      run_test.cpp
                       LIBS deformservo::system deformservo::system_experiment opencv_imgcodecs)
 target_compile_definitions(test_system PRIVATE
                            DEFORMSERVO_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

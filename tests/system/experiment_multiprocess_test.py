@@ -1,26 +1,26 @@
 #!/usr/bin/env python3
 """Experiment files run by the four processes over LCM udpm on loopback, against the embedded
-runner (`deformservo run` without --multiprocess, i.e. runSingle) on the same file.
+runner (`deformservo run` without --multiprocess: the same components in one process) on the
+same file.
 
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT same-trajectory FILE [KEY=VALUE...]
-      deformservo-launch --experiment FILE in lockstep: per tick x, v and dy as in runSingle's
-      run.lcmlog (to 1e-9), and exactly one tick more (runSingle's final measurement)
+      deformservo-launch --experiment FILE in lockstep: per tick x, v and dy as in the embedded
+      run.lcmlog (to 1e-9), and as many ticks
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT end-to-end FILE [KEY=VALUE...]
-      deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as runSingle's;
-      with the oracle and the video on, jacobian_rel_error as runSingle's (to 1e-9, relative)
-      and a video.avi of as many frames as runSingle's
+      deformservo run FILE --multiprocess: summary.json and trace.csv, the trace as the embedded
+      run's; with the oracle and the video on, jacobian_rel_error as the embedded run's (to
+      1e-9, relative) and a video.avi of as many frames
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT comparison FILE [KEY=VALUE...]
       deformservo run FILE --multiprocess on a comparison: every member on the processes, one
       after the other, summary.md and summary.csv, each member's summary as the embedded run's
 
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT concurrent FILE [KEY=VALUE...]
       two deformservo run FILE --multiprocess at once, without --lcm-url: a URL each, and
-      both traces as runSingle's
+      both traces as the embedded run's
 
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT report FILE [KEY=VALUE...]
       deformservo report on the logs of an embedded and of a multi-process run: each run's
-      summary.json (but the wall time) and trace.csv byte for byte, the multi-process run's
-      video frames; exit 2 for outputs in the way, no experiment or a comparison; and
+      summary.json (but the wall time) and trace.csv byte for byte, and its video frames; exit 2 for outputs in the way, no experiment or a comparison; and
       deformservo-replay --experiment over the log, the run's estimator and broyden side by side
   experiment_multiprocess_test.py BIN_DIR CONFIG_DIR PORT realtime FILE [KEY=VALUE...]
       deformservo run FILE --mode realtime: the outputs of a run and the embedded run's verdict;
@@ -105,10 +105,9 @@ def same_trajectory(bin_dir, config, port, overrides):
         if r.returncode != rc:
             fail(f"launcher exited with {r.returncode}, the embedded run with {rc}")
         a, b = per_tick(os.path.join(emb, "run.lcmlog")), per_tick(mp)
-        # runSingle senses once more after its last command and logs nothing there; the
-        # processes answer that tick too (and the sim stops without applying it).
-        if len(b) != len(a) + 1:
-            fail(f"runSingle logged {len(a)} ticks, the processes {len(b)} (expected one more)")
+        # Both answer the last tick too (and neither applies its command).
+        if len(b) != len(a):
+            fail(f"the embedded run logged {len(a)} ticks, the processes {len(b)}")
         worst = [0.0, 0.0, 0.0]
         for t in a:
             for i in range(3):
@@ -116,8 +115,8 @@ def same_trajectory(bin_dir, config, port, overrides):
         print(f"{len(a)} ticks: max |dx| {worst[0]:.3g} m, |dv| {worst[1]:.3g} m/s, "
               f"|ddy| {worst[2]:.3g}")
         if max(worst) > TOLERANCE:
-            fail(f"the processes' trajectory differs from runSingle's by {max(worst):.3g}")
-        print("same trajectory as runSingle")
+            fail(f"the processes' trajectory differs from the embedded run's by {max(worst):.3g}")
+        print("same trajectory as the embedded run")
 
 
 def concurrent(bin_dir, config, port, overrides):
@@ -293,7 +292,7 @@ def report(bin_dir, config, port, overrides):
             fail(f"deformservo run --multiprocess exited with {r.returncode}, embedded {rc}")
         for run_dir in (emb, mp):
             out = run_dir + "-report"
-            rr = run_report(bin_dir, [os.path.join(run_dir, "run.lcmlog"), "--out", out,
+            run_report(bin_dir, [os.path.join(run_dir, "run.lcmlog"), "--out", out,
                                       "--quiet"], rc, run_dir)
             rs = read_json(os.path.join(out, "summary.json"))
             same_summary(read_json(os.path.join(run_dir, "summary.json")), rs, out)
@@ -302,12 +301,10 @@ def report(bin_dir, config, port, overrides):
             if read_bytes(os.path.join(out, "trace.csv")) != read_bytes(
                     os.path.join(run_dir, "trace.csv")):
                 fail(f"{out}/trace.csv is not the run's")
-            if run_dir == mp:  # the processes log MARKERS_TRUTH: the video is the run's
-                fm, fr = (avi_frames(os.path.join(x, "video.avi")) for x in (mp, out))
-                if fm != fr or fm < 2:
-                    fail(f"video.avi: the run's {fm} frames, the report's {fr}")
-            elif "no MARKERS_TRUTH: no video" not in rr.stderr:
-                fail("a report from an embedded run's log does not say why it has no video")
+            # Both logs carry MARKERS_TRUTH: the report's video is the run's.
+            fm, fr = (avi_frames(os.path.join(x, "video.avi")) for x in (run_dir, out))
+            if fm != fr or fm < 2:
+                fail(f"{out}/video.avi: the run's {fm} frames, the report's {fr}")
             if not os.path.isfile(os.path.join(out, "experiment.yaml")):
                 fail(f"{out}: no experiment.yaml")
         # Into the run's own directory: refused without --force, then the log is left intact.

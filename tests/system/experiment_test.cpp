@@ -1,11 +1,14 @@
-// The components built from an experiment file against the embedded runner (runSingle) on the
-// same file: the runner's log is the independent record of the trajectory, tick for tick.
+// The components built from an experiment file, as `deformservo run` drives them
+// (runExperiment) and as the processes would: independent truth on the robot and eq 71 in every
+// log, the run's log against the components' own values tick for tick, and the same log
+// reported afterwards against the run's outputs.
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <support/alloc_counter.hpp>
 #include <vector>
@@ -19,6 +22,7 @@
 #include <deformservo/robot/kinematics.hpp>
 #include <deformservo/runner/builders.hpp>
 #include <deformservo/system/experiment.hpp>
+#include <deformservo/system/run.hpp>
 #include <deformservo/transport/bus.hpp>
 #include <deformservo/transport/channels.hpp>
 
@@ -109,7 +113,7 @@ constexpr double kTolerance = 1e-9;
 /// The ideal arm integrates the tick's command exactly, x[t+1] = x[t] + v[t] dt; the TX-60
 /// integrates its joint command, q[t+1] = q[t] + omega[t] dt, and follows v to first order.
 void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& ch,
-                         const std::string& what, bool xdot_is_command = false) {
+                         const std::string& what) {
   SCOPED_TRACE(what);
   const double dt = spec.period;
   const bool tx60 = spec.robot.arm == ArmKind::kTx60;
@@ -119,11 +123,6 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   long followed = 0;
   for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
     const LoggedTick& l = ch.ticks[t];
-    // runSingle's log ends with its final measurement: a FINAL DEFORMATION alone.
-    if (t + 1 == ch.ticks.size() && !l.have_state && l.have_deformation &&
-        l.deformation.phase == RunPhase::kFinal) {
-      break;
-    }
     ASSERT_TRUE(l.have_state) << "tick " << t;
     const RobotState& st = l.state;
     worst_tool = std::max(worst_tool, (st.ee_position - spec.robot.base_offset - st.x).norm());
@@ -157,7 +156,7 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   }
   // Eq 71 with eq 70's filter written out: m[t] = J-hat[t] f[t], f the low-pass (gamma =
   // flow_gamma, exact for a held input) of the x-dot the estimator is given: the measured one
-  // (ROBOT_STATE), or for runSingle with the TX-60 the previous command (section 4.4).
+  // (ROBOT_STATE).
   const double blend = 1.0 - std::exp(-spec.controller.flow_gamma * dt);
   const bool adaptive = spec.controller.law == LawKind::kAdaptive;
   Vec3 f = Vec3::Zero();
@@ -165,7 +164,7 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   long m_checked = 0, model_checked = 0;
   for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
     const LoggedTick& l = ch.ticks[t];
-    const Vec3 u = !xdot_is_command || t == 0 ? l.state.xdot : ch.ticks[t - 1].command.v;
+    const Vec3& u = l.state.xdot;
     f = t == 0 ? u : Vec3(f + blend * (u - f));
     // Algorithm 2: DEFORMATION carries the law's own model J, m = J-hat v (after eq 2).
     if (adaptive && l.have_deformation && l.have_command &&
@@ -195,7 +194,6 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
     double worst_path = 0;
     for (std::size_t t = 0; t < ch.ticks.size(); ++t) {
       const LoggedTick& l = ch.ticks[t];
-      // runSingle's final measurement (a FINAL DEFORMATION alone) has no x.
       if (!l.have_state || !l.have_deformation || l.deformation.phase == RunPhase::kInit) continue;
       if (start < 0) start = static_cast<long>(t);
       const double ts = static_cast<double>(static_cast<long>(t) - start) * dt;
@@ -229,40 +227,30 @@ void expectPhysicalRobot(const runner::ExperimentSpec& spec, const RunChannels& 
   }
 }
 
-/// How close the components' run must be to runSingle's: per tick (m, m/s, feature units),
-/// in ticks run and in the summary's tick counts (rank-deficient, saturated). Every check
-/// runs whatever the tolerances.
-struct Tolerance {
-  double x = kTolerance, v = kTolerance, dy = kTolerance, flow = kTolerance;
-  long ticks = 0;
-};
-
-void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string& file,
-                           const Tolerance& tol = {}) {
+/// `deformservo run` (runExperiment) on `spec` against its own record: its run.lcmlog carries
+/// a physical robot and, tick for tick, what the components computed (runExperimentEmbedded, to
+/// kTolerance, as many ticks); and the same log reported afterwards (reportFromLog: the rule
+/// of the multi-process runs) gives its summary, trace.csv byte for byte and, with the video
+/// on, its frames pixel for pixel (the video written live against the one rendered from the
+/// log on a replayed plant).
+void expectRunIsItsLog(const runner::ExperimentSpec& spec, const std::string& file) {
   runner::RunOptions o;
-  o.out_dir = tempDir(spec.name + "_embedded");
-  const runner::RunOutcome single = runner::runSingle(spec, o);
+  o.out_dir = tempDir(spec.name + "_run");
+  const runner::RunOutcome run = runExperiment(spec, o);
   const RunChannels logged = readRunChannels(o.out_dir + "/run.lcmlog");
-  expectPhysicalRobot(spec, logged, file + " (runSingle's log)", spec.robot.arm == ArmKind::kTx60);
+  expectPhysicalRobot(spec, logged, file + " (the run's log)");
 
   EmbeddedResult result;
   const Recorded rec = runComponents(spec, &result);
   expectPhysicalRobot(spec, rec.channels, file + " (the components)");
-  // runSingle logs every commanded tick, then its final measurement (a FINAL DEFORMATION
-  // alone, with the summary's final error); the components answer that tick too.
-  ASSERT_FALSE(logged.ticks.empty());
-  const LoggedTick& last = logged.ticks.back();
-  ASSERT_TRUE(last.have_deformation && !last.have_command);
-  EXPECT_EQ(last.deformation.phase, RunPhase::kFinal);
-  EXPECT_NEAR(last.deformation.dy.norm(), single.summary.final_error_norm, 1e-12);
-  const long ticks_single = static_cast<long>(logged.ticks.size()) - 1;
-  const long ticks_components = static_cast<long>(rec.x.size()) - 1;
-  ASSERT_EQ(single.summary.ticks + single.summary.init_ticks, ticks_single);
-  EXPECT_LE(std::abs(ticks_components - ticks_single), tol.ticks);
+  ASSERT_EQ(logged.ticks.size(), rec.x.size());
+  ASSERT_EQ(run.summary.ticks + run.summary.init_ticks + 1, static_cast<long>(rec.x.size()))
+      << "the last tick is the final measurement";
   double dx = 0, dv = 0, ddy = 0, dflow = 0;
-  for (std::size_t t = 0; t < std::min<std::size_t>(ticks_single, rec.x.size()); ++t) {
+  for (std::size_t t = 0; t < rec.x.size(); ++t) {
     const LoggedTick& l = logged.ticks[t];
-    ASSERT_TRUE(l.have_state && l.have_command && l.have_deformation) << "tick " << t;
+    ASSERT_TRUE(l.have_state && l.have_command && l.have_deformation && l.have_truth)
+        << "tick " << t;
     dx = std::max(dx, (l.state.x - rec.x[t]).cwiseAbs().maxCoeff());
     dv = std::max(dv, (l.command.v - rec.v[t]).cwiseAbs().maxCoeff());
     ddy = std::max(ddy, (l.deformation.dy - rec.dy[t]).cwiseAbs().maxCoeff());
@@ -273,47 +261,40 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
   }
   std::printf(
       "[  STATS   ] %s: %zu ticks, max |dx| %.3g m, |dv| %.3g m/s, |ddy| %.3g, |dm, dydot| "
-      "%.3g; runSingle |dy| %.6g, components %.6g\n",
-      file.c_str(), static_cast<std::size_t>(ticks_single), dx, dv, ddy, dflow,
-      single.summary.final_error_norm, result.final_error_norm);
-  EXPECT_LE(dx, tol.x);
-  EXPECT_LE(dv, tol.v);
-  EXPECT_LE(ddy, tol.dy);
-  EXPECT_LE(dflow, tol.flow);
+      "%.3g; |dy| %.6g\n",
+      file.c_str(), rec.x.size(), dx, dv, ddy, dflow, run.summary.final_error_norm);
+  EXPECT_LE(std::max({dx, dv, ddy, dflow}), kTolerance);
+  EXPECT_NEAR(result.final_error_norm, run.summary.final_error_norm, kTolerance);
+  EXPECT_EQ(result.converged, run.summary.converged);
   // Some servo motion was compared, not only the exploration.
-  EXPECT_GT(single.summary.ticks, 10);
+  EXPECT_GT(run.summary.ticks, 10);
 
-  // The components' messages turned into outputs give runSingle's summary.
-  runner::RunOptions mo;
-  mo.out_dir = tempDir(spec.name + "_components");
-  const runner::RunOutcome multi = outputsFromChannels(spec, rec.channels, mo, 0.0);
-  EXPECT_LE(std::abs(multi.summary.ticks - single.summary.ticks), tol.ticks);
-  EXPECT_EQ(multi.summary.init_ticks, single.summary.init_ticks);
-  EXPECT_EQ(multi.summary.converged, single.summary.converged);
-  EXPECT_NEAR(multi.summary.max_ee_speed, single.summary.max_ee_speed, tol.v);
-  EXPECT_NEAR(multi.summary.final_error_norm, single.summary.final_error_norm, tol.dy);
-  EXPECT_LE(std::abs(multi.summary.rank_deficient_ticks - single.summary.rank_deficient_ticks),
-            tol.ticks);
-  EXPECT_LE(std::abs(multi.summary.saturated_ticks - single.summary.saturated_ticks), tol.ticks);
-  std::printf("[  STATS   ] %s: ticks %ld / %ld, rank-deficient %ld / %ld, saturated %ld / %ld\n",
-              file.c_str(), single.summary.ticks, multi.summary.ticks,
-              single.summary.rank_deficient_ticks, multi.summary.rank_deficient_ticks,
-              single.summary.saturated_ticks, multi.summary.saturated_ticks);
-  EXPECT_TRUE(fs::exists(mo.out_dir + "/summary.json"));
-  EXPECT_TRUE(fs::exists(mo.out_dir + "/trace.csv"));
-
+  runner::RunOptions ro;
+  ro.out_dir = tempDir(spec.name + "_report");
+  const runner::RunOutcome report = reportFromLog(o.out_dir + "/run.lcmlog", spec, ro);
+  EXPECT_EQ(report.summary.ticks, run.summary.ticks);
+  EXPECT_EQ(report.summary.init_ticks, run.summary.init_ticks);
+  EXPECT_EQ(report.summary.converged, run.summary.converged);
+  EXPECT_EQ(report.summary.final_error_norm, run.summary.final_error_norm);
+  EXPECT_EQ(report.summary.rank_deficient_ticks, run.summary.rank_deficient_ticks);
+  EXPECT_EQ(report.summary.saturated_ticks, run.summary.saturated_ticks);
+  EXPECT_EQ(report.summary.jacobian_rel_error, run.summary.jacobian_rel_error);
+  EXPECT_EQ(report.ok, run.ok);
   if (spec.outputs.oracle_period > 0) {
-    ASSERT_TRUE(single.summary.jacobian_rel_error.has_value());
-    ASSERT_TRUE(multi.summary.jacobian_rel_error.has_value());
-    std::printf("[  STATS   ] %s: jacobian_rel_error runSingle %.12g, components %.12g\n",
-                file.c_str(), *single.summary.jacobian_rel_error,
-                *multi.summary.jacobian_rel_error);
-    EXPECT_NEAR(*multi.summary.jacobian_rel_error, *single.summary.jacobian_rel_error,
-                kOracleTolerance * std::max(1.0, *single.summary.jacobian_rel_error));
+    ASSERT_TRUE(run.summary.jacobian_rel_error.has_value());
+    std::printf("[  STATS   ] %s: jacobian_rel_error %.12g over %ld oracle samples\n", file.c_str(),
+                *run.summary.jacobian_rel_error, run.summary.oracle_samples);
+  }
+  if (spec.outputs.trace) {
+    std::ifstream a(o.out_dir + "/trace.csv"), b(ro.out_dir + "/trace.csv");
+    const std::string ta((std::istreambuf_iterator<char>(a)), {});
+    const std::string tb((std::istreambuf_iterator<char>(b)), {});
+    EXPECT_GT(ta.size(), 1000u);
+    EXPECT_EQ(ta, tb) << "trace.csv of the run and of its log";
   }
   if (spec.outputs.video) {
     const std::vector<cv::Mat> a = readFrames(o.out_dir + "/video.avi");
-    const std::vector<cv::Mat> b = readFrames(mo.out_dir + "/video.avi");
+    const std::vector<cv::Mat> b = readFrames(ro.out_dir + "/video.avi");
     ASSERT_GT(a.size(), 1u);
     ASSERT_EQ(a.size(), b.size());
     double worst = 0;
@@ -321,17 +302,13 @@ void expectSameAsRunSingle(const runner::ExperimentSpec& spec, const std::string
       worst = std::max(worst, cv::norm(a[i], b[i], cv::NORM_INF));
     std::printf("[  STATS   ] %s: %zu video frames, max pixel difference %g\n", file.c_str(),
                 a.size(), worst);
-    // Same markers, overlays and noise: the same pixels.
+    // Same markers, surface, overlays and noise: the same pixels.
     EXPECT_EQ(worst, 0.0);
   }
-  // The phase split: the same rows of init and servo as runSingle's trace.
-  EXPECT_EQ(multi.summary.init_ticks, result.init_ticks);
-  EXPECT_EQ(multi.ok, single.ok);
 }
 
-void expectSameAsRunSingle(const std::string& file, const std::vector<std::string>& overrides,
-                           const Tolerance& tol = {}) {
-  expectSameAsRunSingle(runner::loadExperiment(configFile(file), overrides), file, tol);
+void expectRunIsItsLog(const std::string& file, const std::vector<std::string>& overrides) {
+  expectRunIsItsLog(runner::loadExperiment(configFile(file), overrides), file);
 }
 
 /// One member of a comparison file, with the overrides on top.
@@ -351,25 +328,25 @@ std::vector<std::string> withOracleAndVideo(std::vector<std::string> o, const st
   return o;
 }
 
-TEST(ExperimentComponents, AnalyticFoamRunIsRunSingle) {
-  expectSameAsRunSingle("foam_three_angles_analytic.yaml", shortRun("3"));
+TEST(ExperimentComponents, AnalyticFoamRunIsItsLog) {
+  expectRunIsItsLog("foam_three_angles_analytic.yaml", shortRun("3"));
 }
 
-TEST(ExperimentComponents, BulletFoamRunIsRunSingle) {
+TEST(ExperimentComponents, BulletFoamRunIsItsLog) {
   std::vector<std::string> o = shortRun("1");
   o.push_back("controller.exploration.period=0.5");
-  expectSameAsRunSingle("foam_three_angles.yaml", o);
+  expectRunIsItsLog("foam_three_angles.yaml", o);
 }
 
-TEST(ExperimentComponents, AnalyticRunToConvergenceIsRunSingle) {
-  expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", shortRun("30"));
+TEST(ExperimentComponents, AnalyticRunToConvergenceIsItsLog) {
+  expectRunIsItsLog("beam_curvature_angle_analytic.yaml", shortRun("30"));
 }
 
-TEST(ExperimentComponents, AnalyticKltRunIsRunSingle) {
+TEST(ExperimentComponents, AnalyticKltRunIsItsLog) {
   std::vector<std::string> o = shortRun("1");
   o.push_back("tracker.type=klt");
   o.push_back("tracker.image_noise=2");
-  expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
+  expectRunIsItsLog("foam_three_angles_analytic.yaml", o);
 
   // The components' KLT measurements against the projected markers (MARKERS_TRUTH) at the
   // ticks of a new frame: within the tracker's budget on noisy images (tracking_test: RMS
@@ -401,38 +378,27 @@ TEST(ExperimentComponents, AnalyticKltRunIsRunSingle) {
   EXPECT_LT(worst, 1.0);
 }
 
-// Through the TX-60 the estimator's x-dot is the arm's measured one (ROBOT_STATE) where
-// runSingle takes the previous command (section 4.4): the runs part by about 1e-6 m
-// (measured: 1.0e-6 m, 1e-5 in dy, the same 4666 servo ticks, no saturated or rank-deficient
-// tick in either). Bounds ten times that, and 1 % of the ticks in the tick count and in the
-// summary's rank-deficient and saturated counts.
-TEST(ExperimentComponents, Tx60RunIsCloseToRunSingle) {
+// Through the TX-60 (the estimator's x-dot is the arm's measured one, ROBOT_STATE's).
+TEST(ExperimentComponents, Tx60RunIsItsLog) {
   std::vector<std::string> o = shortRun("30");
   o.push_back("robot.arm=tx60");
-  Tolerance tol;
-  tol.x = 1e-5;
-  tol.v = 1e-5;
-  tol.dy = 1e-4;
-  tol.flow = 1e-4;  // measured 1.4e-5 (feature units per s)
-  tol.ticks = 47;
-  expectSameAsRunSingle("beam_curvature_angle_analytic.yaml", o, tol);
+  expectRunIsItsLog("beam_curvature_angle_analytic.yaml", o);
 }
 
-TEST(ExperimentComponents, AnalyticOracleAndVideoAreRunSingle) {
-  expectSameAsRunSingle("foam_three_angles_analytic.yaml",
-                        withOracleAndVideo(shortRun("3"), "0.5"));
+TEST(ExperimentComponents, AnalyticOracleAndVideoAreItsLog) {
+  expectRunIsItsLog("foam_three_angles_analytic.yaml", withOracleAndVideo(shortRun("3"), "0.5"));
 }
 
-TEST(ExperimentComponents, BulletOracleAndVideoAreRunSingle) {
+TEST(ExperimentComponents, BulletOracleAndVideoAreItsLog) {
   std::vector<std::string> o = withOracleAndVideo(shortRun("1"), "0.2");
   o.push_back("controller.exploration.period=0.5");
-  expectSameAsRunSingle("foam_three_angles.yaml", o);
+  expectRunIsItsLog("foam_three_angles.yaml", o);
 }
 
 // outputs.oracle_settle=settled holds each displaced state until the markers settle
-// (OracleConfig::settled), in runSingle and in the sim alike; on the foam, whose fixed 75 ticks
+// (OracleConfig::settled); on the foam, whose fixed 75 ticks
 // leave it creeping, it is another oracle than the fixed one, on the same trajectory.
-TEST(ExperimentComponents, SettledOracleIsRunSingleAndNotTheFixedOne) {
+TEST(ExperimentComponents, SettledOracleIsItsLogAndNotTheFixedOne) {
   std::vector<std::string> o = shortRun("1");
   o.push_back("controller.exploration.period=0.5");
   o.push_back("outputs.oracle_period=0.5");
@@ -441,13 +407,13 @@ TEST(ExperimentComponents, SettledOracleIsRunSingleAndNotTheFixedOne) {
   const runner::ExperimentSpec spec =
       runner::loadExperiment(configFile("foam_three_angles.yaml"), settled);
   ASSERT_TRUE(spec.outputs.oracle_settled);
-  expectSameAsRunSingle(spec, "foam_three_angles.yaml (settled oracle)");
+  expectRunIsItsLog(spec, "foam_three_angles.yaml (settled oracle)");
   runner::RunOptions a, b;
   a.out_dir = tempDir("fixed");
   b.out_dir = tempDir("settled");
   const runner::RunOutcome fixed =
-      runner::runSingle(runner::loadExperiment(configFile("foam_three_angles.yaml"), o), a);
-  const runner::RunOutcome held = runner::runSingle(spec, b);
+      runExperiment(runner::loadExperiment(configFile("foam_three_angles.yaml"), o), a);
+  const runner::RunOutcome held = runExperiment(spec, b);
   ASSERT_TRUE(fixed.summary.jacobian_rel_error && held.summary.jacobian_rel_error);
   EXPECT_EQ(fixed.summary.oracle_samples, held.summary.oracle_samples);
   EXPECT_GT(held.summary.oracle_samples, 0);
@@ -457,16 +423,16 @@ TEST(ExperimentComponents, SettledOracleIsRunSingleAndNotTheFixedOne) {
 
 // With KLT the renderer also draws the tracker's noisy frames: the video's noise is the
 // embedded run's only if the two draw in the same order.
-TEST(ExperimentComponents, KltVideoIsRunSingle) {
+TEST(ExperimentComponents, KltVideoIsItsLog) {
   std::vector<std::string> o = withOracleAndVideo(shortRun("1"), "0.5");
   o.push_back("tracker.type=klt");
   o.push_back("tracker.image_noise=2");
-  expectSameAsRunSingle("foam_three_angles_analytic.yaml", o);
+  expectRunIsItsLog("foam_three_angles_analytic.yaml", o);
 }
 
 // The oracle (on a second plant, on its own thread) leaves the run as it is, bit for bit; it is
-// taken at runSingle's ticks (multiples of oracle_period / dt after the first servo tick) and
-// comes out oracle_period / dt - 1 ticks later, or with the run's last tick.
+// taken at multiples of oracle_period / dt after the first servo tick and comes out
+// oracle_period / dt - 1 ticks later, or with the run's last tick.
 TEST(ExperimentComponents, OracleLeavesTheTrajectoryAsItIs) {
   std::vector<std::string> o = shortRun("1");
   o.push_back("controller.exploration.period=0.5");
@@ -501,7 +467,7 @@ TEST(ExperimentComponents, OracleLeavesTheTrajectoryAsItIs) {
 // jacobian_rel_error against independent truth: on the analytic plant the deformation
 // Jacobian at a logged state is the features' dy/ds times the plant's exact ds/dx (eq 10) at x.
 // The summary's value must be the mean of ||J-hat - J|| / ||J|| over the oracle's ticks, from
-// runSingle's log and from the components' channels alike.
+// the run's log and from the components' channels alike.
 TEST(ExperimentComponents, JacobianErrorIsJHatAgainstTheAnalyticJacobian) {
   std::vector<std::string> o = shortRun("10");
   o.back() = "outputs.oracle_period=0.5";
@@ -529,12 +495,12 @@ TEST(ExperimentComponents, JacobianErrorIsJHatAgainstTheAnalyticJacobian) {
   };
   runner::RunOptions ro;
   ro.out_dir = tempDir("single");
-  const runner::RunOutcome single = runner::runSingle(spec, ro);
+  const runner::RunOutcome single = runExperiment(spec, ro);
   const RunChannels logged = readRunChannels(ro.out_dir + "/run.lcmlog");
   const long servo_end = single.summary.init_ticks + single.summary.ticks - 1;
   ASSERT_TRUE(single.summary.jacobian_rel_error.has_value());
   const double from_log = meanError(logged, servo_end);
-  std::printf("[  STATS   ] jacobian_rel_error: runSingle %.12g, from its log %.12g\n",
+  std::printf("[  STATS   ] jacobian_rel_error: the run %.12g, from its log %.12g\n",
               *single.summary.jacobian_rel_error, from_log);
   EXPECT_NEAR(*single.summary.jacobian_rel_error, from_log, 1e-9 * from_log);
 
@@ -549,24 +515,24 @@ TEST(ExperimentComponents, JacobianErrorIsJHatAgainstTheAnalyticJacobian) {
 }
 
 // Algorithm 2 on the components: the sample visits and the return (init), then eqs 53 and 58
-// until ||ds|| < small_val, as AdaptiveServoLoop under runSingle.
-TEST(ExperimentComponents, AnalyticAdaptiveRunIsRunSingle) {
+// until ||ds|| < small_val.
+TEST(ExperimentComponents, AnalyticAdaptiveRunIsItsLog) {
   std::vector<std::string> o = shortRun("20");
   o.push_back("plant=analytic");
-  expectSameAsRunSingle("point_adaptive.yaml", o);
+  expectRunIsItsLog("point_adaptive.yaml", o);
 }
 
 // A partitioned trajectory on the components, and the adaptive oracle's schedule: both start
 // when the sampling ends, which the sim learns from DEFORMATION (Sim::lawPhase).
-TEST(ExperimentComponents, AnalyticAdaptiveWaypointsAndOracleAreRunSingle) {
+TEST(ExperimentComponents, AnalyticAdaptiveWaypointsAndOracleAreItsLog) {
   std::vector<std::string> o = shortRun("30");
   o.insert(o.end(), {"plant=analytic", "controller.waypoints=2", "controller.theta0=fit",
                      "controller.approach_gain=10", "outputs.oracle_period=0.05"});
-  expectSameAsRunSingle("point_adaptive.yaml", o);
+  expectRunIsItsLog("point_adaptive.yaml", o);
 }
 
-TEST(ExperimentComponents, BulletAdaptiveRunIsRunSingle) {
-  expectSameAsRunSingle("point_adaptive.yaml", shortRun("2"));
+TEST(ExperimentComponents, BulletAdaptiveRunIsItsLog) {
+  expectRunIsItsLog("point_adaptive.yaml", shortRun("2"));
 }
 
 TEST(ExperimentComponents, AdaptiveInitIsTheSampleVisits) {
@@ -596,19 +562,19 @@ TEST(ExperimentComponents, AdaptiveInitIsTheSampleVisits) {
   EXPECT_EQ(next, spec.controller.samples.size()) << "visited " << next << " samples in order";
 }
 
-TEST(ExperimentComponents, AnalyticFeedForwardRunIsRunSingle) {
+TEST(ExperimentComponents, AnalyticFeedForwardRunIsItsLog) {
   std::vector<std::string> o = shortRun("2");
   o.push_back("plant=analytic");
   o.push_back("controller.exploration.period=0.5");
-  expectSameAsRunSingle(member("point_estimators_comparison.yaml", "broyden", o),
-                        "point_estimators_comparison.yaml (broyden)");
+  expectRunIsItsLog(member("point_estimators_comparison.yaml", "broyden", o),
+                    "point_estimators_comparison.yaml (broyden)");
 }
 
-TEST(ExperimentComponents, BulletFeedForwardRunIsRunSingle) {
+TEST(ExperimentComponents, BulletFeedForwardRunIsItsLog) {
   std::vector<std::string> o = shortRun("1");
   o.push_back("controller.exploration.period=0.5");
-  expectSameAsRunSingle(member("point_estimators_comparison.yaml", "affine", o),
-                        "point_estimators_comparison.yaml (affine)");
+  expectRunIsItsLog(member("point_estimators_comparison.yaml", "affine", o),
+                    "point_estimators_comparison.yaml (affine)");
 }
 
 TEST(ExperimentComponents, EveryLawBuildsComponents) {

@@ -1,9 +1,11 @@
 #pragma once
-// Runs an experiment (experiment.hpp) embedded, in one process and deterministically: the plant
-// (Bullet or analytic), the arm, the camera and tracker, Algorithm 1 or 2 (or a feed-forward
-// path), and every output of docs/outputs.md in the run directory.
+// What every run of an experiment (experiment.hpp) shares, however it runs (embedded:
+// deformservo::runExperiment, system/run.hpp; or on the processes): its options, progress and
+// outcome, the output directory's check, its target y*, the TX-60's start joints, and
+// comparisons, which run each member by a given runner.
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <limits>
 #include <stdexcept>
@@ -29,6 +31,34 @@ struct Progress {
   double servo_start = std::numeric_limits<double>::quiet_NaN();
 };
 using ProgressCallback = std::function<void(const Progress&)>;
+
+/// Turns a run's ticks into Progress reports: ticks/s over the last 0.2-0.4 s of wall time
+/// (from the previous window's start), not since the start, as the target phase and the
+/// set-up would weigh on it for the whole run.
+class ProgressMeter {
+ public:
+  /// callback may be empty (then report() does nothing). servo_start: s at which the servo
+  /// phase starts, NaN while unknown (the adaptive law's sampling).
+  ProgressMeter(const ProgressCallback& callback, const std::string& experiment, double duration,
+                double small_val, double servo_start);
+  /// phase: "target", "init", "servo" or "done"; t: s since the run started; ticks: control
+  /// ticks so far (0 in the target phase).
+  void report(const char* phase, double t, double error_norm, long ticks);
+  /// The servo phase began at t (s), once known.
+  void setServoStart(double t) { servo_start_ = t; }
+  double servoStart() const { return servo_start_; }
+
+ private:
+  struct Anchor {
+    double wall = -1.0;
+    long ticks = 0;
+  };
+  const ProgressCallback& callback_;
+  const std::string& experiment_;
+  double duration_, small_val_, servo_start_;
+  std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
+  Anchor window_, previous_;
+};
 
 struct RunOptions {
   std::string out_dir;  ///< run directory (a comparison's members go in subdirectories)
@@ -66,10 +96,6 @@ struct RunOutcome {
   bool ok = false;
 };
 
-/// Runs one experiment (not a comparison) into options.out_dir. Throws std::runtime_error when
-/// an output cannot be written, std::invalid_argument on a spec the components reject.
-RunOutcome runSingle(const ExperimentSpec& spec, const RunOptions& options);
-
 /// The file names a run (or a comparison, in its directory) may write.
 const std::vector<std::string>& runOutputNames();
 
@@ -84,14 +110,14 @@ std::vector<std::string> checkOutputDirectory(const std::string& dir, const Expe
                                               bool replace,
                                               const std::vector<std::string>& keep = {});
 
-/// How one member of a comparison is run (runSingle by default).
+/// How one member of a comparison is run: embedded (deformservo::runExperiment,
+/// system/run.hpp) or on the processes.
 using MemberRunner = std::function<RunOutcome(const ExperimentSpec&, const RunOptions&)>;
 
-/// Runs a comparison: every member in out_dir/<member>, then summary.md / summary.csv and the
-/// combined plots in out_dir.
+/// Runs a comparison: every member by `run` in out_dir/<member>, then summary.md /
+/// summary.csv and the combined plots in out_dir.
 std::vector<RunOutcome> runComparison(const ExperimentSpec& spec, const RunOptions& options,
-                                      std::vector<std::string>* files = nullptr,
-                                      const MemberRunner& run = {});
+                                      std::vector<std::string>* files, const MemberRunner& run);
 
 /// y* of the experiment's target: given, the analytic scene's, or read on a copy of the plant
 /// moved by the displacement. target_pixels: the copy's marker pixels (2k, px), empty when y*

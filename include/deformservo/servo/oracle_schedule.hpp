@@ -1,12 +1,12 @@
 #pragma once
 // The schedule of a run's evaluation oracles (the plant's own Jacobian, computed while the run
-// goes on): header only, shared by runSingle and the sim component.
+// goes on): header only, used by the sim component.
 
 #include <utility>
 
 namespace deformservo {
 
-/// When a run's oracles start and come out, the one rule of runSingle and the sim: one at
+/// When a run's oracles start and come out, the one rule of every run: one at
 /// every tick t with t % every == 0 (the caller says which ticks may start one), collected
 /// every - 1 ticks later, so that it is out before the next starts, or at the run's end.
 class OracleSchedule {
