@@ -29,25 +29,18 @@ EmbeddedResult runEmbedded(const SystemConfig& config, const EmbeddedObserver& o
   std::optional<Recorder> rec;
   if (!config.log_path.empty()) rec.emplace(config.log_path, config.period, config.log_images);
 
-  const long max_ticks = runTicks(config);
   EmbeddedResult result;
   result.init_ticks = law.explorationTicks();
-  for (long i = 0; i < max_ticks; ++i) {
-    const std::int64_t t = sim.tick();
-    loop.compute();
-    // The run's last tick: the oracle still being computed comes out with it.
-    if (i + 1 == max_ticks || (config.stop_on_convergence && law.converged()))
-      loop.sim->finishOracle();
-    if (rec) rec->publish(loop);
-    if (observer) observer(observedTick(loop));
-    result.ticks = i + 1;
-    if (t >= law.explorationTicks()) {
-      result.final_error = law.error();
-      result.final_error_norm = law.errorNorm();
-    }
-    if (config.stop_on_convergence && law.converged()) break;
-    loop.advance();
-  }
+  result.ticks = loop.run(
+      runTicks(config), [&] { return config.stop_on_convergence && law.converged(); },
+      [&](long) {
+        if (rec) rec->publish(loop);
+        if (observer) observer(observedTick(loop));
+        if (sim.tick() >= law.explorationTicks()) {
+          result.final_error = law.error();
+          result.final_error_norm = law.errorNorm();
+        }
+      });
   finishResult(loop, result);
   if (rec) {
     rec->finish();

@@ -260,23 +260,18 @@ ComponentLoop makeLoop(const ExperimentSpec& e) {
 EmbeddedResult runExperimentEmbedded(const ExperimentSpec& e, const EmbeddedObserver& observer) {
   ComponentLoop loop = makeLoop(e);
   const CommandLaw& law = *loop.law;
-  const long max_ticks = runTicks(e);
   EmbeddedResult result;
-  for (long i = 0; i < max_ticks; ++i) {
-    loop.compute();
-    // The run's last tick: the oracle still being computed comes out with it.
-    if (law.phase() == RunPhase::kFinal || i + 1 == max_ticks) loop.sim->finishOracle();
-    if (observer) observer(observedTick(loop));
-    result.ticks = i + 1;
-    if (law.phase() == RunPhase::kInit) {
-      result.init_ticks = i + 1;
-    } else {
-      result.final_error = law.error();
-      result.final_error_norm = law.errorNorm();
-    }
-    if (law.phase() == RunPhase::kFinal) break;
-    loop.advance();
-  }
+  result.ticks = loop.run(
+      runTicks(e), [&] { return law.phase() == RunPhase::kFinal; },
+      [&](long i) {
+        if (observer) observer(observedTick(loop));
+        if (law.phase() == RunPhase::kInit) {
+          result.init_ticks = i + 1;
+        } else {
+          result.final_error = law.error();
+          result.final_error_norm = law.errorNorm();
+        }
+      });
   finishResult(loop, result);
   return result;
 }

@@ -66,16 +66,11 @@ runner::RunOutcome runExperiment(const ExperimentSpec& e, const runner::RunOptio
 
   double t = 0.0;  // s since the run started, summed per tick as the video's frame clock
   double last_report = -1.0;
-  long ticks = 0;
-  for (long i = 0; i < max_ticks; ++i, t += dt) {
-    loop.compute();
-    const bool final_tick = law.phase() == RunPhase::kFinal || i + 1 == max_ticks;
-    // The run's last tick: the oracle still being computed comes out with it.
-    if (final_tick) loop.sim->finishOracle();
+  auto tick = [&](long i) {
     if (rec) rec->publish(loop);
     channels.add(loop);
     if (i == 0) channels.presize(static_cast<std::size_t>(max_ticks));  // no allocation after
-    ticks = i + 1;
+    const long ticks = i + 1;
     if (video) video->add(channels, i, t, sim.object());
     const bool servo = law.phase() != RunPhase::kInit;
     if (servo && !std::isfinite(meter.servoStart())) meter.setServoStart(t);
@@ -109,9 +104,10 @@ runner::RunOutcome runExperiment(const ExperimentSpec& e, const runner::RunOptio
       last_report = t + dt;
       meter.report(servo ? "servo" : "init", t + dt, error_norm, ticks);
     }
-    if (law.phase() == RunPhase::kFinal) break;
-    loop.advance();
-  }
+    t += dt;
+  };
+  const long ticks = loop.run(
+      max_ticks, [&] { return law.phase() == RunPhase::kFinal; }, tick);
   channels.trim(static_cast<std::size_t>(ticks));
   if (rec) rec->finish();
   if (video) video->close();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <support/alloc_counter.hpp>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -55,6 +56,31 @@ TEST_P(EmbeddedVsCore, KinematicRunIsFlowServoLoop) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, EmbeddedVsCore, ::testing::Values("beam", "foam", "point"));
+
+// ComponentLoop::run, the tick loop of every embedded run: one callback per tick, in order, the
+// sim unmoved by compute; the stop tick's command is not applied, the last of max_ticks' is.
+TEST(ComponentLoopRun, StopsAtItsTickWithoutApplyingItsCommand) {
+  ComponentLoop loop = makeLoop(kinematicConfig("point"));
+  std::vector<long> seen;
+  const long n = loop.run(
+      100, [&] { return loop.sim->tick() == 7; },
+      [&](long i) {
+        EXPECT_EQ(loop.sim->tick(), i);
+        seen.push_back(i);
+      });
+  EXPECT_EQ(n, 8);
+  ASSERT_EQ(seen.size(), 8u);
+  for (long i = 0; i < 8; ++i) EXPECT_EQ(seen[static_cast<std::size_t>(i)], i);
+  EXPECT_EQ(loop.sim->tick(), 7);
+
+  ComponentLoop all = makeLoop(kinematicConfig("point"));
+  long calls = 0;
+  EXPECT_EQ(all.run(
+                5, [] { return false; }, [&](long) { ++calls; }),
+            5);
+  EXPECT_EQ(calls, 5);
+  EXPECT_EQ(all.sim->tick(), 5);
+}
 
 // Through the TX-60 (resolver, eq 2 on the joints): x no longer integrates v exactly, so the
 // run differs from core's, but it must converge to the same target within 10 % of the ticks.

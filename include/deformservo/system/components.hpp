@@ -344,6 +344,23 @@ struct ComponentLoop {
   }
   const FeaturePoints* pointsOrNull() const { return have_points ? &points : nullptr; }
   const JacobianEstimate* jacobianOrNull() const { return have_points ? &jacobian : nullptr; }
+
+  /// The tick loop of every embedded run: at most max_ticks of compute, then on_tick(i), then
+  /// advance. stop() (after compute) ends the run at this tick, without advance; at the
+  /// run's end (stop, or the last of max_ticks) the oracle still being computed comes out
+  /// with the tick. Returns the ticks run. Templates: no allocation per tick.
+  template <class Stop, class OnTick>
+  long run(long max_ticks, Stop&& stop, OnTick&& on_tick) {
+    for (long i = 0; i < max_ticks; ++i) {
+      compute();
+      const bool stopped = stop();
+      if (stopped || i + 1 == max_ticks) sim->finishOracle();
+      on_tick(i);
+      if (stopped) return i + 1;
+      advance();
+    }
+    return max_ticks;
+  }
 };
 
 /// The four components of one experiment, built from a SystemConfig (analytic scene);
